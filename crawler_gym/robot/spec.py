@@ -1,0 +1,172 @@
+"""RobotSpec: the one source of the crawler's numbers.
+
+Every other module (URDF writer, belt traction, terrain limits, grid map, controller, envs) reads
+the robot's geometry and limits from a :class:`RobotSpec`; nothing else hard-codes them.
+
+Geometry follows Kanazawa, Sato and Morita (see ``paper/``): body length L_B = 0.45 m, body width
+W_B = 0.46 m, flipper length L_F = 0.29 m, pulley radius r = 0.082 m, flipper joints -90..90 deg.
+
+Frames and conventions
+----------------------
+* Body frame: x forward, y left, z up, origin at the body's geometric centre, which lies on the
+  line of the main-track pulley axes.
+* L_B is read as the distance between the front and rear pulley axes of the main tracks; the
+  flipper joints are coaxial with them (eq. (5) of the paper places the joints at x_i = +-L_B / 2).
+  The main track therefore measures L_B + 2 r = 0.614 m from end to end.
+* W_B is the outer width of the body with its two main tracks. The flippers are mounted outside
+  it, so the robot's full width is W_B + 2 (flipper_gap + flipper_width).
+* L_F is the distance from a flipper joint to the axis of its tip pulley; both flipper pulleys
+  have the paper's radius r ("the diameter of the flipper pulley must be unique for the crawler
+  and flipper").
+* Flipper angle: 0 is level (pointing away from the body along +-x), positive raises the tip,
+  as in eq. (5) (z = L_F sin(theta)). Order everywhere: front-left, front-right, rear-left,
+  rear-right.
+
+Mass choices (why)
+------------------
+Rescue crawlers of this footprint weigh 20-35 kg: Quince (0.67 x 0.48 m, 26.4 kg), Kenaf
+(0.58 x 0.41 m, about 20 kg), CTU's MARV (larger, 47.8 kg). We take 28 kg in all: a 22 kg body
+(aluminium chassis, batteries, two main-track motors, electronics) and 1.5 kg per flipper
+(arm, two pulleys, belt, without motor: the flipper motors sit in the body). The body's centre of
+mass lies 2 cm above the pulley-axis line (batteries low, electronics and sensor mast above).
+
+Limits (why)
+------------
+* Flipper joints: 1.0 rad/s (57 deg/s) and 60 N m. Standing raised on four flippers at 45 deg
+  needs about 14 N m a joint and lifting the body's front on two level flippers about 40 N m, so
+  60 N m carries the robot with margin but cannot fling it; 57 deg/s is typical of geared flipper
+  drives (Quince, Kenaf: 45-90 deg/s).
+* Belts: 0.6 m/s top speed (the tasks command 0.2-0.4 m/s), 180 N tractive force a side
+  (motor torque / sprocket radius). Two sides together (360 N) exceed the weight's downhill
+  component even at 90 deg, so on slopes the limit is friction, not the motor.
+* Friction: rubber track on concrete or wood, mu = 0.8 along and across the belt. Static grip
+  therefore ends at atan(0.8) = 38.7 deg: the robot holds and climbs 30 deg and cannot climb 45.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+_SIGNED_FIELDS = frozenset({"flipper_min_deg", "flipper_max_deg", "com_height_offset_m"})
+_MAY_BE_ZERO = frozenset({"flipper_gap_m"})
+
+FLIPPER_NAMES: tuple[str, str, str, str] = ("front_left", "front_right", "rear_left", "rear_right")
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Dimensions, masses, limits and friction of the four-flipper crawler (SI units)."""
+
+    # Geometry (paper)
+    body_length_m: float = 0.45
+    body_width_m: float = 0.46
+    flipper_length_m: float = 0.29
+    pulley_radius_m: float = 0.082
+    flipper_min_deg: float = -90.0
+    flipper_max_deg: float = 90.0
+    # Geometry (our choices)
+    track_width_m: float = 0.10
+    flipper_width_m: float = 0.06
+    flipper_gap_m: float = 0.005
+    com_height_offset_m: float = 0.02
+    # Masses
+    body_mass_kg: float = 22.0
+    flipper_mass_kg: float = 1.5
+    # Flipper drives
+    flipper_max_speed_radps: float = 1.0
+    flipper_max_torque_nm: float = 60.0
+    # Belt drives
+    belt_max_speed_mps: float = 0.6
+    belt_max_force_n: float = 180.0
+    # Contact
+    belt_friction: float = 0.8
+    lateral_friction: float = 0.8
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"RobotSpec.{f.name} must be a finite number, got {value!r}")
+            if f.name in _SIGNED_FIELDS:
+                continue
+            if value < 0 or (value == 0 and f.name not in _MAY_BE_ZERO):
+                raise ValueError(f"RobotSpec.{f.name} must be > 0, got {value!r}")
+        if not -180.0 <= self.flipper_min_deg < self.flipper_max_deg <= 180.0:
+            raise ValueError(
+                f"flipper range must satisfy -180 <= min < max <= 180 deg, "
+                f"got [{self.flipper_min_deg}, {self.flipper_max_deg}]"
+            )
+
+    # Derived numbers -------------------------------------------------------------------------
+    @property
+    def total_mass_kg(self) -> float:
+        return self.body_mass_kg + 4 * self.flipper_mass_kg
+
+    @property
+    def flipper_min_rad(self) -> float:
+        return math.radians(self.flipper_min_deg)
+
+    @property
+    def flipper_max_rad(self) -> float:
+        return math.radians(self.flipper_max_deg)
+
+    @property
+    def track_length_m(self) -> float:
+        """End-to-end length of a main track (axis distance plus both pulleys)."""
+        return self.body_length_m + 2 * self.pulley_radius_m
+
+    @property
+    def full_width_m(self) -> float:
+        """Width over the flippers: what must fit through a corridor."""
+        return self.body_width_m + 2 * (self.flipper_gap_m + self.flipper_width_m)
+
+    @property
+    def full_length_m(self) -> float:
+        """Length with both flipper pairs level, pulley to pulley."""
+        return self.body_length_m + 2 * self.flipper_length_m + 2 * self.pulley_radius_m
+
+    @property
+    def track_centre_y_m(self) -> float:
+        """|y| of the centre line of each main track."""
+        return self.body_width_m / 2 - self.track_width_m / 2
+
+    @property
+    def skid_track_gauge_m(self) -> float:
+        """Distance between the centre lines of the two main tracks (used for (v, omega) mixing)."""
+        return 2 * self.track_centre_y_m
+
+    @property
+    def max_yaw_rate_radps(self) -> float:
+        """No-slip yaw rate with the belts at opposite full speed."""
+        return 2 * self.belt_max_speed_mps / self.skid_track_gauge_m
+
+    def flipper_joint_xy_m(self) -> tuple[tuple[float, float], ...]:
+        """(x, y) of the four flipper joints in the body frame, in FLIPPER_NAMES order."""
+        x = self.body_length_m / 2
+        y = self.body_width_m / 2 + self.flipper_gap_m + self.flipper_width_m / 2
+        return ((x, y), (x, -y), (-x, y), (-x, -y))
+
+    def flipper_direction(self) -> tuple[int, int, int, int]:
+        """+1 for front flippers (point along +x when level), -1 for rear: eq. (5)'s sign."""
+        return (1, 1, -1, -1)
+
+    # Serialisation ---------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> "RobotSpec":
+        allowed = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - allowed)
+        if unknown:
+            raise ValueError(f"unknown RobotSpec field(s) {unknown}; allowed: {sorted(allowed)}")
+        return cls(**values)
+
+    def with_changes(self, **changes: Any) -> "RobotSpec":
+        """A copy with some numbers changed (validated like the constructor)."""
+        return replace(self.from_dict({**self.to_dict(), **changes}))
+
+
+DEFAULT_SPEC = RobotSpec()
