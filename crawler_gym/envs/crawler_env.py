@@ -1,0 +1,353 @@
+"""CrawlerEnv: the one environment class; the registered ids differ only in their terrain family.
+
+Data flow of a step: action -> (validate, clip) -> flipper targets and (v, omega) -> Simulation
+(substeps with belt traction) -> robot state -> terrain progress, reward terms, termination ->
+observation (proprioception + elevation patch in the base frame).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from crawler_gym.envs.actions import ActionMapper
+from crawler_gym.envs.command import PathFollower
+from crawler_gym.envs.observation import base_frame_velocity, observation_space, patch_world_points
+from crawler_gym.obs_layout import HEIGHTMAP_CLIP_M, PROPRIO_SIZE, PatchGrid
+from crawler_gym.envs.reward import RewardWeights, reward_terms, zero_terms
+from crawler_gym.envs.termination import (
+    StuckDetector,
+    TerminationParams,
+    out_of_bounds,
+    physics_broken,
+    tilt_rad,
+)
+from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
+
+SPLITS = ("train", "validation", "test")
+CONTROL_DT_S = 0.05  # 20 Hz, as FTR-Bench; render_fps follows it
+SETTLE_TIME_S = 0.25  # let the robot come to rest on its tracks before the first observation
+
+
+class CrawlerEnv(gym.Env, EzPickle):
+    """Base class; see the concrete envs in :mod:`crawler_gym.envs.registered` for their specs."""
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": round(1.0 / CONTROL_DT_S)}
+    family: str = "step"
+
+    def __init__(
+        self,
+        difficulty: float | None = None,
+        split: str = "train",
+        terrain: dict[str, Any] | None = None,
+        action_mode: str = "absolute",
+        control: str = "flippers",
+        render_mode: str | None = None,
+        *,
+        speed_range_mps: tuple[float, float] = (0.2, 0.4),
+        residual_scale: float = 0.25,
+        heightmap_noise_m: float = 0.0,
+        proprio_noise_std: float = 0.0,
+        progress_weight: float = 10.0,
+        tilt_weight: float = 1.0,
+        roll_threshold_deg: float = 20.0,
+        pitch_threshold_deg: float = 35.0,
+        angular_speed_weight: float = 0.1,
+        effort_weight: float = 0.02,
+        jerk_weight: float = 0.02,
+        collision_weight: float = 1.0,
+        goal_bonus: float = 50.0,
+        tip_over_penalty: float = 50.0,
+        tip_over_deg: float = 75.0,
+        stuck_time_s: float = 8.0,
+        spec: RobotSpec = DEFAULT_SPEC,
+        render_size: tuple[int, int] = (480, 360),
+    ) -> None:
+        EzPickle.__init__(
+            self, difficulty, split, terrain, action_mode, control, render_mode,
+            speed_range_mps=speed_range_mps, residual_scale=residual_scale,
+            heightmap_noise_m=heightmap_noise_m, proprio_noise_std=proprio_noise_std,
+            progress_weight=progress_weight, tilt_weight=tilt_weight,
+            roll_threshold_deg=roll_threshold_deg, pitch_threshold_deg=pitch_threshold_deg,
+            angular_speed_weight=angular_speed_weight, effort_weight=effort_weight,
+            jerk_weight=jerk_weight, collision_weight=collision_weight, goal_bonus=goal_bonus,
+            tip_over_penalty=tip_over_penalty, tip_over_deg=tip_over_deg, stuck_time_s=stuck_time_s,
+            spec=spec, render_size=render_size,
+        )  # fmt: skip
+        _check_difficulty(difficulty)
+        if split not in SPLITS:
+            raise ValueError(f"split={split!r} is not one of {SPLITS}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is not one of {self.metadata['render_modes']} or None")
+        lo, hi = speed_range_mps
+        if not (0.0 < lo <= hi <= spec.belt_max_speed_mps):
+            raise ValueError(
+                f"speed_range_mps={speed_range_mps!r} must satisfy 0 < low <= high <= {spec.belt_max_speed_mps}"
+            )
+        for name, value in (("heightmap_noise_m", heightmap_noise_m), ("proprio_noise_std", proprio_noise_std)):
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name}={value!r} must be a finite number >= 0")
+
+        self.spec = spec
+        self.difficulty = difficulty
+        self.split = split
+        self.terrain_overrides = dict(terrain or {})
+        self._check_terrain_overrides()
+        self.render_mode = render_mode
+        self.speed_range_mps = (float(lo), float(hi))
+        self.heightmap_noise_m = float(heightmap_noise_m)
+        self.proprio_noise_std = float(proprio_noise_std)
+        self.weights = RewardWeights(
+            progress_weight, tilt_weight, roll_threshold_deg, pitch_threshold_deg, angular_speed_weight,
+            effort_weight, jerk_weight, collision_weight, goal_bonus, tip_over_penalty,
+        )  # fmt: skip
+        self.termination = TerminationParams(tip_over_deg=tip_over_deg, stuck_time_s=stuck_time_s)
+        self.actions = ActionMapper(spec, action_mode, control, CONTROL_DT_S, residual_scale)
+        self.action_mode, self.control = action_mode, control
+        self.render_size = render_size
+
+        self.grid = PatchGrid()
+        self._cells_base = self.grid.cell_centres_base()
+        self.observation_space = observation_space(self.grid)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.actions.size,), dtype=np.float32)
+        self._follower = PathFollower(max_yaw_rate_radps=spec.max_yaw_rate_radps)
+        self._stuck = StuckDetector(self.termination)
+        self._sim: Any = None
+        self._reference: Any = None  # the geometric controller, built on first use in residual mode
+        self.terrain: Any = None
+
+    # Gymnasium API ------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        from crawler_gym.terrain import generate_terrain, sample_level_seed, split_of
+
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"terrain", "difficulty", "level_seed"})
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; allowed: ['difficulty', 'level_seed', 'terrain']")
+        difficulty = options.get("difficulty", self.difficulty)
+        _check_difficulty(difficulty)
+        if difficulty is None:
+            difficulty = float(self.np_random.uniform(0.0, 1.0))
+        level_seed = options.get("level_seed")
+        if level_seed is None:
+            level_seed = sample_level_seed(self.split, self.np_random)
+        elif split_of(int(level_seed)) != self.split:
+            raise ValueError(
+                f"level_seed={level_seed} belongs to the {split_of(int(level_seed))!r} split, "
+                f"but this env uses split={self.split!r}"
+            )
+        overrides = {**self.terrain_overrides, **dict(options.get("terrain") or {})}
+        self.terrain = generate_terrain(
+            self.family,
+            np.random.default_rng(int(level_seed)),
+            difficulty=difficulty,
+            overrides=overrides,
+            spec=self.spec,
+            level_seed=int(level_seed),
+        )
+        self._episode_difficulty = float(difficulty)
+        course = np.asarray(self.terrain.course_xy_m, dtype=np.float64)
+        self._course_length_m = float(np.sum(np.linalg.norm(np.diff(course, axis=0), axis=1)))
+
+        sim = self._simulation()
+        sim.load_terrain(self.terrain.boxes, self.terrain.is_wall)
+        start_xy = np.asarray(self.terrain.start_xy_m, dtype=np.float64)
+        body_z = self.terrain.start_ground_z_m + self.spec.pulley_radius_m + 0.005
+        self._targets = np.zeros(4)
+        sim.reset_robot((start_xy[0], start_xy[1], body_z), self.terrain.start_yaw_rad, self._targets)
+        sim.set_flipper_targets(self._targets)
+        sim.set_drive(0.0, 0.0)
+        sim.step(max(1, round(SETTLE_TIME_S / sim.physics_dt_s)))
+
+        self._substeps = max(1, round(CONTROL_DT_S / sim.physics_dt_s))
+        self._speed_mps = float(self.np_random.uniform(*self.speed_range_mps))
+        self._command = (self._speed_mps, 0.0)
+        self._delta_targets = np.zeros(4)
+        self._wall_contacts = 0
+        self._touching_walls = 0
+        self._state = sim.robot_state()
+        self._progress_m = self._course_progress_m(self._state.position_m)
+        self._stuck.reset(self._progress_m)
+        self._update_command()
+        obs = self._observe()
+        return obs, self._info(None, zero_terms())
+
+    def step(self, action):
+        a = self.actions.validate(action)
+        reference = self._reference_angles() if self.action_mode == "residual" else None
+        targets = self.actions.flipper_targets(a, self._targets, reference)
+        delta = targets - self._targets
+        previous_delta, self._delta_targets, self._targets = self._delta_targets, delta, targets
+        v, omega = self.actions.drive(a, self._command)
+
+        sim = self._sim
+        sim.set_flipper_targets(targets)
+        sim.set_drive(v, omega)
+        sim.step(self._substeps)
+        state = sim.robot_state()
+
+        if physics_broken(state.position_m, state.linear_velocity, self.termination):
+            # Keep the last valid observation so the returned obs stays finite and inside the space.
+            terms = zero_terms()
+            return self._last_obs, 0.0, True, False, self._info("physics_error", terms)
+        self._state = state
+
+        touching = sim.flipper_wall_contacts()
+        new_contacts = max(0, touching - self._touching_walls)
+        self._touching_walls = touching
+        self._wall_contacts += new_contacts
+
+        progress_m = self._course_progress_m(state.position_m)
+        delta_progress_m, self._progress_m = progress_m - self._progress_m, progress_m
+        reason = self._termination_reason(state, progress_m)
+        terms = reward_terms(
+            self.weights,
+            delta_progress_m=delta_progress_m,
+            roll_rad=state.roll_rad,
+            pitch_rad=state.pitch_rad,
+            angular_velocity=np.asarray(state.angular_velocity),
+            delta_targets_rad=delta,
+            previous_delta_targets_rad=previous_delta,
+            max_delta_rad=self.actions.max_delta_rad,
+            new_wall_contacts=new_contacts,
+            reached_goal=reason == "goal",
+            tipped_over=reason == "tipped_over",
+            dt_s=CONTROL_DT_S,
+        )
+        self._update_command()
+        obs = self._observe()
+        return obs, float(sum(terms.values())), reason is not None, False, self._info(reason, terms)
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            width, height = self.render_size
+            return self._simulation().render_rgb(width, height)
+        return None
+
+    def close(self) -> None:
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+
+    # Reference controller hook (residual mode) -----------------------------------------------------
+    def set_reference_controller(self, controller: Any) -> None:
+        """Use ``controller.flipper_angles_rad(obs) -> (4,)`` as the base of residual actions."""
+        self._reference = controller
+
+    def _reference_angles(self) -> np.ndarray:
+        if self._reference is None:
+            from crawler_gym.control.geometric import GeometricController
+
+            self._reference = GeometricController(spec=self.spec)
+        return np.asarray(self._reference.flipper_angles_rad(self._clean_obs), dtype=np.float64).reshape(4)
+
+    @property
+    def task_command(self) -> tuple[float, float]:
+        """The (v, omega) the task asks for now (what the robot drives with ``control="flippers"``)."""
+        return self._command
+
+    @property
+    def flipper_targets_rad(self) -> np.ndarray:
+        return self._targets.copy()
+
+    # Internals ------------------------------------------------------------------------------------
+    def _simulation(self):
+        if self._sim is None:
+            from crawler_gym.sim import Simulation
+
+            self._sim = Simulation(spec=self.spec, gui=self.render_mode == "human")
+        return self._sim
+
+    def _check_terrain_overrides(self) -> None:
+        """Fail at construction, not at the first reset, on a bad ``terrain`` kwarg."""
+        from crawler_gym.terrain import generate_terrain
+
+        generate_terrain(
+            self.family, np.random.default_rng(0), difficulty=0.5, overrides=self.terrain_overrides, spec=self.spec
+        )
+
+    def _course_progress_m(self, position_m) -> float:
+        return float(self.terrain.progress(np.asarray(position_m[:2])) * self._course_length_m)
+
+    def _update_command(self) -> None:
+        s = self._state
+        omega = self._follower.yaw_rate(
+            self.terrain.course_xy_m, np.asarray(s.position_m[:2]), s.yaw_rad, self._speed_mps
+        )
+        self._command = (self._speed_mps, omega)
+
+    def _termination_reason(self, state, progress_m: float) -> str | None:
+        position = np.asarray(state.position_m)
+        if self.terrain.reached_goal(position[:2]):
+            return "goal"
+        if tilt_rad(state.roll_rad, state.pitch_rad) > math.radians(self.termination.tip_over_deg):
+            return "tipped_over"
+        if out_of_bounds(position, self.terrain.bounds_xy_m, self.termination):
+            return "out_of_bounds"
+        if self._stuck.update(progress_m, CONTROL_DT_S):
+            return "stuck"
+        return None
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        s = self._state
+        position = np.asarray(s.position_m)
+        world_xy = patch_world_points(self._cells_base, position[:2], s.yaw_rad)
+        heights = self.terrain.elevation.sample(world_xy) - position[2]
+        proprio = np.concatenate(
+            [
+                [s.roll_rad, s.pitch_rad],
+                base_frame_velocity(np.asarray(s.angular_velocity), s.yaw_rad),
+                base_frame_velocity(np.asarray(s.linear_velocity), s.yaw_rad),
+                s.flipper_angles_rad,
+                s.flipper_speeds_radps,
+                self._command,
+            ]
+        )
+        assert proprio.shape == (PROPRIO_SIZE,)
+        self._clean_obs = {
+            "proprio": proprio.astype(np.float32),
+            "heightmap": np.clip(heights, -HEIGHTMAP_CLIP_M, HEIGHTMAP_CLIP_M).astype(np.float32),
+        }
+        obs = self._clean_obs
+        if self.heightmap_noise_m > 0 or self.proprio_noise_std > 0:
+            rng = self.np_random
+            obs = {
+                "proprio": (proprio + rng.normal(0.0, self.proprio_noise_std, proprio.shape)).astype(np.float32),
+                "heightmap": np.clip(
+                    heights + rng.normal(0.0, self.heightmap_noise_m, heights.shape), -HEIGHTMAP_CLIP_M, HEIGHTMAP_CLIP_M
+                ).astype(np.float32),
+            }
+        self._last_obs = obs
+        return obs
+
+    def _info(self, reason: str | None, terms: dict[str, float]) -> dict[str, Any]:
+        s = self._state
+        return {
+            "success": reason == "goal",
+            "termination_reason": reason,
+            "progress": float(np.clip(self._progress_m / max(self._course_length_m, 1e-9), 0.0, 1.0)),
+            "roll_rad": float(s.roll_rad),
+            "pitch_rad": float(s.pitch_rad),
+            "flipper_collisions": int(self._wall_contacts),
+            "reward_terms": dict(terms),
+            "terrain": {"family": self.terrain.family, **self.terrain.params},
+            "level_seed": int(self.terrain.level_seed),
+            "difficulty": self._episode_difficulty,
+            "base_position_m": tuple(float(v) for v in s.position_m),
+            "yaw_rad": float(s.yaw_rad),
+            "command": tuple(float(v) for v in self._command),
+            "flipper_targets_rad": tuple(float(v) for v in self._targets),
+        }
+
+
+def _check_difficulty(difficulty: float | None) -> None:
+    if difficulty is None:
+        return
+    if isinstance(difficulty, bool) or not isinstance(difficulty, (int, float)) or not 0.0 <= difficulty <= 1.0:
+        raise ValueError(f"difficulty={difficulty!r} must be a float in [0, 1] or None (sampled each reset)")

@@ -1,0 +1,88 @@
+"""Builds each registered env's class docstring (its spec) from the code that defines it.
+
+The tables come from the same constants the env uses (observation layout, reward weights,
+termination parameters, terrain parameter tables), so the docs cannot drift from the behaviour.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any
+
+from crawler_gym.obs_layout import PROPRIO_FIELDS, PatchGrid
+from crawler_gym.envs.reward import __doc__ as REWARD_DOC
+from crawler_gym.envs.termination import TerminationParams
+
+
+def _table(header: tuple[str, ...], rows: list[tuple[Any, ...]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _observation_table() -> str:
+    rows, index = [], 0
+    for name, size, unit in PROPRIO_FIELDS:
+        rows.append((f"proprio[{index}:{index + size}]", name, unit))
+        index += size
+    grid = PatchGrid()
+    h, w = grid.shape
+    rows.append(
+        (
+            f"heightmap[{h}, {w}]",
+            "terrain height minus body-centre height",
+            f"m; cell (i, j) at base-frame x = {grid.x_min_m} + (i + 0.5) * {grid.resolution_m}, "
+            f"y = {grid.y_min_m} + (j + 0.5) * {grid.resolution_m}; clipped to +-3 m",
+        )
+    )
+    return _table(("key", "quantity", "unit / layout"), rows)
+
+
+def _action_table() -> str:
+    return _table(
+        ("index", "meaning", "absolute", "delta", "residual"),
+        [
+            ("0..3", "flippers FL, FR, RL, RR", "target = a * 90 deg (0 level)",
+             "target += a * max speed * 0.05 s", "target = controller + a * residual_scale * 90 deg"),
+            ("4", "forward speed (control='full')", "v = a * belt_max_speed", "same", "same"),
+            ("5", "yaw rate (control='full')", "omega = a * max_yaw_rate", "same", "same"),
+        ],
+    )  # fmt: skip
+
+
+def _argument_table(env_cls: type) -> str:
+    rows = []
+    for name, p in inspect.signature(env_cls.__init__).parameters.items():
+        if name == "self":
+            continue
+        default = "required" if p.default is inspect.Parameter.empty else repr(p.default)
+        rows.append((f"`{name}`", default))
+    return _table(("argument", "default"), rows)
+
+
+def _terrain_table(family: str) -> str:
+    from crawler_gym.terrain import parameter_table
+
+    return _table(("parameter", "range", "unit", "meaning"), parameter_table(family))
+
+
+def build_docstring(env_cls: type, family: str, description: str, env_id: str) -> str:
+    term = TerminationParams()
+    sections = [
+        f"{env_id}: {description}",
+        "## Terrain parameters (`terrain=` kwarg, `options['terrain']` in reset)\n" + _terrain_table(family),
+        "## Action space\n`Box(-1, 1, (4,) or (6,), float32)`; values outside [-1, 1] are clipped, NaN or inf "
+        "raise ValueError naming the index.\n" + _action_table(),
+        "## Observation space\n`Dict(proprio=Box(18,), heightmap=Box(64, 48))`, float32.\n" + _observation_table(),
+        "## Reward\n" + inspect.cleandoc(REWARD_DOC.split("\n", 2)[2]),
+        "## Starting state\nThe robot rests on flat ground about 1 m before the feature, flippers level, "
+        "heading along the course; it settles for 0.25 s before the first observation. The forward speed "
+        "command is drawn once per episode from `speed_range_mps`.",
+        "## Episode end\n"
+        f"Terminated on `goal` (course end line crossed), `tipped_over` (tilt > {term.tip_over_deg} deg), "
+        f"`stuck` (no 5 cm of new progress for {term.stuck_time_s} s), `out_of_bounds`, `physics_error` "
+        "(NaN or exploded state; reported, never raised). Truncated by the time limit (`max_episode_steps`).",
+        "## Arguments\n" + _argument_table(env_cls),
+        "## Version history\n- v0: first release.",
+    ]
+    return "\n\n".join(sections)
