@@ -1,0 +1,1 @@
+"""Stable-Baselines3 training from rl-zoo-style YAML configs (``train/<algo>.yml``)."""

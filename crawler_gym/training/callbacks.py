@@ -1,0 +1,43 @@
+"""TensorBoard scalars for the crawler's task, logged beside SB3's own.
+
+``crawler/success_rate``, ``crawler/tip_over_rate``, ``crawler/progress``, ``crawler/flipper_collisions``
+and ``reward_terms/<term>`` (each term's per-episode sum), averaged over the episodes that ended since
+SB3's last log dump (``logger.record_mean``).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+
+class CrawlerMetricsCallback(BaseCallback):
+    def __init__(self, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self._term_sums: list[defaultdict[str, float]] = []
+
+    def _on_training_start(self) -> None:
+        self._term_sums = [defaultdict(float) for _ in range(self.training_env.num_envs)]
+
+    def _on_step(self) -> bool:
+        infos = self.locals.get("infos", [])
+        dones = self.locals.get("dones", np.zeros(len(infos), dtype=bool))
+        for i, (info, done) in enumerate(zip(infos, dones)):
+            sums = self._term_sums[i]
+            for name, value in info.get("reward_terms", {}).items():
+                sums[name] += value
+            if done:
+                self._record_episode(info, sums)
+                self._term_sums[i] = defaultdict(float)
+        return True
+
+    def _record_episode(self, info: dict, term_sums: dict[str, float]) -> None:
+        log = self.logger.record_mean
+        log("crawler/success_rate", float(bool(info.get("success", False))))
+        log("crawler/tip_over_rate", float(info.get("termination_reason") == "tipped_over"))
+        log("crawler/progress", float(info.get("progress", 0.0)))
+        log("crawler/flipper_collisions", float(info.get("flipper_collisions", 0)))
+        for name, total in term_sums.items():
+            log(f"reward_terms/{name}", float(total))

@@ -1,0 +1,119 @@
+"""Hyperparameter files: ``train/<algo>.yml``, keyed by env id with a ``default`` entry (rl-zoo format).
+
+The same file is read by ``python -m rl_zoo3.train --conf-file train/ppo.yml``. Keys are the zoo's
+own (``n_timesteps``, ``policy``, ``n_envs``, ``normalize``, ``policy_kwargs``, ``env_kwargs``) and
+the algorithm's constructor arguments; anything else is an error naming the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ALGORITHMS = ("ppo", "sac")
+ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "policy_kwargs", "env_kwargs")
+DEFAULT_CONFIG_DIR = Path(__file__).resolve().parents[2] / "train"
+
+
+@dataclass
+class TrainConfig:
+    algo: str
+    env_id: str
+    n_timesteps: int
+    policy: str
+    n_envs: int
+    normalize: dict[str, Any] | None
+    policy_kwargs: dict[str, Any]
+    env_kwargs: dict[str, Any]
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+
+def algorithm_class(algo: str):
+    if algo not in ALGORITHMS:
+        raise ValueError(f"--algo {algo!r} is not one of {ALGORITHMS}")
+    import stable_baselines3
+
+    return getattr(stable_baselines3, algo.upper())
+
+
+def load_config(algo: str, env_id: str, path: str | Path | None = None) -> TrainConfig:
+    """Read the entry for ``env_id`` (or ``default``) from the algorithm's YAML file and validate it."""
+    cls = algorithm_class(algo)
+    path = Path(path) if path is not None else DEFAULT_CONFIG_DIR / f"{algo}.yml"
+    if not path.is_file():
+        raise FileNotFoundError(f"no hyperparameter file at {path} (expected train/{algo}.yml)")
+    table = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(table, dict):
+        raise ValueError(f"{path}: the top level must map env ids to hyperparameters")
+    entry = table.get(env_id, table.get("default"))
+    if entry is None:
+        raise ValueError(f"{path} has neither an entry for {env_id!r} nor a 'default' entry")
+    return parse_entry(cls, algo, env_id, dict(entry), source=f"{path}:{env_id if env_id in table else 'default'}")
+
+
+def parse_entry(cls, algo: str, env_id: str, entry: dict[str, Any], source: str = "") -> TrainConfig:
+    allowed_hyper = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env", "policy_kwargs"}
+    unknown = sorted(set(entry) - set(ZOO_KEYS) - allowed_hyper)
+    if unknown:
+        raise ValueError(
+            f"{source}: unknown key(s) {unknown} for {algo}; allowed: {sorted(set(ZOO_KEYS) | allowed_hyper)}"
+        )
+    n_timesteps = _positive_int(entry.pop("n_timesteps", 100_000), "n_timesteps", source)
+    n_envs = _positive_int(entry.pop("n_envs", 1), "n_envs", source)
+    policy = entry.pop("policy", "MultiInputPolicy")
+    if policy != "MultiInputPolicy":
+        raise ValueError(f"{source}: policy={policy!r}; the crawler's Dict observation needs 'MultiInputPolicy'")
+    return TrainConfig(
+        algo=algo,
+        env_id=env_id,
+        n_timesteps=n_timesteps,
+        policy=policy,
+        n_envs=n_envs,
+        normalize=_parse_normalize(entry.pop("normalize", False), source),
+        policy_kwargs=_parse_policy_kwargs(entry.pop("policy_kwargs", {}), source),
+        env_kwargs=dict(entry.pop("env_kwargs", {}) or {}),
+        hyperparams=entry,
+        source=source,
+    )
+
+
+def _positive_int(value: Any, name: str, source: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 1 or int(value) != value:
+        raise ValueError(f"{source}: {name}={value!r} must be a positive integer")
+    return int(value)
+
+
+def _parse_normalize(value: Any, source: str) -> dict[str, Any] | None:
+    """rl-zoo accepts ``true`` or a dict literal string of VecNormalize arguments."""
+    if value is False or value is None:
+        return None
+    if value is True:
+        return {"norm_obs": True, "norm_reward": True}
+    try:
+        parsed = ast.literal_eval(value) if isinstance(value, str) else value
+    except (ValueError, SyntaxError) as err:
+        raise ValueError(f"{source}: normalize={value!r} is neither a bool nor a dict literal") from err
+    if not isinstance(parsed, dict):
+        raise ValueError(f"{source}: normalize={value!r} is neither a bool nor a dict literal")
+    return parsed
+
+
+def _parse_policy_kwargs(value: Any, source: str) -> dict[str, Any]:
+    """rl-zoo writes policy_kwargs as a Python expression; evaluate it with only ``dict`` and ``nn`` in scope."""
+    if isinstance(value, dict):
+        return value
+    import torch.nn as nn
+
+    try:
+        parsed = eval(value, {"__builtins__": {}, "dict": dict, "nn": nn}, {})  # noqa: S307 (restricted scope)
+    except Exception as err:  # noqa: BLE001 - any failure is a config error
+        raise ValueError(f"{source}: policy_kwargs={value!r} could not be read: {err}") from err
+    if not isinstance(parsed, dict):
+        raise ValueError(f"{source}: policy_kwargs={value!r} must evaluate to a dict")
+    return parsed

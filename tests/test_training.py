@@ -1,0 +1,123 @@
+"""Short training runs: each algorithm and mode trains, saves, reloads, resumes; bad configs are clear."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from crawler_gym.training.config import load_config  # noqa: E402
+from crawler_gym.training.run import TrainArgs, train  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = {
+    "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": "dict(net_arch=[32])"},
+    "sac": {"learning_starts": 32, "batch_size": 32, "buffer_size": 1000, "train_freq": 8,
+            "gradient_steps": 1, "policy_kwargs": "dict(net_arch=[32])"},
+}  # fmt: skip
+
+
+def _tiny_config(tmp_path: Path, algo: str) -> Path:
+    # Episodes cut at 32 steps so that several end within a short run and the episode scalars appear.
+    entry = {
+        "policy": "MultiInputPolicy", "n_envs": 1, "normalize": "{'norm_obs': True, 'norm_reward': False}",
+        "env_kwargs": {"max_episode_steps": 32},
+    }  # fmt: skip
+    path = tmp_path / f"{algo}.yml"
+    path.write_text(yaml.safe_dump({"default": {**entry, **TINY[algo]}}))
+    return path
+
+
+def _args(tmp_path: Path, algo: str, mode: str, **kw) -> TrainArgs:
+    return TrainArgs(
+        algo=algo, env_id="CrawlerStep-v0", seed=0, timesteps=kw.pop("timesteps", 160), action_mode=mode,
+        run_dir=str(tmp_path / f"{algo}-{mode}"), config_path=str(_tiny_config(tmp_path, algo)),
+        eval_freq=64, eval_episodes=1, checkpoint_freq=64, progress_bar=False, vec_env="dummy", **kw,
+    )  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo,mode", [("ppo", "absolute"), ("ppo", "residual"), ("sac", "absolute"), ("sac", "residual")])
+def test_short_run_writes_a_complete_run_folder(tmp_path, algo, mode):
+    run_dir = train(_args(tmp_path, algo, mode))
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "args.yml", "evaluations.npz", "summary.json"):
+        assert (run_dir / name).is_file(), name
+    assert list((run_dir / "checkpoints").glob("model_*_steps.zip"))
+    events = list((run_dir / "tb").rglob("events.out.tfevents.*"))
+    assert events
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags = set()
+    for event_file in events:
+        acc = EventAccumulator(str(event_file))
+        acc.Reload()
+        tags |= set(acc.Tags()["scalars"])
+    assert {"crawler/success_rate", "crawler/tip_over_rate", "crawler/progress", "crawler/flipper_collisions",
+            "reward_terms/progress", "reward_terms/tilt"} <= tags
+
+
+@pytest.mark.slow
+def test_saved_model_reloads_with_identical_actions(tmp_path):
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    run_dir = train(_args(tmp_path, "ppo", "absolute"))
+    model_a = PPO.load(run_dir / "model.zip")
+    model_b = PPO.load(run_dir / "model.zip")
+    env = gym.make("CrawlerStep-v0")
+    obs, _ = env.reset(seed=3)
+    a, _ = model_a.predict(obs, deterministic=True)
+    b, _ = model_b.predict(obs, deterministic=True)
+    env.close()
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.slow
+def test_resume_continues_the_step_count(tmp_path):
+    from stable_baselines3 import PPO
+
+    first = train(_args(tmp_path, "ppo", "absolute"))
+    checkpoint = sorted((first / "checkpoints").glob("model_*_steps.zip"))[-1]
+    args = _args(tmp_path, "ppo", "absolute", timesteps=128, resume=str(checkpoint))
+    args.run_dir = str(tmp_path / "resumed")
+    resumed = train(args)
+    assert PPO.load(resumed / "model.zip").num_timesteps >= PPO.load(checkpoint).num_timesteps + 128
+
+
+def test_bad_config_key_and_value_are_clear_errors(tmp_path):
+    path = tmp_path / "ppo.yml"
+    path.write_text(yaml.safe_dump({"default": {"n_stepz": 64}}))
+    with pytest.raises(ValueError, match="n_stepz"):
+        load_config("ppo", "CrawlerStep-v0", path)
+    path.write_text(yaml.safe_dump({"default": {"n_timesteps": -5}}))
+    with pytest.raises(ValueError, match="n_timesteps"):
+        load_config("ppo", "CrawlerStep-v0", path)
+    path.write_text(yaml.safe_dump({"default": {"policy": "MlpPolicy"}}))
+    with pytest.raises(ValueError, match="MultiInputPolicy"):
+        load_config("ppo", "CrawlerStep-v0", path)
+    with pytest.raises(ValueError, match="ppo"):
+        load_config("a2c", "CrawlerStep-v0")
+
+
+def test_committed_configs_parse():
+    for algo in ("ppo", "sac"):
+        cfg = load_config(algo, "CrawlerMixed-v0")
+        assert cfg.policy == "MultiInputPolicy" and cfg.n_timesteps > 0
+
+
+@pytest.mark.slow
+def test_rl_zoo_trains_a_crawler_env(tmp_path):
+    cmd = [
+        sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "CrawlerStep-v0",
+        "--gym-packages", "crawler_gym", "--conf-file", str(REPO / "train" / "ppo.yml"),
+        "-n", "2000", "--log-folder", str(tmp_path), "--eval-freq", "-1", "--hyperparams", "n_steps:256", "n_envs:1",
+    ]  # fmt: skip
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert list(tmp_path.rglob("CrawlerStep-v0.zip"))

@@ -1,0 +1,20 @@
+# PPO hyperparameters keyed by env id, rl-zoo format (rl_zoo3.train --conf-file train/ppo.yml reads it too).
+# Keys other than the zoo's own (n_timesteps, policy, n_envs, normalize, policy_kwargs, env_kwargs)
+# are PPO constructor arguments.
+default: &ppo-defaults
+  n_timesteps: !!float 2e5
+  policy: MultiInputPolicy
+  n_envs: 2
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  n_steps: 1024
+  batch_size: 256
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=dict(pi=[256, 128], vf=[256, 128]), log_std_init=-1.0)"
+
+CrawlerMixed-v0:
+  <<: *ppo-defaults
