@@ -1,0 +1,157 @@
+"""ElevationMap: ground-truth 2.5D heights of a level, rasterised from its boxes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from crawler_gym.terrain.geometry import box_footprint_corners, quat_to_matrix
+
+DEFAULT_RESOLUTION_M = 0.02
+
+
+@dataclass(frozen=True, eq=False)
+class ElevationMap:
+    """Heights (metres, float32) on a regular grid; row index i runs along y, column j along x.
+
+    ``heights_m[i, j]`` is the height at world (origin_x + j * res, origin_y + i * res), i.e.
+    ``origin_xy_m`` is the centre of cell [0, 0]. Look-ups outside the grid take the nearest edge
+    cell (the map of a level covers its bounds plus a margin wider than any observation patch, so
+    in-bounds look-ups never leave it).
+    """
+
+    heights_m: np.ndarray
+    origin_xy_m: np.ndarray
+    resolution_m: float
+
+    def __post_init__(self) -> None:
+        if self.heights_m.ndim != 2 or min(self.heights_m.shape) < 2:
+            raise ValueError(f"heights_m must be (H, W) with H, W >= 2, got {self.heights_m.shape}")
+        if not self.resolution_m > 0:
+            raise ValueError(f"resolution_m must be > 0, got {self.resolution_m}")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (int(self.heights_m.shape[0]), int(self.heights_m.shape[1]))
+
+    @property
+    def extent_xy_m(self) -> tuple[float, float, float, float]:
+        """(xmin, xmax, ymin, ymax) of the cell centres."""
+        h, w = self.shape
+        ox, oy = float(self.origin_xy_m[0]), float(self.origin_xy_m[1])
+        return (ox, ox + (w - 1) * self.resolution_m, oy, oy + (h - 1) * self.resolution_m)
+
+    def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """x (W,) and y (H,) coordinates of the cell centres."""
+        h, w = self.shape
+        xs = self.origin_xy_m[0] + self.resolution_m * np.arange(w)
+        ys = self.origin_xy_m[1] + self.resolution_m * np.arange(h)
+        return xs, ys
+
+    def sample(self, xy: np.ndarray) -> np.ndarray:
+        """Bilinear heights at world points ``xy`` (..., 2) -> (...) float32, edge-clamped."""
+        xy = np.asarray(xy, dtype=np.float64)
+        h, w = self.shape
+        u = np.clip((xy[..., 0] - self.origin_xy_m[0]) / self.resolution_m, 0.0, w - 1.0)
+        v = np.clip((xy[..., 1] - self.origin_xy_m[1]) / self.resolution_m, 0.0, h - 1.0)
+        j0 = np.minimum(u.astype(np.intp), w - 2)
+        i0 = np.minimum(v.astype(np.intp), h - 2)
+        fu = (u - j0).astype(np.float32)
+        fv = (v - i0).astype(np.float32)
+        hm = self.heights_m
+        h00 = hm[i0, j0]
+        h01 = hm[i0, j0 + 1]
+        h10 = hm[i0 + 1, j0]
+        h11 = hm[i0 + 1, j0 + 1]
+        top = h00 + (h01 - h00) * fu
+        bottom = h10 + (h11 - h10) * fu
+        return top + (bottom - top) * fv
+
+    def nearest(self, xy: np.ndarray) -> np.ndarray:
+        """Height of the cell containing each point (no interpolation), edge-clamped."""
+        xy = np.asarray(xy, dtype=np.float64)
+        h, w = self.shape
+        j = np.clip(np.rint((xy[..., 0] - self.origin_xy_m[0]) / self.resolution_m), 0, w - 1).astype(np.intp)
+        i = np.clip(np.rint((xy[..., 1] - self.origin_xy_m[1]) / self.resolution_m), 0, h - 1).astype(np.intp)
+        return self.heights_m[i, j]
+
+
+def rasterise_boxes(
+    boxes: np.ndarray,
+    extent_xy_m: tuple[float, float, float, float],
+    resolution_m: float = DEFAULT_RESOLUTION_M,
+) -> ElevationMap:
+    """Top surface of ground (z = 0) and boxes, sampled at cell centres covering ``extent_xy_m``.
+
+    Each box is evaluated only on the cells under its footprint's bounding rectangle, vectorised
+    over those cells; tilted boxes give their exact (inclined) top face.
+    """
+    xmin, xmax, ymin, ymax = extent_xy_m
+    w = int(np.floor((xmax - xmin) / resolution_m + 1e-9)) + 1
+    h = int(np.floor((ymax - ymin) / resolution_m + 1e-9)) + 1
+    origin = np.array([xmin, ymin], dtype=np.float64)
+    heights = np.zeros((h, w), dtype=np.float64)
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 10)
+    if len(boxes):
+        corners = box_footprint_corners(boxes)
+        lo = corners.min(axis=1)
+        hi = corners.max(axis=1)
+        rots = quat_to_matrix(boxes[:, 6:10])
+        for k in range(len(boxes)):
+            j0 = max(0, int(np.ceil((lo[k, 0] - xmin) / resolution_m - 1e-9)))
+            j1 = min(w - 1, int(np.floor((hi[k, 0] - xmin) / resolution_m + 1e-9)))
+            i0 = max(0, int(np.ceil((lo[k, 1] - ymin) / resolution_m - 1e-9)))
+            i1 = min(h - 1, int(np.floor((hi[k, 1] - ymin) / resolution_m + 1e-9)))
+            if j1 < j0 or i1 < i0:
+                continue
+            xs = xmin + resolution_m * np.arange(j0, j1 + 1) - boxes[k, 0]
+            ys = ymin + resolution_m * np.arange(i0, i1 + 1) - boxes[k, 1]
+            window = heights[i0 : i1 + 1, j0 : j1 + 1]
+            _raster_box(window, xs, ys, boxes[k], rots[k])
+    return ElevationMap(heights_m=heights.astype(np.float32), origin_xy_m=origin, resolution_m=float(resolution_m))
+
+
+def _raster_box(window: np.ndarray, xs: np.ndarray, ys: np.ndarray, box: np.ndarray, rot: np.ndarray) -> None:
+    """Raise ``window`` (rows = ys, cols = xs, relative to the box centre) to the box's top surface.
+
+    In the box frame the vertical line through (x, y) is a_i + t b_i with a_i = x R[0,i] + y R[1,i]
+    - c_z R[2,i] and b_i = R[2,i]; it is inside while |a_i + t b_i| <= e_i for all i, so its top is
+    the smallest upper bound on t. b is constant per box, which keeps every operation 2-D.
+    """
+    eps = 1e-12
+    half = box[3:6]
+    b = rot[2, :]
+    if abs(b[0]) < eps and abs(b[1]) < eps:
+        # Upright box (any yaw): flat top at c_z + e_z over its rotated rectangle.
+        top = box[2] + abs(b[2]) * half[2]
+        c, s = rot[0, 0], rot[1, 0]
+        if abs(s) < eps or abs(c) < eps:
+            # Axis-aligned: the rectangle is a sub-window.
+            ex, ey = (half[0], half[1]) if abs(s) < eps else (half[1], half[0])
+            cols = np.abs(xs) <= ex + 1e-9
+            rows = np.abs(ys) <= ey + 1e-9
+            sub = window[np.ix_(rows, cols)]
+            window[np.ix_(rows, cols)] = np.maximum(sub, top)
+            return
+        ax = xs[None, :] * rot[0, 0] + ys[:, None] * rot[1, 0]
+        ay = xs[None, :] * rot[0, 1] + ys[:, None] * rot[1, 1]
+        inside = (np.abs(ax) <= half[0] + 1e-9) & (np.abs(ay) <= half[1] + 1e-9)
+        np.maximum(window, np.where(inside, top, -np.inf), out=window)
+        return
+    upper = np.full(window.shape, np.inf)
+    lower = np.full(window.shape, -np.inf)
+    inside = np.ones(window.shape, dtype=bool)
+    for i in range(3):
+        a = xs[None, :] * rot[0, i] + ys[:, None] * rot[1, i] - box[2] * b[i]
+        if abs(b[i]) < eps:
+            inside &= np.abs(a) <= half[i] + 1e-9
+            continue
+        t_hi = (half[i] - a) / b[i]
+        t_lo = (-half[i] - a) / b[i]
+        if b[i] < 0:
+            t_hi, t_lo = t_lo, t_hi
+        np.minimum(upper, t_hi, out=upper)
+        np.maximum(lower, t_lo, out=lower)
+    inside &= lower <= upper
+    np.maximum(window, np.where(inside, upper, -np.inf), out=window)

@@ -1,0 +1,146 @@
+"""Terrain: what a generator returns (collision boxes, elevation, start pose, course, bounds)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from crawler_gym.terrain.elevation import ElevationMap
+
+
+class CourseProjection(NamedTuple):
+    """Where points lie relative to the course polyline (arrays shaped like the points' leading dims)."""
+
+    arc_length_m: np.ndarray  # arc length of the closest course point from the start
+    heading_rad: np.ndarray  # heading of the course segment holding that point
+    lateral_m: np.ndarray  # signed distance to the course, positive to the left of its direction
+    segment: np.ndarray  # index of that segment
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """One level: static boxes on a ground plane at z = 0, its elevation map and its course.
+
+    ``boxes`` (N, 10) float64 rows are centre xyz, half-extents xyz, quaternion xyzw (world frame,
+    metres); ``is_wall`` (N,) marks corridor walls. ``course_xy_m`` (K, 2) runs from the start to
+    the goal; the goal line passes through its last point, perpendicular to its last segment.
+    """
+
+    family: str
+    params: dict[str, Any]
+    boxes: np.ndarray
+    is_wall: np.ndarray
+    elevation: ElevationMap
+    start_xy_m: np.ndarray
+    start_yaw_rad: float
+    start_ground_z_m: float
+    course_xy_m: np.ndarray
+    bounds_xy_m: tuple[float, float, float, float]
+    level_seed: int
+    difficulty: float | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    # Course geometry -------------------------------------------------------------------------
+    @property
+    def course_length_m(self) -> float:
+        return float(np.sum(np.linalg.norm(np.diff(self.course_xy_m, axis=0), axis=1)))
+
+    @property
+    def goal_xy_m(self) -> np.ndarray:
+        return self.course_xy_m[-1]
+
+    def project(self, xy: np.ndarray) -> CourseProjection:
+        """Closest-point projection of points (..., 2) on the course polyline (vectorised)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        pts = self.course_xy_m
+        a = pts[:-1]  # (S,2)
+        d = pts[1:] - a
+        seg_len = np.linalg.norm(d, axis=1)
+        u = d / seg_len[:, None]
+        cum = np.concatenate([[0.0], np.cumsum(seg_len)])[:-1]
+        rel = xy[..., None, :] - a  # (...,S,2)
+        t = np.clip(np.einsum("...sk,sk->...s", rel, u), 0.0, seg_len)
+        closest = a + t[..., None] * u
+        dist2 = np.sum((xy[..., None, :] - closest) ** 2, axis=-1)
+        seg = np.argmin(dist2, axis=-1)
+        take = lambda arr: np.take_along_axis(arr, seg[..., None], axis=-1)[..., 0]  # noqa: E731
+        s = cum[seg] + take(t)
+        heading = np.arctan2(u[seg, 1], u[seg, 0])
+        cross = rel[..., 0] * u[:, 1] - rel[..., 1] * u[:, 0]  # (...,S), negative = left
+        lateral = -take(cross)
+        return CourseProjection(s, heading, lateral, seg)
+
+    def progress(self, xy: np.ndarray) -> float | np.ndarray:
+        """Arc length of the projection on the course over its total length, in [0, 1]."""
+        p = self.project(xy)
+        out = np.clip(p.arc_length_m / self.course_length_m, 0.0, 1.0)
+        return float(out) if out.ndim == 0 else out
+
+    def reached_goal(self, xy: np.ndarray) -> bool | np.ndarray:
+        """True once the point is past the goal line while nearest to the last course segment."""
+        xy = np.asarray(xy, dtype=np.float64)
+        last = self.course_xy_m[-1] - self.course_xy_m[-2]
+        u = last / np.linalg.norm(last)
+        beyond = (xy - self.course_xy_m[-1]) @ u >= 0.0
+        p = self.project(xy)
+        out = beyond & (p.segment == len(self.course_xy_m) - 2)
+        return bool(out) if np.ndim(out) == 0 else out
+
+    def course_heading(self, xy: np.ndarray, lookahead_m: float = 0.0) -> float | np.ndarray:
+        """Heading (rad) of the course at the projection of ``xy``, optionally ``lookahead_m`` further on."""
+        p = self.project(xy)
+        if lookahead_m == 0.0:
+            h = p.heading_rad
+        else:
+            h = self._heading_at(p.arc_length_m + lookahead_m)
+        return float(h) if np.ndim(h) == 0 else h
+
+    def lateral_offset_m(self, xy: np.ndarray) -> float | np.ndarray:
+        """Signed distance of ``xy`` from the course (positive = left of the course direction)."""
+        lat = self.project(xy).lateral_m
+        return float(lat) if np.ndim(lat) == 0 else lat
+
+    def _heading_at(self, s: np.ndarray) -> np.ndarray:
+        d = np.diff(self.course_xy_m, axis=0)
+        ends = np.cumsum(np.linalg.norm(d, axis=1))
+        seg = np.minimum(np.searchsorted(ends, np.asarray(s), side="right"), len(d) - 1)
+        return np.arctan2(d[seg, 1], d[seg, 0])
+
+    def in_bounds(self, xy: np.ndarray) -> bool | np.ndarray:
+        xy = np.asarray(xy, dtype=np.float64)
+        xmin, xmax, ymin, ymax = self.bounds_xy_m
+        out = (xy[..., 0] >= xmin) & (xy[..., 0] <= xmax) & (xy[..., 1] >= ymin) & (xy[..., 1] <= ymax)
+        return bool(out) if np.ndim(out) == 0 else out
+
+    # Info ------------------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable summary (no arrays beyond the course)."""
+        out: dict[str, Any] = {
+            "family": self.family,
+            "params": dict(self.params),
+            "level_seed": int(self.level_seed),
+            "difficulty": self.difficulty,
+            "start_xy_m": [float(v) for v in self.start_xy_m],
+            "start_yaw_rad": float(self.start_yaw_rad),
+            "start_ground_z_m": float(self.start_ground_z_m),
+            "course_xy_m": [[float(a), float(b)] for a, b in self.course_xy_m],
+            "course_length_m": self.course_length_m,
+            "bounds_xy_m": [float(v) for v in self.bounds_xy_m],
+            "num_boxes": int(len(self.boxes)),
+        }
+        out.update(self.meta)
+        return out
+
+    def __repr__(self) -> str:
+        return (
+            f"Terrain(family={self.family!r}, level_seed={self.level_seed}, params={self.params}, "
+            f"boxes={len(self.boxes)}, course_length_m={self.course_length_m:.2f})"
+        )
+
+
+def yaw_matrix(yaw_rad: float) -> np.ndarray:
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array([[c, -s], [s, c]])
