@@ -1,0 +1,129 @@
+"""Suite files: the built-in suites' shape, and the loader's errors."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from crawler_gym.evaluation.suites import SuiteError, load_suite, parse_suite
+
+TEST_RANGE = (2**31, 2**32)
+
+
+def test_standard_suite_shape() -> None:
+    suite = load_suite("standard")
+    assert suite.split == "test"
+    per_family = Counter(e.family for e in suite.entries)
+    assert set(per_family) == {"step", "random_steps", "slope", "stairs", "corridor"}
+    assert all(count >= 100 for count in per_family.values()), per_family
+    for family in per_family:
+        entries = [e for e in suite.entries if e.family == family]
+        by_difficulty = Counter(e.difficulty for e in entries)
+        assert by_difficulty == {0.1: 20, 0.3: 20, 0.5: 20, 0.7: 20, 0.9: 20}
+        assert len({e.level_seed for e in entries}) == len(entries)  # no level repeated
+    assert all(TEST_RANGE[0] <= e.level_seed < TEST_RANGE[1] for e in suite.entries)
+    assert all(not e.terrain for e in suite.entries)
+
+
+def test_smoke_suite_is_small() -> None:
+    suite = load_suite("smoke")
+    assert len(suite) == 24
+    assert Counter(e.family for e in suite.entries) == {"step": 6, "random_steps": 6, "slope": 6, "corridor": 6}
+    standard_seeds = {e.level_seed for e in load_suite("standard").entries}
+    assert not standard_seeds & {e.level_seed for e in suite.entries}
+
+
+def test_paper_suite_scenarios() -> None:
+    suite = load_suite("paper")
+    steps = [e for e in suite.entries if "step_approach" in e.tags]
+    assert [e.terrain["approach_deg"] for e in steps] == [float(a) for a in range(0, 65, 5)]
+    assert all(e.terrain["height_m"] == pytest.approx(0.30) for e in steps)
+    slopes = [e for e in suite.entries if "slope_side" in e.tags]
+    assert [e.terrain["incline_deg"] for e in slopes] == [10.0, 15.0, 20.0, 25.0, 30.0, 35.0]
+    assert all(e.terrain["approach_deg"] == 80.0 for e in slopes)  # the family's "from the side" maximum
+    corridors = [e for e in suite.entries if "corridor_wall" in e.tags]
+    assert corridors and all(e.env_id == "CrawlerCorridor-v0" for e in corridors)
+    irregular = [e for e in suite.entries if "irregular_side_steps" in e.tags]
+    assert irregular and all(e.env_id == "CrawlerRandomSteps-v0" for e in irregular)
+    options = steps[9].reset_options()
+    assert options == {"level_seed": steps[9].level_seed, "terrain": {"height_m": 0.3, "approach_deg": 45.0}, "difficulty": 0.5}
+
+
+def test_suite_terrain_overrides_are_valid_generator_parameters() -> None:
+    """Every override in the built-in suites is accepted by its family's parameter table."""
+    terrain = pytest.importorskip("crawler_gym.terrain")
+    from crawler_gym.terrain.params import resolve_params
+
+    tables = getattr(terrain, "PARAMETER_TABLES", {})
+    missing: set[str] = set()
+    checked = 0
+    for name in ("paper", "smoke", "standard"):
+        for entry in load_suite(name).entries:
+            if entry.family not in tables:
+                missing.add(entry.family)
+                continue
+            resolve_params(entry.family, tables[entry.family], np.random.default_rng(entry.level_seed), entry.difficulty, entry.terrain)
+            checked += 1
+    assert checked > 0 or missing
+    if missing:
+        pytest.skip(f"{checked} entries valid; terrain families {sorted(missing)} are not registered yet")
+
+
+def _suite(**overrides: Any) -> dict[str, Any]:
+    data: dict[str, Any] = {
+        "name": "tiny",
+        "split": "test",
+        "entries": [{"env_id": "CrawlerStep-v0", "difficulty": 0.5, "level_seed": 2**31 + 1}],
+    }
+    data.update(overrides)
+    return data
+
+
+def test_parse_minimal_suite_and_defaults() -> None:
+    suite = parse_suite(_suite(defaults={"env_kwargs": {"action_mode": "delta"}, "max_episode_steps": 50}))
+    (entry,) = suite.entries
+    assert entry.entry_id == "step-d0.50-s2147483649"
+    assert entry.family == "step"
+    assert entry.env_kwargs == {"action_mode": "delta"} and entry.max_episode_steps == 50
+    assert entry.content_hash() != parse_suite(_suite()).entries[0].content_hash()
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"name": "bad name!"}, "'name'"),
+        ({"split": "dev"}, "split='dev'"),
+        ({"colour": 1}, r"unknown key\(s\) \['colour'\]"),
+        ({"entries": []}, "no scenarios"),
+        ({"entries": [{"env_id": "CrawlerStep-v0", "difficulty": 1.5, "level_seed": 2**31}]}, "difficulty must be"),
+        ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": -3}]}, "level_seed must be"),
+        ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 5}]}, "belongs to the 'train' split"),
+        ({"entries": [{"env_id": "Unknown-v0", "level_seed": 2**31}]}, "family"),
+        ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 2**31, "env_kwargs": {"split": "train"}}]}, "may not set"),
+        ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 2**31, "max_episode_steps": 0}]}, "max_episode_steps"),
+        ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 2**31}, {"env_id": "CrawlerStep-v0", "level_seed": 2**31}]}, "appears twice"),
+        ({"entries": None, "groups": [{"env_id": "CrawlerStep-v0", "levels": [{"difficulty": 0.2, "level_seeds": []}]}]}, "non-empty"),
+    ],
+)
+def test_parse_errors_name_the_problem(change: dict[str, Any], message: str) -> None:
+    with pytest.raises(SuiteError, match=message):
+        parse_suite(_suite(**change))
+
+
+def test_load_suite_errors(tmp_path: Path) -> None:
+    with pytest.raises(SuiteError, match="no built-in suite named 'nosuch'"):
+        load_suite("nosuch")
+    with pytest.raises(SuiteError, match="does not exist"):
+        load_suite(tmp_path / "missing.yaml")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("name: [unclosed\n")
+    with pytest.raises(SuiteError, match="not valid YAML"):
+        load_suite(broken)
+    good = tmp_path / "good.yaml"
+    good.write_text("name: mine\nentries:\n  - {env_id: CrawlerSlope-v0, difficulty: 0.3, level_seed: 2147483650, terrain: {incline_deg: 20}}\n")
+    suite = load_suite(good)
+    assert suite.name == "mine" and suite.entries[0].terrain == {"incline_deg": 20}
