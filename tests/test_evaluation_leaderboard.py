@@ -1,0 +1,160 @@
+"""Results files and the leaderboard on hand-made records with hand-computed scores."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from crawler_gym.evaluation import stats
+from crawler_gym.evaluation.leaderboard import (
+    COLUMNS,
+    ResultsError,
+    compute_rows,
+    make_metadata,
+    normalised_scores,
+    read_results,
+    render_leaderboard,
+    results_path,
+    task_success_rates,
+    write_results,
+)
+from crawler_gym.evaluation.metrics import EpisodeRecord
+
+
+def _episodes(policy: str, family: str, difficulty: float, successes: int, total: int = 10, run: int = 0) -> list[EpisodeRecord]:
+    out = []
+    for i in range(total):
+        ok = i < successes
+        out.append(
+            EpisodeRecord(
+                policy=policy, env_id=f"Crawler{family.title()}-v0", family=family, difficulty=difficulty,
+                level_seed=2**31 + i, terrain={}, success=ok, termination_reason="goal" if ok else ("tipped_over" if i % 2 else "stuck"),
+                truncated=False, progress=1.0 if ok else 0.5, time_to_goal_s=10.0 if ok else None, max_abs_roll_rad=0.1,
+                max_abs_pitch_rad=0.2, flipper_collisions=1 if i == 0 else 0, energy_j=None, energy_source=None,
+                episode_return=0.0, steps=100, duration_s=5.0, suite="unit", run=run,
+            )
+        )  # fmt: skip
+    return out
+
+
+# (step, 0.1) (step, 0.9) (slope, 0.5): successes of 10 episodes each
+RANDOM = {"step01": 2, "step09": 0, "slope05": 0}
+GEOMETRIC = {"step01": 10, "step09": 0, "slope05": 6}
+PPO_RUNS = [{"step01": 6, "step09": 0, "slope05": 3}, {"step01": 8, "step09": 0, "slope05": 6}, {"step01": 10, "step09": 0, "slope05": 9}]
+FIXED = {"step01": 0, "step09": 0, "slope05": 0}
+
+
+def _policy_records(policy: str, counts: dict[str, int], run: int = 0) -> list[EpisodeRecord]:
+    return (
+        _episodes(policy, "step", 0.1, counts["step01"], run=run)
+        + _episodes(policy, "step", 0.9, counts["step09"], run=run)
+        + _episodes(policy, "slope", 0.5, counts["slope05"], run=run)
+    )
+
+
+def _write_all(folder: Path) -> None:
+    for policy, kind, runs in [
+        ("random", "baseline", [RANDOM]),
+        ("geometric", "reference", [GEOMETRIC]),
+        ("fixed", "baseline", [FIXED]),
+        ("ppo", "agent", PPO_RUNS),
+    ]:
+        records = [r for run, counts in enumerate(runs) for r in _policy_records(policy, counts, run)]
+        meta = make_metadata(policy, kind, "unit", seeds=list(range(len(runs))), command=f"crawler-gym eval --policy {policy}", env="2 envs", commit="abc1234")
+        write_results(results_path(folder, policy, "unit"), records, meta)
+
+
+def test_results_round_trip_and_errors(tmp_path: Path) -> None:
+    records = _policy_records("geometric", GEOMETRIC)
+    meta = make_metadata("geometric", "reference", "unit", [0], "crawler-gym eval", commit="abc1234")
+    path = write_results(results_path(tmp_path, "geo/metric x", "unit"), records, meta)
+    assert path.name == "geo_metric_x__unit.json"
+    loaded = read_results(path)
+    assert loaded.records == records and loaded.metadata["git_commit"] == "abc1234"
+    assert loaded.metadata["bucket_edges"] == [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
+    with pytest.raises(ResultsError, match="does not exist"):
+        read_results(tmp_path / "nope.json")
+    (tmp_path / "bad.json").write_text("{not json")
+    with pytest.raises(ResultsError, match="not valid JSON"):
+        read_results(tmp_path / "bad.json")
+    (tmp_path / "other.json").write_text(json.dumps({"format": "something else"}))
+    with pytest.raises(ResultsError, match="not a crawler_gym results file"):
+        read_results(tmp_path / "other.json")
+    with pytest.raises(ValueError, match="kind"):
+        make_metadata("x", "champion", "unit", [0], "cmd")
+
+
+def test_normalised_scores_hand_computed() -> None:
+    random_rates = task_success_rates(_policy_records("random", RANDOM))
+    reference_rates = task_success_rates(_policy_records("geometric", GEOMETRIC))
+    assert random_rates == {("slope", "0.4-0.6"): 0.0, ("step", "0.0-0.2"): 0.2, ("step", "0.8-1.0"): 0.0}
+    ppo = [r for run, c in enumerate(PPO_RUNS) for r in _policy_records("ppo", c, run)]
+    scores = normalised_scores(ppo, random_rates, reference_rates)
+    # step 0.9: reference = random = 0, left out.
+    assert scores.excluded == (("step", "0.8-1.0"),)
+    assert scores.tasks == (("slope", "0.4-0.6"), ("step", "0.0-0.2"))
+    # slope: (0.3, 0.6, 0.9) / 0.6; step: (0.6, 0.8, 1.0) - 0.2) / 0.8
+    np.testing.assert_allclose(scores.matrix, [[0.5, 0.5], [1.0, 0.75], [1.5, 1.0]])
+
+
+def test_rows_scores_sorting_and_improvement(tmp_path: Path) -> None:
+    _write_all(tmp_path)
+    from crawler_gym.evaluation.leaderboard import load_results_dir
+
+    rows, used, excluded = compute_rows(load_results_dir(tmp_path), reps=4000)
+    assert [r.policy for r in rows] == ["geometric", "ppo", "random", "fixed"]
+    by = {r.policy: r for r in rows}
+    # IQM of [0.5, 0.5, 0.75, 1.0, 1.0, 1.5]: drop one at each end -> mean(0.5, 0.75, 1.0, 1.0)
+    assert by["ppo"].score.estimate == pytest.approx(0.8125)
+    assert by["ppo"].score_method == "runs" and by["ppo"].seeds == 3
+    expected = stats.iqm_interval(np.array([[0.5, 0.5], [1.0, 0.75], [1.5, 1.0]]), np.random.default_rng(20240601), 4000)
+    assert (by["ppo"].score.low, by["ppo"].score.high) == pytest.approx((expected.low, expected.high))
+    assert by["geometric"].score.estimate == pytest.approx(1.0) and by["geometric"].score_method == "levels"
+    # One run: levels resampled. step 0.1 is 10 of 10 (always 1); slope 6 of 10 resamples to
+    # Binomial(10, 0.6) / 6, whose 2.5 / 97.5 % quantiles are 3 / 6 and 9 / 6 -> IQM of 2 = mean.
+    assert by["geometric"].score.low == pytest.approx((1.0 + 0.5) / 2.0)
+    assert by["geometric"].score.high == pytest.approx((1.0 + 1.5) / 2.0)
+    assert by["random"].score.estimate == pytest.approx(0.0)
+    # fixed: step (0 - 0.2) / 0.8 = -0.25, slope 0 -> IQM of two values = their mean
+    assert by["fixed"].score.estimate == pytest.approx(-0.125)
+    # pooled success of ppo: (6 + 8 + 10) + 0 + (3 + 6 + 9) of 90
+    assert by["ppo"].success.estimate == pytest.approx(42 / 90) and by["ppo"].episodes == 90
+    assert by["ppo"].family_success["slope"].estimate == pytest.approx(18 / 30)
+    # tip-overs: failures at odd i; geometric step01 none, step09 5 of 10, slope (6..9): 7, 9 -> 7 of 30
+    assert by["geometric"].tip_over_rate == pytest.approx(7 / 30)
+    assert by["geometric"].flipper_collisions == pytest.approx(3 / 30)
+    # P(ppo > geometric): step01 runs (.6, .8, 1) vs 1 -> 1/6; step09 all tie -> 1/2; slope (.3, .6, .9) vs .6 -> 1/2
+    assert by["ppo"].improvement == pytest.approx((1 / 6 + 0.5 + 0.5) / 3)
+    assert used == (("slope", "0.4-0.6"), ("step", "0.0-0.2")) and excluded == (("step", "0.8-1.0"),)
+
+
+def test_render_leaderboard(tmp_path: Path) -> None:
+    _write_all(tmp_path)
+    text = render_leaderboard(tmp_path, reps=2000)
+    lines = text.splitlines()
+    header = next(line for line in lines if line.startswith("| policy | kind"))
+    assert header == "| " + " | ".join(COLUMNS) + " |"
+    table = lines[lines.index(header) + 2 : lines.index(header) + 6]
+    assert [line.split(" | ")[0].strip("| ") for line in table] == ["geometric", "ppo", "random", "fixed"]
+    assert "| ppo | agent | 2 envs | 46.7 % [" in text
+    assert "0.81 [" in table[1] and "(levels)" in table[0]
+    assert "`crawler-gym eval --policy ppo`" in table[1] and "`abc1234`" in table[1]
+    assert "1 left out" in text and "step 0.8-1.0" in text
+    assert "### Success by family" in text and "| policy | step | slope |" in text
+    assert render_leaderboard(tmp_path, reps=2000) == text  # deterministic
+
+
+def test_render_without_random_has_no_score(tmp_path: Path) -> None:
+    records = _policy_records("geometric", GEOMETRIC)
+    write_results(results_path(tmp_path, "geometric", "unit"), records, make_metadata("geometric", "reference", "unit", [0], "cmd", commit="x"))
+    text = render_leaderboard(tmp_path)
+    assert "n/a" in text and "results for both `geometric` and `random`" in text
+
+
+def test_render_empty_folder_and_missing_folder(tmp_path: Path) -> None:
+    assert "No results yet" in render_leaderboard(tmp_path)
+    with pytest.raises(ResultsError, match="does not exist"):
+        render_leaderboard(tmp_path / "missing")
