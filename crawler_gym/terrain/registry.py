@@ -11,6 +11,7 @@ from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.terrain.common import map_extent
 from crawler_gym.terrain.elevation import DEFAULT_RESOLUTION_M, rasterise_boxes
 from crawler_gym.terrain.families.base import Family
+from crawler_gym.terrain.families.mixed import draw_family
 from crawler_gym.terrain.params import Param, check_difficulty, resolve_params
 from crawler_gym.terrain.seeds import sample_level_seed, split_of
 from crawler_gym.terrain.terrain import Terrain
@@ -72,10 +73,21 @@ def generate_terrain(
     split_of(level_seed)  # validates the range
     level_rng = np.random.default_rng(int(level_seed))
     overrides = dict(overrides or {})
-    values = resolve_params(fam.name, fam.params, level_rng, difficulty, overrides)
+    values = _resolve(fam, level_rng, difficulty, overrides, spec)
+    meta: dict[str, Any] = {}
+    if fam.name == "mixed":
+        drawn = get_family(draw_family(values["proportions"], level_rng))
+        meta = {"requested_family": "mixed", "proportions": dict(values["proportions"])}
+        fam, values = drawn, _resolve(drawn, level_rng, difficulty, values[drawn.name], spec)
+    return build_terrain(fam, values, level_rng, spec, int(level_seed), difficulty, resolution_m, meta)
+
+
+def _resolve(fam: Family, rng: np.random.Generator, difficulty: float | None, overrides: Mapping[str, Any],
+             spec: RobotSpec) -> dict[str, Any]:
+    values = resolve_params(fam.name, fam.params, rng, difficulty, overrides)
     if fam.finalize is not None:
-        values = fam.finalize(values, overrides, level_rng, spec)
-    return build_terrain(fam, values, level_rng, spec, int(level_seed), difficulty, resolution_m)
+        values = fam.finalize(values, overrides, rng, spec)
+    return values
 
 
 def build_terrain(
