@@ -22,6 +22,10 @@ Frames and conventions
   as in eq. (5) (z = L_F sin(theta)). Order everywhere: front-left, front-right, rear-left,
   rear-right.
 
+* The hull between the two main tracks is a box from the pulley-axis line's top (z = +r) down to
+  hull_clearance_m above the tracks' lowest point: a 3 cm belly clearance, so the body can be
+  high-centred on an edge that passes between the tracks, as a real crawler can.
+
 Mass choices (why)
 ------------------
 Rescue crawlers of this footprint weigh 20-35 kg: Quince (0.67 x 0.48 m, 26.4 kg), Kenaf
@@ -71,6 +75,7 @@ class RobotSpec:
     flipper_width_m: float = 0.06
     flipper_gap_m: float = 0.005
     com_height_offset_m: float = 0.02
+    hull_clearance_m: float = 0.03
     # Masses
     body_mass_kg: float = 22.0
     flipper_mass_kg: float = 1.5

@@ -1,0 +1,322 @@
+"""URDF writer: the crawler's links, joints, collision shapes and visual meshes from a RobotSpec.
+
+``python -m crawler_gym.robot.urdf --out assets/`` regenerates ``assets/crawler.urdf`` and its
+meshes; a test fails when the committed files drift from ``DEFAULT_SPEC``.
+
+Links (body frame: x forward, y left, z up, origin on the pulley-axis line; see ``spec.py``)
+------------------------------------------------------------------------------------------
+* ``body`` (base): the hull between the tracks, a box L_B long, W_B - 2 track_width wide, from
+  z = -r + hull_clearance up to z = +r.
+* ``track_left``, ``track_right`` (fixed joints): the main tracks, each a stadium of two pulleys of
+  radius r whose axes are L_B apart, track_width wide. They are links of their own so that the belt
+  model can tell them apart in contact reports and brake each side on its own.
+* ``flipper_front_left`` ... (revolute joints about y at ``spec.flipper_joint_xy_m()``): stadiums of
+  two pulleys of radius r, L_F apart, flipper_width wide, the first pulley coaxial with the joint.
+  The front joints turn about -y and the rear about +y so that a positive angle raises every tip.
+
+Collision shapes (chosen by measurement, see ``sim/`` and the bench)
+------------------------------------------------------------------
+Each belt link collides as one capsule of radius r along x over its pulley axes: the exact stadium
+profile in the x-z plane, smooth over edges, and the cheapest shape in Bullet. Measured on flat
+ground (1/120 s, 10 iterations, this machine): capsules 6-8 contact points and ~55-60 us a
+stepSimulation; box + two cylinders per link (true width) 17-29 points and 105-125 us, with the
+belt-force loop costing as much again; convex-hull stadiums 7-12 points, ~80-95 us, and the body
+rocks in pitch (GJK hops between hull vertices).
+The price is width: a capsule is 2 r = 0.164 m wide. The main tracks' capsules stay centred on the
+track (their outer face at 0.262 m lies inside the flippers' 0.295 m). The flippers' capsules are
+shifted inwards so that their outer face is the real flipper's outer face: the robot's full width,
+corridor clearance and wall contacts are right, but a flipper's collision also covers the 0.10 m
+inboard of it (over the main track, no self-collision), so a narrow obstacle there touches the
+flipper rather than the track.
+
+Masses: the body's mass is spread uniformly over the hull and track volumes; the hull's inertial
+origin is raised so that the body's centre of mass lies ``com_height_offset_m`` above the
+pulley-axis line. Inertias are those of solid boxes of each link's outer dimensions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from crawler_gym.robot.spec import DEFAULT_SPEC, FLIPPER_NAMES, RobotSpec
+
+BODY_LINK = "body"
+TRACK_LINKS: tuple[str, str] = ("track_left", "track_right")
+FLIPPER_LINKS: tuple[str, ...] = tuple(f"flipper_{name}" for name in FLIPPER_NAMES)
+FLIPPER_JOINTS: tuple[str, ...] = tuple(f"{name}_joint" for name in FLIPPER_NAMES)
+# Side (0 left, 1 right) of each flipper in FLIPPER_NAMES order.
+FLIPPER_SIDES: tuple[int, int, int, int] = (0, 1, 0, 1)
+URDF_NAME = "crawler.urdf"
+MESH_DIR = "meshes"
+_STADIUM_SEGMENTS = 24  # per half circle of a visual mesh
+_HULL_RGBA = "0.55 0.57 0.60 1"
+_TRACK_RGBA = "0.12 0.12 0.12 1"
+_FLIPPER_RGBA = "0.85 0.45 0.10 1"
+
+
+@dataclass(frozen=True)
+class LinkInertial:
+    """Mass (kg), centre of mass in the link frame (m) and principal inertia (kg m^2)."""
+
+    mass_kg: float
+    com_m: tuple[float, float, float]
+    inertia: tuple[float, float, float]
+
+
+def _box_inertia(mass_kg: float, size_m: tuple[float, float, float]) -> tuple[float, float, float]:
+    sx, sy, sz = size_m
+    k = mass_kg / 12.0
+    return (k * (sy**2 + sz**2), k * (sx**2 + sz**2), k * (sx**2 + sy**2))
+
+
+def hull_size_m(spec: RobotSpec) -> tuple[float, float, float]:
+    """Outer size (x, y, z) of the hull box."""
+    r = spec.pulley_radius_m
+    return (spec.body_length_m, spec.body_width_m - 2 * spec.track_width_m, 2 * r - spec.hull_clearance_m)
+
+
+def hull_centre_z_m(spec: RobotSpec) -> float:
+    return spec.hull_clearance_m / 2
+
+
+def _stadium_volume_m3(length_m: float, radius_m: float, width_m: float) -> float:
+    return (length_m * 2 * radius_m + math.pi * radius_m**2) * width_m
+
+
+def body_inertials(spec: RobotSpec) -> tuple[LinkInertial, LinkInertial]:
+    """(hull, one main track) inertials; the two tracks are mirror images."""
+    r = spec.pulley_radius_m
+    hx, hy, hz = hull_size_m(spec)
+    v_hull = hx * hy * hz
+    v_track = _stadium_volume_m3(spec.body_length_m, r, spec.track_width_m)
+    m_hull = spec.body_mass_kg * v_hull / (v_hull + 2 * v_track)
+    m_track = (spec.body_mass_kg - m_hull) / 2
+    # Tracks sit at z = 0, so the hull alone carries the body's centre-of-mass offset.
+    z_hull = spec.body_mass_kg * spec.com_height_offset_m / m_hull
+    hull = LinkInertial(m_hull, (0.0, 0.0, z_hull), _box_inertia(m_hull, (hx, hy, hz)))
+    track_size = (spec.track_length_m, spec.track_width_m, 2 * r)
+    track = LinkInertial(m_track, (0.0, 0.0, 0.0), _box_inertia(m_track, track_size))
+    return hull, track
+
+
+def flipper_inertial(spec: RobotSpec, direction: int) -> LinkInertial:
+    r = spec.pulley_radius_m
+    size = (spec.flipper_length_m + 2 * r, spec.flipper_width_m, 2 * r)
+    com = (direction * spec.flipper_length_m / 2, 0.0, 0.0)
+    return LinkInertial(spec.flipper_mass_kg, com, _box_inertia(spec.flipper_mass_kg, size))
+
+
+def body_com_offset_m(spec: RobotSpec) -> tuple[float, float, float]:
+    """The base link's inertial origin in the body frame (what PyBullet reports as base position)."""
+    return body_inertials(spec)[0].com_m
+
+
+def stadium_mesh(length_m: float, radius_m: float, width_m: float, segments: int = _STADIUM_SEGMENTS):
+    """A closed stadium prism centred at the origin: pulley axes at x = +-length/2 along y."""
+    import trimesh
+
+    half = length_m / 2
+    # Outline in the x-z plane, counter-clockwise seen from +y... built explicitly (no qhull) so
+    # that the mesh is bit-identical on every machine.
+    angles_front = np.linspace(-math.pi / 2, math.pi / 2, segments + 1)
+    angles_rear = np.linspace(math.pi / 2, 3 * math.pi / 2, segments + 1)
+    outline = np.concatenate(
+        [
+            np.stack([half + radius_m * np.cos(angles_front), radius_m * np.sin(angles_front)], axis=1),
+            np.stack([-half + radius_m * np.cos(angles_rear), radius_m * np.sin(angles_rear)], axis=1),
+        ]
+    )
+    n = len(outline)
+    y0, y1 = -width_m / 2, width_m / 2
+    vertices = np.concatenate(
+        [
+            np.stack([outline[:, 0], np.full(n, y0), outline[:, 1]], axis=1),
+            np.stack([outline[:, 0], np.full(n, y1), outline[:, 1]], axis=1),
+            [[0.0, y0, 0.0], [0.0, y1, 0.0]],
+        ]
+    )
+    c0, c1 = 2 * n, 2 * n + 1
+    faces = []
+    for i in range(n):
+        j = (i + 1) % n
+        faces.append([i, j, n + j])
+        faces.append([i, n + j, n + i])
+        faces.append([c0, j, i])
+        faces.append([c1, n + i, n + j])
+    mesh = trimesh.Trimesh(vertices=vertices, faces=np.asarray(faces), process=False)
+    mesh.fix_normals()
+    return mesh
+
+
+def _fmt(*values: float) -> str:
+    return " ".join(f"{v:.10g}" if abs(v) > 1e-12 else "0" for v in values)
+
+
+def _inertial_xml(inertial: LinkInertial) -> str:
+    ixx, iyy, izz = inertial.inertia
+    return (
+        "    <inertial>\n"
+        f'      <origin xyz="{_fmt(*inertial.com_m)}" rpy="0 0 0"/>\n'
+        f'      <mass value="{_fmt(inertial.mass_kg)}"/>\n'
+        f'      <inertia ixx="{_fmt(ixx)}" ixy="0" ixz="0" iyy="{_fmt(iyy)}" iyz="0" izz="{_fmt(izz)}"/>\n'
+        "    </inertial>\n"
+    )
+
+
+def _capsule_collision_xml(x_centre_m: float, y_centre_m: float, length_m: float, radius_m: float) -> str:
+    # URDF capsules lie along z; pitch by 90 degrees to lay them along x.
+    return (
+        "    <collision>\n"
+        f'      <origin xyz="{_fmt(x_centre_m, y_centre_m, 0)}" rpy="{_fmt(0, math.pi / 2, 0)}"/>\n'
+        f'      <geometry><capsule radius="{_fmt(radius_m)}" length="{_fmt(length_m)}"/></geometry>\n'
+        "    </collision>\n"
+    )
+
+
+def flipper_collision_y_m(spec: RobotSpec, side: int) -> float:
+    """Lateral offset (link frame) of a flipper's collision capsule: shifted inwards so that its
+    outer face is the real flipper's outer face (side 0 left, 1 right)."""
+    inward = spec.pulley_radius_m - spec.flipper_width_m / 2
+    return -inward if side == 0 else inward
+
+
+def _visual_xml(mesh_file: str, x_centre_m: float, rgba: str, name: str, z_m: float = 0.0) -> str:
+    return (
+        "    <visual>\n"
+        f'      <origin xyz="{_fmt(x_centre_m, 0, z_m)}" rpy="0 0 0"/>\n'
+        f'      <geometry><mesh filename="{MESH_DIR}/{mesh_file}" scale="1 1 1"/></geometry>\n'
+        f'      <material name="{name}"><color rgba="{rgba}"/></material>\n'
+        "    </visual>\n"
+    )
+
+
+def _contact_xml(friction: float) -> str:
+    return f'    <contact><lateral_friction value="{_fmt(friction)}"/></contact>\n'
+
+
+def mesh_files(spec: RobotSpec) -> dict[str, "object"]:
+    """The visual meshes by file name (trimesh objects)."""
+    import trimesh
+
+    r = spec.pulley_radius_m
+    return {
+        "hull.obj": trimesh.creation.box(extents=hull_size_m(spec)),
+        "track.obj": stadium_mesh(spec.body_length_m, r, spec.track_width_m),
+        "flipper.obj": stadium_mesh(spec.flipper_length_m, r, spec.flipper_width_m),
+    }
+
+
+def urdf_text(spec: RobotSpec = DEFAULT_SPEC) -> str:
+    """The URDF document for ``spec`` (meshes referenced relative to it under ``meshes/``)."""
+    r = spec.pulley_radius_m
+    hull, track = body_inertials(spec)
+    parts = [
+        '<?xml version="1.0"?>\n',
+        "<!-- Generated by crawler_gym.robot.urdf from RobotSpec; do not edit by hand. -->\n",
+        '<robot name="crawler">\n',
+        f'  <link name="{BODY_LINK}">\n',
+        _inertial_xml(hull),
+        _visual_xml("hull.obj", 0.0, _HULL_RGBA, "hull", hull_centre_z_m(spec)),
+        "    <collision>\n",
+        f'      <origin xyz="{_fmt(0, 0, hull_centre_z_m(spec))}" rpy="0 0 0"/>\n',
+        f'      <geometry><box size="{_fmt(*hull_size_m(spec))}"/></geometry>\n',
+        "    </collision>\n",
+        _contact_xml(spec.lateral_friction),
+        "  </link>\n",
+    ]
+    for side, name in enumerate(TRACK_LINKS):
+        y = spec.track_centre_y_m * (1 if side == 0 else -1)
+        parts += [
+            f'  <link name="{name}">\n',
+            _inertial_xml(track),
+            _visual_xml("track.obj", 0.0, _TRACK_RGBA, "track"),
+            _capsule_collision_xml(0.0, 0.0, spec.body_length_m, r),
+            _contact_xml(spec.belt_friction),
+            "  </link>\n",
+            f'  <joint name="{name}_joint" type="fixed">\n',
+            f'    <parent link="{BODY_LINK}"/>\n    <child link="{name}"/>\n',
+            f'    <origin xyz="{_fmt(0, y, 0)}" rpy="0 0 0"/>\n',
+            "  </joint>\n",
+        ]
+    for (x, y), direction, side, link, joint in zip(
+        spec.flipper_joint_xy_m(), spec.flipper_direction(), FLIPPER_SIDES, FLIPPER_LINKS, FLIPPER_JOINTS
+    ):
+        x_centre = direction * spec.flipper_length_m / 2
+        parts += [
+            f'  <link name="{link}">\n',
+            _inertial_xml(flipper_inertial(spec, direction)),
+            _visual_xml("flipper.obj", x_centre, _FLIPPER_RGBA, "flipper"),
+            _capsule_collision_xml(x_centre, flipper_collision_y_m(spec, side), spec.flipper_length_m, r),
+            _contact_xml(spec.belt_friction),
+            "  </link>\n",
+            f'  <joint name="{joint}" type="revolute">\n',
+            f'    <parent link="{BODY_LINK}"/>\n    <child link="{link}"/>\n',
+            f'    <origin xyz="{_fmt(x, y, 0)}" rpy="0 0 0"/>\n',
+            # Front flippers turn about -y, rear about +y: a positive angle raises every tip.
+            f'    <axis xyz="0 {-direction} 0"/>\n',
+            f'    <limit lower="{_fmt(spec.flipper_min_rad)}" upper="{_fmt(spec.flipper_max_rad)}" '
+            f'effort="{_fmt(spec.flipper_max_torque_nm)}" velocity="{_fmt(spec.flipper_max_speed_radps)}"/>\n',
+            "  </joint>\n",
+        ]
+    parts.append("</robot>\n")
+    return "".join(parts)
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    # Several processes may build the same cached URDF at once: write aside, then rename.
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_urdf(spec: RobotSpec, path: str | os.PathLike[str]) -> Path:
+    """Write the URDF to ``path`` and its meshes to ``meshes/`` beside it; returns the URDF path."""
+    urdf_path = Path(path)
+    mesh_dir = urdf_path.parent / MESH_DIR
+    mesh_dir.mkdir(parents=True, exist_ok=True)
+    for name, mesh in mesh_files(spec).items():
+        _write_atomic(mesh_dir / name, mesh.export(file_type="obj").encode())
+    _write_atomic(urdf_path, urdf_text(spec).encode())
+    return urdf_path
+
+
+def cached_urdf(spec: RobotSpec) -> Path:
+    """A URDF for ``spec`` in a per-user temporary cache (written once per distinct spec)."""
+    import hashlib
+
+    # Keyed by the URDF text itself, so a change of the writer's code also makes a new entry.
+    text = urdf_text(spec) + f"segments={_STADIUM_SEGMENTS}"
+    key = hashlib.sha1(text.encode()).hexdigest()[:16]
+    folder = Path(tempfile.gettempdir()) / f"crawler_gym_{os.getuid() if hasattr(os, 'getuid') else 0}" / key
+    urdf_path = folder / URDF_NAME
+    if not urdf_path.exists():  # meshes are written before the URDF
+        write_urdf(spec, urdf_path)
+    return urdf_path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="Regenerate the crawler URDF and meshes from DEFAULT_SPEC.")
+    parser.add_argument("--out", default="assets", help="output folder (default: assets)")
+    args = parser.parse_args(argv)
+    path = write_urdf(DEFAULT_SPEC, Path(args.out) / URDF_NAME)
+    print(f"wrote {path} and {path.parent / MESH_DIR}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,483 @@
+"""Simulation: one PyBullet client holding the ground, a box terrain and one crawler.
+
+Every instance owns its own ``BulletClient`` (DIRECT and the Tiny renderer by default, the GUI on
+request), so instances in one process do not disturb each other.
+
+Determinism and history: ``load_terrain`` and ``reset_robot`` (after the world has been stepped)
+rebuild the whole world with ``resetSimulation``. Bullet keeps contact caches, warm-start impulses
+and pair orders across steps, which a teleport does not clear; a fresh world makes an episode's
+states bit-identical whatever ran in that client before. It also frees the terrain's collision
+shapes, which PyBullet cannot remove one by one. A rebuild costs a few milliseconds.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from crawler_gym.robot.belt import BeltModel, BeltParams, skid_steer
+from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
+from crawler_gym.robot.urdf import (
+    FLIPPER_JOINTS,
+    FLIPPER_LINKS,
+    FLIPPER_SIDES,
+    TRACK_LINKS,
+    body_com_offset_m,
+    cached_urdf,
+)
+
+DEFAULT_PHYSICS_DT_S = 1.0 / 120.0
+DEFAULT_SOLVER_ITERATIONS = 10
+GRAVITY_MPS2 = 9.81
+_GROUND_HALF_EXTENT_M = 200.0
+_TERRAIN_RGBA = (0.62, 0.60, 0.55, 1.0)
+_WALL_RGBA = (0.40, 0.45, 0.60, 1.0)
+_GROUND_RGBA = (0.75, 0.75, 0.72, 1.0)
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """The robot's state in the world frame (body centre, not centre of mass)."""
+
+    position_m: np.ndarray  # (3,) body centre (on the pulley-axis line)
+    quaternion_xyzw: np.ndarray  # (4,)
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    linear_velocity_mps: np.ndarray  # (3,) of the body centre
+    angular_velocity_radps: np.ndarray  # (3,)
+    flipper_angles_rad: np.ndarray  # (4,) FLIPPER_NAMES order
+    flipper_speeds_radps: np.ndarray  # (4,)
+
+
+@dataclass
+class StepTimers:
+    """Wall time spent in Bullet's stepSimulation and in the belt model since the last reset."""
+
+    substeps: int = 0
+    bullet_s: float = 0.0
+    belt_s: float = 0.0
+
+    def reset(self) -> None:
+        self.substeps = 0
+        self.bullet_s = 0.0
+        self.belt_s = 0.0
+
+
+def _quat_rotate(q: tuple[float, float, float, float], v: tuple[float, float, float]) -> tuple[float, float, float]:
+    x, y, z, w = q
+    vx, vy, vz = v
+    # v' = v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z)
+    cx = y * vz - z * vy
+    cy = z * vx - x * vz
+    cz = x * vy - y * vx
+    return (
+        vx + 2.0 * (w * cx + y * cz - z * cy),
+        vy + 2.0 * (w * cy + z * cx - x * cz),
+        vz + 2.0 * (w * cz + x * cy - y * cx),
+    )
+
+
+class Simulation:
+    """The crawler in a box world (see the module docstring).
+
+    Args:
+        spec: the robot's numbers.
+        belt: belt traction parameters.
+        physics_dt_s: length of one physics substep.
+        solver_iterations: Bullet's constraint solver iterations per substep.
+        gui: open PyBullet's GUI instead of DIRECT.
+    """
+
+    def __init__(
+        self,
+        spec: RobotSpec = DEFAULT_SPEC,
+        belt: BeltParams = BeltParams(),
+        physics_dt_s: float = DEFAULT_PHYSICS_DT_S,
+        solver_iterations: int = DEFAULT_SOLVER_ITERATIONS,
+        gui: bool = False,
+    ) -> None:
+        import pybullet
+        from pybullet_utils.bullet_client import BulletClient
+
+        if not (math.isfinite(physics_dt_s) and 0 < physics_dt_s <= 0.05):
+            raise ValueError(f"physics_dt_s must be in (0, 0.05] s, got {physics_dt_s!r}")
+        if not (isinstance(solver_iterations, int) and solver_iterations >= 1):
+            raise ValueError(f"solver_iterations must be an int >= 1, got {solver_iterations!r}")
+        self.spec = spec
+        self.belt_params = belt
+        self.physics_dt_s = float(physics_dt_s)
+        self.solver_iterations = solver_iterations
+        self.timers = StepTimers()
+        self._pb = pybullet
+        self._urdf_path = str(cached_urdf(spec))
+        self._com_offset = body_com_offset_m(spec)
+        self._client: Any = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._closed = False
+        self._cid: int = self._client._client
+        self._step_fn = functools.partial(pybullet.stepSimulation, physicsClientId=self._cid)
+        self._boxes = np.zeros((0, 10))
+        self._is_wall = np.zeros(0, dtype=bool)
+        self._pose: tuple[tuple[float, float, float], float, tuple[float, float, float, float]] = (
+            (0.0, 0.0, spec.pulley_radius_m),
+            0.0,
+            (0.0, 0.0, 0.0, 0.0),
+        )
+        self._belt_speeds = (0.0, 0.0)
+        self._flipper_targets = np.zeros(4)
+        self._dirty = False
+        self._build_world()
+
+    # World construction -------------------------------------------------------------------------
+    def _build_world(self) -> None:
+        p = self._client
+        pb = self._pb
+        p.resetSimulation()
+        p.setGravity(0.0, 0.0, -GRAVITY_MPS2)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=self.physics_dt_s,
+            numSubSteps=0,
+            numSolverIterations=self.solver_iterations,
+            enableConeFriction=0,
+            deterministicOverlappingPairs=1,
+        )
+        # A plane collides a little cheaper than a big box (measured ~8 us a substep); the visual is a
+        # thin box because PyBullet has no default visual for a plane.
+        ground_shape = p.createCollisionShape(pb.GEOM_PLANE)
+        ground_visual = p.createVisualShape(
+            pb.GEOM_BOX,
+            halfExtents=[_GROUND_HALF_EXTENT_M, _GROUND_HALF_EXTENT_M, 0.005],
+            rgbaColor=_GROUND_RGBA,
+            visualFramePosition=[0.0, 0.0, -0.005],
+        )
+        self._ground_id = p.createMultiBody(0.0, ground_shape, ground_visual, [0.0, 0.0, 0.0])
+        self._terrain_id, self._wall_links = self._create_terrain_body()
+        flags = pb.URDF_USE_IMPLICIT_CYLINDER | pb.URDF_USE_INERTIA_FROM_FILE
+        self._robot = p.loadURDF(self._urdf_path, flags=flags)
+        names = {p.getJointInfo(self._robot, j)[12].decode(): j for j in range(p.getNumJoints(self._robot))}
+        joint_names = {p.getJointInfo(self._robot, j)[1].decode(): j for j in range(p.getNumJoints(self._robot))}
+        self._flipper_joints = [joint_names[n] for n in FLIPPER_JOINTS]
+        self._flipper_links = [names[n] for n in FLIPPER_LINKS]
+        self._track_links = [names[n] for n in TRACK_LINKS]
+        for body in (self._ground_id, self._terrain_id):
+            if body is not None:
+                for link in range(-1, p.getNumJoints(body)):
+                    p.changeDynamics(body, link, lateralFriction=1.0)
+        belt_links = self._track_links + self._flipper_links
+        sides = [0, 1] + list(FLIPPER_SIDES)
+        self._belt = BeltModel(p, self._robot, belt_links, sides, self.spec, self.belt_params)
+        self._belt.set_speeds(*self._belt_speeds)
+        self._place_robot()
+        self._dirty = False
+
+    def _create_terrain_body(self) -> tuple[int | None, frozenset[int]]:
+        """One static multibody, a link per box: one call, and contacts name the box by link index."""
+        n = len(self._boxes)
+        if n == 0:
+            return None, frozenset()
+        p = self._client
+        pb = self._pb
+        shapes = [p.createCollisionShape(pb.GEOM_BOX, halfExtents=box[3:6].tolist()) for box in self._boxes]
+        visuals = [
+            p.createVisualShape(
+                pb.GEOM_BOX, halfExtents=box[3:6].tolist(), rgbaColor=_WALL_RGBA if wall else _TERRAIN_RGBA
+            )
+            for box, wall in zip(self._boxes, self._is_wall)
+        ]
+        body = p.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=-1,
+            baseVisualShapeIndex=-1,
+            basePosition=[0.0, 0.0, 0.0],
+            linkMasses=[0.0] * n,
+            linkCollisionShapeIndices=shapes,
+            linkVisualShapeIndices=visuals,
+            linkPositions=self._boxes[:, 0:3].tolist(),
+            linkOrientations=self._boxes[:, 6:10].tolist(),
+            linkInertialFramePositions=[[0.0, 0.0, 0.0]] * n,
+            linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]] * n,
+            linkParentIndices=[0] * n,
+            linkJointTypes=[pb.JOINT_FIXED] * n,
+            linkJointAxis=[[0.0, 0.0, 1.0]] * n,
+        )
+        return body, frozenset(int(i) for i in np.flatnonzero(self._is_wall))
+
+    def _place_robot(self) -> None:
+        p = self._client
+        position, yaw, angles = self._pose
+        q = p.getQuaternionFromEuler([0.0, 0.0, yaw])
+        off = _quat_rotate(q, self._com_offset)
+        com = [position[0] + off[0], position[1] + off[1], position[2] + off[2]]
+        p.resetBasePositionAndOrientation(self._robot, com, q)
+        p.resetBaseVelocity(self._robot, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        for joint, angle in zip(self._flipper_joints, angles):
+            p.resetJointState(self._robot, joint, angle, 0.0)
+        self._flipper_targets = np.asarray(angles, dtype=float)
+        self._apply_flipper_targets()
+
+    # Public API -----------------------------------------------------------------------------------
+    def load_terrain(self, boxes: np.ndarray, is_wall: np.ndarray | None = None) -> None:
+        """Replace the terrain by static boxes (rows: centre xyz, half-extents xyz, quaternion xyzw).
+
+        The ground plane at z = 0 always exists. Rebuilds the world (see the module docstring); the
+        robot keeps its last reset pose.
+        """
+        boxes = np.asarray(boxes, dtype=float)
+        if boxes.ndim != 2 or boxes.shape[1] != 10:
+            raise ValueError(f"boxes must have shape (N, 10), got {boxes.shape}")
+        if not np.all(np.isfinite(boxes)):
+            raise ValueError("boxes must be finite")
+        if np.any(boxes[:, 3:6] <= 0):
+            raise ValueError("box half-extents (columns 3:6) must be > 0")
+        norms = np.linalg.norm(boxes[:, 6:10], axis=1)
+        if np.any(np.abs(norms - 1.0) > 1e-3):
+            raise ValueError(f"box quaternions (columns 6:10) must be unit length, got norms {norms}")
+        if is_wall is None:
+            is_wall = np.zeros(len(boxes), dtype=bool)
+        is_wall = np.asarray(is_wall, dtype=bool)
+        if is_wall.shape != (len(boxes),):
+            raise ValueError(f"is_wall must have shape ({len(boxes)},), got {is_wall.shape}")
+        self._check_open()
+        self._boxes = boxes.copy()
+        self._boxes[:, 6:10] /= norms[:, None]
+        self._is_wall = is_wall.copy()
+        self._build_world()
+
+    def reset_robot(
+        self,
+        position_m: Any = (0.0, 0.0, None),
+        yaw_rad: float = 0.0,
+        flipper_angles_rad: Any = (0.0, 0.0, 0.0, 0.0),
+    ) -> None:
+        """Place the robot's body centre at ``position_m`` (z None: resting on the ground plane),
+        heading ``yaw_rad``, flippers at their angles, at rest, belts stopped."""
+        self._check_open()
+        pos = list(position_m)
+        if len(pos) != 3:
+            raise ValueError(f"position_m must have 3 values, got {position_m!r}")
+        if pos[2] is None:
+            pos[2] = self.spec.pulley_radius_m
+        position = (float(pos[0]), float(pos[1]), float(pos[2]))
+        angles = self._checked_flipper_angles(flipper_angles_rad)
+        if not all(math.isfinite(v) for v in (*position, yaw_rad)):
+            raise ValueError(f"pose must be finite, got position={position_m!r}, yaw={yaw_rad!r}")
+        self._pose = (position, float(yaw_rad), tuple(float(a) for a in angles))  # type: ignore[assignment]
+        self._belt_speeds = (0.0, 0.0)
+        if self._dirty:
+            self._build_world()
+        else:
+            self._belt.set_speeds(0.0, 0.0)
+            self._place_robot()
+
+    def set_drive(self, v_mps: float, omega_radps: float) -> tuple[float, float]:
+        """Skid steering: forward speed and yaw rate to belt speeds (returned, left and right)."""
+        left, right = skid_steer(float(v_mps), float(omega_radps), self.spec)
+        self.set_belt_speeds(left, right)
+        return left, right
+
+    def set_belt_speeds(self, left_mps: float, right_mps: float) -> None:
+        """Belt surface speeds (m/s, positive drives forwards), clipped to the spec's maximum."""
+        vmax = self.spec.belt_max_speed_mps
+        for name, v in (("left_mps", left_mps), ("right_mps", right_mps)):
+            if not math.isfinite(v):
+                raise ValueError(f"{name} must be finite, got {v!r}")
+        left = min(max(float(left_mps), -vmax), vmax)
+        right = min(max(float(right_mps), -vmax), vmax)
+        self._belt_speeds = (left, right)
+        self._belt.set_speeds(left, right)
+
+    @property
+    def belt_speeds_mps(self) -> tuple[float, float]:
+        return self._belt_speeds
+
+    def set_flipper_targets(self, angles_rad: Any) -> None:
+        """Flipper position targets (FLIPPER_NAMES order), clipped to the joint range; the joints
+        move there at most at the spec's speed with at most its torque."""
+        self._check_open()
+        self._flipper_targets = np.clip(
+            self._checked_flipper_angles(angles_rad), self.spec.flipper_min_rad, self.spec.flipper_max_rad
+        )
+        self._apply_flipper_targets()
+
+    @property
+    def flipper_targets_rad(self) -> np.ndarray:
+        return self._flipper_targets.copy()
+
+    def _checked_flipper_angles(self, angles_rad: Any) -> np.ndarray:
+        angles = np.asarray(angles_rad, dtype=float).reshape(-1)
+        if angles.shape != (4,) or not np.all(np.isfinite(angles)):
+            raise ValueError(f"flipper angles must be 4 finite values (rad), got {angles_rad!r}")
+        return angles
+
+    def _apply_flipper_targets(self) -> None:
+        p = self._client
+        pb = self._pb
+        for joint, target in zip(self._flipper_joints, self._flipper_targets):
+            p.setJointMotorControl2(
+                self._robot,
+                joint,
+                pb.POSITION_CONTROL,
+                targetPosition=float(target),
+                force=self.spec.flipper_max_torque_nm,
+                maxVelocity=self.spec.flipper_max_speed_radps,
+            )
+
+    def step(self, n_substeps: int = 1) -> None:
+        """Advance ``n_substeps`` physics substeps (belt forces, then Bullet, each substep)."""
+        if not (isinstance(n_substeps, (int, np.integer)) and n_substeps >= 1):
+            raise ValueError(f"n_substeps must be an int >= 1, got {n_substeps!r}")
+        self._check_open()
+        self._dirty = True
+        clock = time.perf_counter
+        apply = self._belt.apply
+        step = self._step_fn
+        timers = self.timers
+        for _ in range(int(n_substeps)):
+            t0 = clock()
+            apply()
+            t1 = clock()
+            step()
+            t2 = clock()
+            timers.belt_s += t1 - t0
+            timers.bullet_s += t2 - t1
+        timers.substeps += int(n_substeps)
+
+    def robot_state(self) -> RobotState:
+        """The robot's pose, velocities and flipper joints (a few batched queries)."""
+        self._check_open()
+        p = self._client
+        com, q = p.getBasePositionAndOrientation(self._robot)
+        lin, ang = p.getBaseVelocity(self._robot)
+        off = _quat_rotate(q, self._com_offset)
+        position = np.array([com[0] - off[0], com[1] - off[1], com[2] - off[2]])
+        # velocity of the body centre = v_com + w x (centre - com)
+        r = (-off[0], -off[1], -off[2])
+        velocity = np.array(
+            [
+                lin[0] + ang[1] * r[2] - ang[2] * r[1],
+                lin[1] + ang[2] * r[0] - ang[0] * r[2],
+                lin[2] + ang[0] * r[1] - ang[1] * r[0],
+            ]
+        )
+        roll, pitch, yaw = p.getEulerFromQuaternion(q)
+        joints = p.getJointStates(self._robot, self._flipper_joints)
+        return RobotState(
+            position_m=position,
+            quaternion_xyzw=np.array(q),
+            roll_rad=float(roll),
+            pitch_rad=float(pitch),
+            yaw_rad=float(yaw),
+            linear_velocity_mps=velocity,
+            angular_velocity_radps=np.array(ang),
+            flipper_angles_rad=np.array([j[0] for j in joints]),
+            flipper_speeds_radps=np.array([j[1] for j in joints]),
+        )
+
+    def _contacts(self) -> tuple:
+        return self._client.getContactPoints(bodyA=self._robot)
+
+    def flipper_wall_contacts(self) -> int:
+        """Number of flipper links touching a wall box now."""
+        self._check_open()
+        if self._terrain_id is None or not self._wall_links:
+            return 0
+        flippers = set(self._flipper_links)
+        walls = self._wall_links
+        touching = {
+            c[3]
+            for c in self._client.getContactPoints(bodyA=self._robot, bodyB=self._terrain_id)
+            if c[3] in flippers and c[4] in walls
+        }
+        return len(touching)
+
+    def robot_body_contacts(self) -> dict[str, int]:
+        """Contact points now, by robot part: 'hull', 'tracks', 'flippers', and 'walls' (any part
+        touching a wall box)."""
+        self._check_open()
+        counts = {"hull": 0, "tracks": 0, "flippers": 0, "walls": 0}
+        tracks = set(self._track_links)
+        flippers = set(self._flipper_links)
+        for c in self._contacts():
+            link = c[3]
+            if link == -1:
+                counts["hull"] += 1
+            elif link in tracks:
+                counts["tracks"] += 1
+            elif link in flippers:
+                counts["flippers"] += 1
+            if c[2] == self._terrain_id and c[4] in self._wall_links:
+                counts["walls"] += 1
+        return counts
+
+    def render_rgb(self, width: int = 320, height: int = 240, distance_m: float = 2.2) -> np.ndarray:
+        """An RGB image (H, W, 3) uint8 from a camera behind and above the robot (Tiny renderer)."""
+        self._check_open()
+        if width < 1 or height < 1:
+            raise ValueError(f"width and height must be >= 1, got {width}x{height}")
+        p = self._client
+        pb = self._pb
+        state = self.robot_state()
+        target = state.position_m.tolist()
+        view = p.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=target,
+            distance=distance_m,
+            yaw=math.degrees(state.yaw_rad) - 90.0 - 30.0,
+            pitch=-25.0,
+            roll=0.0,
+            upAxisIndex=2,
+        )
+        proj = p.computeProjectionMatrixFOV(fov=60.0, aspect=width / height, nearVal=0.05, farVal=50.0)
+        _, _, rgba, _, _ = p.getCameraImage(
+            width, height, viewMatrix=view, projectionMatrix=proj, renderer=pb.ER_TINY_RENDERER
+        )
+        image = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
+        return image[:, :, :3].copy()
+
+    # Introspection for tests and tools -----------------------------------------------------------
+    @property
+    def client(self) -> Any:
+        """The BulletClient (for tests and tools; the env should not need it)."""
+        return self._client
+
+    @property
+    def robot_id(self) -> int:
+        return self._robot
+
+    @property
+    def flipper_joint_indices(self) -> list[int]:
+        return list(self._flipper_joints)
+
+    @property
+    def num_bodies(self) -> int:
+        return int(self._client.getNumBodies())
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("Simulation is closed")
+
+    def close(self) -> None:
+        """Disconnect the client (calling it again does nothing)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._client.disconnect()
+        except Exception:  # already gone (e.g. GUI window closed by the user)
+            pass
+
+    def __enter__(self) -> "Simulation":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
