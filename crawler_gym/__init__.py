@@ -1,3 +1,23 @@
-"""crawler_gym: Gymnasium environments for flipper control of a four-flipper tracked crawler."""
+"""crawler_gym: Gymnasium environments for flipper control of a four-flipper tracked crawler.
+
+``import crawler_gym`` registers every id in :data:`ENV_IDS`; ``gym.make("crawler_gym:CrawlerStep-v0")``
+works without the import.
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from crawler_gym.envs.registered import ENTRIES
 
 __version__ = "0.1.0"
+
+ENV_IDS: tuple[str, ...] = tuple(entry.env_id for entry in ENTRIES)
+
+for _entry in ENTRIES:
+    if _entry.env_id not in registry:
+        register(
+            id=_entry.env_id,
+            entry_point=f"crawler_gym.envs.registered:{_entry.class_name}",
+            max_episode_steps=_entry.max_episode_steps,
+        )
+
+__all__ = ["ENV_IDS", "__version__"]

@@ -17,7 +17,7 @@ from gymnasium.utils import EzPickle
 
 from crawler_gym.envs.actions import ActionMapper
 from crawler_gym.envs.command import PathFollower
-from crawler_gym.envs.observation import base_frame_velocity, observation_space, patch_world_points
+from crawler_gym.envs.observation import PROPRIO_HIGH, base_frame_velocity, observation_space, patch_world_points
 from crawler_gym.obs_layout import HEIGHTMAP_CLIP_M, PROPRIO_SIZE, PatchGrid
 from crawler_gym.envs.reward import RewardWeights, reward_terms, zero_terms
 from crawler_gym.envs.termination import (
@@ -65,7 +65,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         tip_over_penalty: float = 50.0,
         tip_over_deg: float = 75.0,
         stuck_time_s: float = 8.0,
-        spec: RobotSpec = DEFAULT_SPEC,
+        robot_spec: RobotSpec = DEFAULT_SPEC,
         render_size: tuple[int, int] = (480, 360),
     ) -> None:
         EzPickle.__init__(
@@ -77,7 +77,7 @@ class CrawlerEnv(gym.Env, EzPickle):
             angular_speed_weight=angular_speed_weight, effort_weight=effort_weight,
             jerk_weight=jerk_weight, collision_weight=collision_weight, goal_bonus=goal_bonus,
             tip_over_penalty=tip_over_penalty, tip_over_deg=tip_over_deg, stuck_time_s=stuck_time_s,
-            spec=spec, render_size=render_size,
+            robot_spec=robot_spec, render_size=render_size,
         )  # fmt: skip
         _check_difficulty(difficulty)
         if split not in SPLITS:
@@ -85,15 +85,15 @@ class CrawlerEnv(gym.Env, EzPickle):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not one of {self.metadata['render_modes']} or None")
         lo, hi = speed_range_mps
-        if not (0.0 < lo <= hi <= spec.belt_max_speed_mps):
+        if not (0.0 < lo <= hi <= robot_spec.belt_max_speed_mps):
             raise ValueError(
-                f"speed_range_mps={speed_range_mps!r} must satisfy 0 < low <= high <= {spec.belt_max_speed_mps}"
+                f"speed_range_mps={speed_range_mps!r} must satisfy 0 < low <= high <= {robot_spec.belt_max_speed_mps}"
             )
         for name, value in (("heightmap_noise_m", heightmap_noise_m), ("proprio_noise_std", proprio_noise_std)):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name}={value!r} must be a finite number >= 0")
 
-        self.spec = spec
+        self.robot_spec = robot_spec
         self.difficulty = difficulty
         self.split = split
         self.terrain_overrides = dict(terrain or {})
@@ -107,7 +107,7 @@ class CrawlerEnv(gym.Env, EzPickle):
             effort_weight, jerk_weight, collision_weight, goal_bonus, tip_over_penalty,
         )  # fmt: skip
         self.termination = TerminationParams(tip_over_deg=tip_over_deg, stuck_time_s=stuck_time_s)
-        self.actions = ActionMapper(spec, action_mode, control, CONTROL_DT_S, residual_scale)
+        self.actions = ActionMapper(robot_spec, action_mode, control, CONTROL_DT_S, residual_scale)
         self.action_mode, self.control = action_mode, control
         self.render_size = render_size
 
@@ -115,7 +115,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._cells_base = self.grid.cell_centres_base()
         self.observation_space = observation_space(self.grid)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.actions.size,), dtype=np.float32)
-        self._follower = PathFollower(max_yaw_rate_radps=spec.max_yaw_rate_radps)
+        self._follower = PathFollower(max_yaw_rate_radps=robot_spec.max_yaw_rate_radps)
         self._stuck = StuckDetector(self.termination)
         self._sim: Any = None
         self._reference: Any = None  # the geometric controller, built on first use in residual mode
@@ -148,17 +148,16 @@ class CrawlerEnv(gym.Env, EzPickle):
             np.random.default_rng(int(level_seed)),
             difficulty=difficulty,
             overrides=overrides,
-            spec=self.spec,
+            spec=self.robot_spec,
             level_seed=int(level_seed),
         )
         self._episode_difficulty = float(difficulty)
-        course = np.asarray(self.terrain.course_xy_m, dtype=np.float64)
-        self._course_length_m = float(np.sum(np.linalg.norm(np.diff(course, axis=0), axis=1)))
+        self._course_length_m = self.terrain.course_length_m
 
         sim = self._simulation()
         sim.load_terrain(self.terrain.boxes, self.terrain.is_wall)
         start_xy = np.asarray(self.terrain.start_xy_m, dtype=np.float64)
-        body_z = self.terrain.start_ground_z_m + self.spec.pulley_radius_m + 0.005
+        body_z = self.terrain.start_ground_z_m + self.robot_spec.pulley_radius_m + 0.005
         self._targets = np.zeros(4)
         sim.reset_robot((start_xy[0], start_xy[1], body_z), self.terrain.start_yaw_rad, self._targets)
         sim.set_flipper_targets(self._targets)
@@ -192,7 +191,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         sim.step(self._substeps)
         state = sim.robot_state()
 
-        if physics_broken(state.position_m, state.linear_velocity, self.termination):
+        if physics_broken(state.position_m, state.linear_velocity_mps, self.termination):
             # Keep the last valid observation so the returned obs stays finite and inside the space.
             terms = zero_terms()
             return self._last_obs, 0.0, True, False, self._info("physics_error", terms)
@@ -211,7 +210,7 @@ class CrawlerEnv(gym.Env, EzPickle):
             delta_progress_m=delta_progress_m,
             roll_rad=state.roll_rad,
             pitch_rad=state.pitch_rad,
-            angular_velocity=np.asarray(state.angular_velocity),
+            angular_velocity=np.asarray(state.angular_velocity_radps),
             delta_targets_rad=delta,
             previous_delta_targets_rad=previous_delta,
             max_delta_rad=self.actions.max_delta_rad,
@@ -244,7 +243,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         if self._reference is None:
             from crawler_gym.control.geometric import GeometricController
 
-            self._reference = GeometricController(spec=self.spec)
+            self._reference = GeometricController(spec=self.robot_spec)
         return np.asarray(self._reference.flipper_angles_rad(self._clean_obs), dtype=np.float64).reshape(4)
 
     @property
@@ -261,7 +260,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         if self._sim is None:
             from crawler_gym.sim import Simulation
 
-            self._sim = Simulation(spec=self.spec, gui=self.render_mode == "human")
+            self._sim = Simulation(spec=self.robot_spec, gui=self.render_mode == "human")
         return self._sim
 
     def _check_terrain_overrides(self) -> None:
@@ -269,7 +268,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         from crawler_gym.terrain import generate_terrain
 
         generate_terrain(
-            self.family, np.random.default_rng(0), difficulty=0.5, overrides=self.terrain_overrides, spec=self.spec
+            self.family, np.random.default_rng(0), difficulty=0.5, overrides=self.terrain_overrides, spec=self.robot_spec
         )
 
     def _course_progress_m(self, position_m) -> float:
@@ -302,14 +301,15 @@ class CrawlerEnv(gym.Env, EzPickle):
         proprio = np.concatenate(
             [
                 [s.roll_rad, s.pitch_rad],
-                base_frame_velocity(np.asarray(s.angular_velocity), s.yaw_rad),
-                base_frame_velocity(np.asarray(s.linear_velocity), s.yaw_rad),
+                base_frame_velocity(np.asarray(s.angular_velocity_radps), s.yaw_rad),
+                base_frame_velocity(np.asarray(s.linear_velocity_mps), s.yaw_rad),
                 s.flipper_angles_rad,
                 s.flipper_speeds_radps,
                 self._command,
             ]
         )
         assert proprio.shape == (PROPRIO_SIZE,)
+        proprio = np.clip(proprio, -PROPRIO_HIGH, PROPRIO_HIGH)
         self._clean_obs = {
             "proprio": proprio.astype(np.float32),
             "heightmap": np.clip(heights, -HEIGHTMAP_CLIP_M, HEIGHTMAP_CLIP_M).astype(np.float32),
@@ -318,7 +318,9 @@ class CrawlerEnv(gym.Env, EzPickle):
         if self.heightmap_noise_m > 0 or self.proprio_noise_std > 0:
             rng = self.np_random
             obs = {
-                "proprio": (proprio + rng.normal(0.0, self.proprio_noise_std, proprio.shape)).astype(np.float32),
+                "proprio": np.clip(
+                    proprio + rng.normal(0.0, self.proprio_noise_std, proprio.shape), -PROPRIO_HIGH, PROPRIO_HIGH
+                ).astype(np.float32),
                 "heightmap": np.clip(
                     heights + rng.normal(0.0, self.heightmap_noise_m, heights.shape), -HEIGHTMAP_CLIP_M, HEIGHTMAP_CLIP_M
                 ).astype(np.float32),

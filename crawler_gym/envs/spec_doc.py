@@ -63,7 +63,8 @@ def _argument_table(env_cls: type) -> str:
 def _terrain_table(family: str) -> str:
     from crawler_gym.terrain import parameter_table
 
-    return _table(("parameter", "range", "unit", "meaning"), parameter_table(family))
+    rows = [(f"`{r['name']}`", r["range"], r["unit"], r["difficulty"], r["doc"]) for r in (p.table_row() for p in parameter_table(family))]
+    return _table(("parameter", "range", "unit", "difficulty scaling", "meaning"), rows)
 
 
 def build_docstring(env_cls: type, family: str, description: str, env_id: str) -> str:
