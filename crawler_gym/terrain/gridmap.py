@@ -1,0 +1,304 @@
+"""The paper's grid map (section 2.1): elevation, expansion h_F and smoothed h_R layers.
+
+Conventions
+-----------
+Grid-map arrays are indexed ``[..., i, j]`` with ``i`` along the base frame's x (forward) and
+``j`` along its y (left): the observation patch is 64 (x) x 48 (y). Cell (i, j) sits at
+``(x0 + i * res, y0 + j * res)``. Any leading dimensions are a batch. (The world
+:class:`~crawler_gym.terrain.ElevationMap` is an image, rows along y; :func:`robot_centred_crop`
+converts.) The base frame is equation (1): origin at (x, y, 0) below the robot centre, rotated by
+the yaw only.
+
+Layers
+------
+* ``expansion`` h_F (Yuan et al.): the height of a pulley centre of radius r resting on the
+  terrain, ``max_{|d| <= r} h(p + d) + sqrt(r^2 - |d|^2)``: a grey dilation with a hemispherical
+  structuring element. On flat ground it is r; at a step edge it rounds the corner with a
+  quarter circle of radius r; next to a wall it rises to the wall's height within r of it. The
+  skeleton (straight links between pulley centres) touching h_F means the real belt touches.
+* ``smoothed`` h_R (after TAMOLS, Jenelten et al. 2022): a chain of filters whose sizes are the
+  paper's k1, k2, k3x, k3y, sigma, read as below.
+
+Reading of the paper's filter parameters (k1 = 7, k2 = 4, k3x = 11, k3y = 7, sigma = 5.0, alpha = 0.04)
+-----------------------------------------------------------------------------------------------
+The paper lists the numbers but not the filters; TAMOLS' chain is median -> dilation -> box ->
+Gaussian, so h_R = Gauss_sigma(Box_{k3x, k3y}(Max_{k2}(Median_{k1}(h)))) (the median separable, see
+:func:`separable_median`). Each k is a half-width
+(radius) in cells, i.e. a window of 2k + 1 cells; sigma is in cells (0.20 m). Why half-widths: the
+paper's inequalities must hold for its own numbers.
+
+* (2) ``(k2 + k3x) alpha >= 2 L_F + L_R`` read literally (full widths) gives 0.60 >= 1.03: false.
+  With half-widths the dilation + box support along x is 2 (k2 + k3x) alpha = 1.20 m >= 1.03 m
+  (flipper tip to flipper tip), so the body reference sees a whole robot-length of terrain at
+  once and pitches smoothly over a step instead of following its edge.
+* (3) ``(k2 + k3y) alpha <= 2 W_R``: 2 (k2 + k3y) alpha = 0.88 m <= 0.92 m, so the lateral support
+  stays within twice the body width and roll still follows a side slope.
+
+L_R and W_R are read as the body length L_B and width W_B (the paper's symbols for the robot).
+Both hold for the paper's numbers only under the half-width reading; :meth:`GridMapParams.check_inequalities`
+reports them for any spec.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy import ndimage
+
+from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
+from crawler_gym.terrain.elevation import ElevationMap
+
+LAYERS = ("elevation", "expansion", "smoothed")
+
+# The env's observation patch (base frame): 64 x 48 points at 0.04 m, x in [-1.20, 1.36), y in [-0.96, 0.96).
+PATCH_SHAPE = (64, 48)
+PATCH_RESOLUTION_M = 0.04
+PATCH_X_OFFSET_M = -1.20
+
+
+class InequalityReport(NamedTuple):
+    """Inequalities (2) and (3) of the paper under the half-width reading (metres)."""
+
+    support_x_m: float  # 2 (k2 + k3x) alpha
+    need_x_m: float  # 2 L_F + L_B
+    support_y_m: float  # 2 (k2 + k3y) alpha
+    limit_y_m: float  # 2 W_B
+    holds_x: bool
+    holds_y: bool
+
+    @property
+    def holds(self) -> bool:
+        return self.holds_x and self.holds_y
+
+
+@dataclass(frozen=True)
+class GridMapParams:
+    """Grid resolution and the smoothed layer's filter half-widths (cells) and Gaussian sigma (cells)."""
+
+    resolution_m: float = 0.04
+    k1: int = 7
+    k2: int = 4
+    k3x: int = 11
+    k3y: int = 7
+    sigma: float = 5.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.resolution_m, (int, float)) and self.resolution_m > 0):
+            raise ValueError(f"resolution_m must be > 0, got {self.resolution_m!r}")
+        for name in ("k1", "k2", "k3x", "k3y"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+                raise ValueError(f"GridMapParams.{name} must be an integer >= 0 (half-width in cells), got {v!r}")
+        if not (isinstance(self.sigma, (int, float)) and self.sigma >= 0 and math.isfinite(self.sigma)):
+            raise ValueError(f"GridMapParams.sigma must be >= 0 (cells), got {self.sigma!r}")
+
+    def check_inequalities(self, spec: RobotSpec = DEFAULT_SPEC) -> InequalityReport:
+        """Evaluate (2) 2 (k2 + k3x) alpha >= 2 L_F + L_B and (3) 2 (k2 + k3y) alpha <= 2 W_B."""
+        sx = 2 * (self.k2 + self.k3x) * self.resolution_m
+        need = 2 * spec.flipper_length_m + spec.body_length_m
+        sy = 2 * (self.k2 + self.k3y) * self.resolution_m
+        limit = 2 * spec.body_width_m
+        return InequalityReport(sx, need, sy, limit, sx >= need - 1e-9, sy <= limit + 1e-9)
+
+    def validate(self, spec: RobotSpec = DEFAULT_SPEC) -> None:
+        """Raise ValueError when (2) or (3) fails for ``spec``."""
+        r = self.check_inequalities(spec)
+        if not r.holds:
+            raise ValueError(
+                f"GridMapParams {self} violate the paper's inequalities for this robot: "
+                f"(2) 2(k2+k3x)alpha = {r.support_x_m:.3f} m must be >= 2 L_F + L_B = {r.need_x_m:.3f} m "
+                f"({'ok' if r.holds_x else 'fails'}); (3) 2(k2+k3y)alpha = {r.support_y_m:.3f} m must be "
+                f"<= 2 W_B = {r.limit_y_m:.3f} m ({'ok' if r.holds_y else 'fails'})"
+            )
+
+    def half_support_cells(self, gaussian_truncate: float = 2.0) -> tuple[int, int]:
+        """Cells (x, y) from which a value can still reach a cell through the chain (Gaussian cut at truncate*sigma)."""
+        g = int(math.ceil(gaussian_truncate * self.sigma))
+        return (self.k1 + self.k2 + self.k3x + g, self.k1 + self.k2 + self.k3y + g)
+
+
+# Layers -------------------------------------------------------------------------------------
+def _disc_offsets(resolution_m: float, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+    m = int(math.floor(radius_m / resolution_m + 1e-9))
+    di, dj = np.meshgrid(np.arange(-m, m + 1), np.arange(-m, m + 1), indexing="ij")
+    d2 = (di**2 + dj**2) * resolution_m**2
+    keep = d2 <= radius_m**2 + 1e-12
+    return np.stack([di[keep], dj[keep]], axis=1), np.sqrt(np.maximum(radius_m**2 - d2[keep], 0.0))
+
+
+def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: float) -> np.ndarray:
+    """h_F: max over |d| <= r of h(p + d) + sqrt(r^2 - |d|^2), over the last two axes (edge-clamped)."""
+    h = np.asarray(heights)
+    dtype = h.dtype if np.issubdtype(h.dtype, np.floating) else np.float64
+    h = h.astype(dtype, copy=False)
+    offsets, lift = _disc_offsets(resolution_m, pulley_radius_m)
+    m = int(np.abs(offsets).max()) if len(offsets) else 0
+    pad = [(0, 0)] * (h.ndim - 2) + [(m, m), (m, m)]
+    hp = np.pad(h, pad, mode="edge")
+    ni, nj = h.shape[-2:]
+    out = np.full(h.shape, -np.inf, dtype=dtype)
+    for (di, dj), z in zip(offsets, lift.astype(dtype)):
+        np.maximum(out, hp[..., m + di : m + di + ni, m + dj : m + dj + nj] + z, out=out)
+    return out
+
+
+def smoothed_layer(heights: np.ndarray, params: GridMapParams = GridMapParams()) -> np.ndarray:
+    """h_R: Gauss_sigma(Box_{k3x,k3y}(Max_{k2}(Median_{k1}(h)))) over the last two axes (x, y), edge-clamped."""
+    h = np.asarray(heights)
+    if not np.issubdtype(h.dtype, np.floating):
+        h = h.astype(np.float64)
+    lead = (1,) * (h.ndim - 2)
+    out = h
+    if params.k1 > 0:
+        out = separable_median(out, params.k1)
+    if params.k2 > 0:
+        out = ndimage.maximum_filter(out, size=lead + (2 * params.k2 + 1,) * 2, mode="nearest")
+    if params.k3x > 0 or params.k3y > 0:
+        out = ndimage.uniform_filter(out, size=lead + (2 * params.k3x + 1, 2 * params.k3y + 1), mode="nearest")
+    if params.sigma > 0:
+        out = ndimage.gaussian_filter(out, sigma=(0.0,) * len(lead) + (params.sigma,) * 2, mode="nearest")
+    return out.astype(h.dtype, copy=False)
+
+
+def separable_median(heights: np.ndarray, half_width: int) -> np.ndarray:
+    """Median over 2k+1 cells along x, then along y (edge-clamped): Narendra's separable median.
+
+    Why not the square median: scipy's 15 x 15 median takes ~9 ms on a 50 x 50 patch, the
+    separable one ~0.6 ms. Both leave planes and straight edges of any direction unchanged (a
+    line through a symmetric window leaves its centre on the majority side) and remove features
+    narrower than k + 1 cells; they differ at corners and on noise, which the box and Gaussian
+    stages then smooth anyway.
+    """
+    out = np.asarray(heights)
+    k = int(half_width)
+    for axis in (-2, -1):
+        pad = [(0, 0)] * out.ndim
+        pad[axis] = (k, k)
+        windows = np.ascontiguousarray(sliding_window_view(np.pad(out, pad, mode="edge"), 2 * k + 1, axis=axis))
+        out = np.partition(windows, k, axis=-1)[..., k]
+    return out
+
+
+# Crops --------------------------------------------------------------------------------------
+def crop_points(
+    base_xy: np.ndarray,
+    yaw_rad: np.ndarray | float,
+    shape: tuple[int, int] = PATCH_SHAPE,
+    resolution_m: float = PATCH_RESOLUTION_M,
+    x_offset_m: float = PATCH_X_OFFSET_M,
+    y_offset_m: float | None = None,
+) -> np.ndarray:
+    """World xy (..., nx, ny, 2) of base-frame grid points x_i = x_off + i res, y_j = y_off + j res.
+
+    ``y_offset_m`` defaults to -ny/2 * res (so y = 0 is a grid point, as x = 0 is for the default patch).
+    """
+    base_xy = np.asarray(base_xy, dtype=np.float64)
+    yaw = np.asarray(yaw_rad, dtype=np.float64)
+    nx, ny = shape
+    if y_offset_m is None:
+        y_offset_m = -(ny // 2) * resolution_m
+    bx = x_offset_m + resolution_m * np.arange(nx)
+    by = y_offset_m + resolution_m * np.arange(ny)
+    c, s = np.cos(yaw)[..., None, None], np.sin(yaw)[..., None, None]
+    wx = base_xy[..., 0, None, None] + c * bx[:, None] - s * by[None, :]
+    wy = base_xy[..., 1, None, None] + s * bx[:, None] + c * by[None, :]
+    return np.stack([wx, wy], axis=-1)
+
+
+def robot_centred_crop(
+    elevation_map: ElevationMap,
+    base_xy: np.ndarray,
+    yaw_rad: np.ndarray | float,
+    shape: tuple[int, int] = PATCH_SHAPE,
+    resolution_m: float = PATCH_RESOLUTION_M,
+    x_offset_m: float = PATCH_X_OFFSET_M,
+    y_offset_m: float | None = None,
+) -> np.ndarray:
+    """World terrain heights (..., nx, ny) float32 on the base-frame grid of equation (1)."""
+    return elevation_map.sample(crop_points(base_xy, yaw_rad, shape, resolution_m, x_offset_m, y_offset_m))
+
+
+# GridMap ------------------------------------------------------------------------------------
+@dataclass(eq=False)
+class GridMap:
+    """Layers of one patch on a regular grid (indices [i, j] along x, y), with bilinear look-ups.
+
+    ``origin_xy_m`` is the (x, y) of cell [0, 0] in the patch's frame (the base frame for a
+    robot-centred crop). Layers are computed on construction; gradients lazily.
+    """
+
+    elevation: np.ndarray
+    origin_xy_m: tuple[float, float] = (0.0, 0.0)
+    params: GridMapParams = GridMapParams()
+    spec: RobotSpec = DEFAULT_SPEC
+    check: bool = True
+    layers: dict[str, np.ndarray] = field(init=False)
+    _gradients: dict[str, tuple[np.ndarray, np.ndarray]] = field(init=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.check:
+            self.params.validate(self.spec)
+        elev = np.asarray(self.elevation, dtype=np.float64)
+        if elev.ndim != 2 or min(elev.shape) < 2:
+            raise ValueError(f"GridMap needs a (nx, ny) elevation with nx, ny >= 2, got {elev.shape}")
+        self.layers = {
+            "elevation": elev,
+            "expansion": expansion_layer(elev, self.params.resolution_m, self.spec.pulley_radius_m),
+            "smoothed": smoothed_layer(elev, self.params),
+        }
+
+    @classmethod
+    def from_crop(
+        cls,
+        elevation_map: ElevationMap,
+        base_xy: np.ndarray,
+        yaw_rad: float,
+        shape: tuple[int, int] = PATCH_SHAPE,
+        params: GridMapParams = GridMapParams(),
+        spec: RobotSpec = DEFAULT_SPEC,
+        x_offset_m: float = PATCH_X_OFFSET_M,
+        y_offset_m: float | None = None,
+    ) -> "GridMap":
+        """Layers of the robot-centred crop of a world elevation map (coordinates in the base frame)."""
+        if y_offset_m is None:
+            y_offset_m = -(shape[1] // 2) * params.resolution_m
+        elev = robot_centred_crop(elevation_map, base_xy, yaw_rad, shape, params.resolution_m, x_offset_m, y_offset_m)
+        return cls(elev, (x_offset_m, y_offset_m), params, spec)
+
+    def _uv(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        xy = np.asarray(xy, dtype=np.float64)
+        nx, ny = self.layers["elevation"].shape
+        res = self.params.resolution_m
+        u = np.clip((xy[..., 0] - self.origin_xy_m[0]) / res, 0.0, nx - 1.0)
+        v = np.clip((xy[..., 1] - self.origin_xy_m[1]) / res, 0.0, ny - 1.0)
+        i0 = np.minimum(u.astype(np.intp), nx - 2)
+        j0 = np.minimum(v.astype(np.intp), ny - 2)
+        return i0, j0, u - i0, v - j0
+
+    def _bilinear(self, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        i0, j0, fu, fv = self._uv(xy)
+        g00, g10 = grid[i0, j0], grid[i0 + 1, j0]
+        g01, g11 = grid[i0, j0 + 1], grid[i0 + 1, j0 + 1]
+        return (g00 * (1 - fu) + g10 * fu) * (1 - fv) + (g01 * (1 - fu) + g11 * fu) * fv
+
+    def layer(self, name: str) -> np.ndarray:
+        try:
+            return self.layers[name]
+        except KeyError:
+            raise ValueError(f"unknown grid-map layer {name!r}; allowed: {list(LAYERS)}") from None
+
+    def height(self, layer: str, xy: np.ndarray) -> np.ndarray:
+        """Bilinear height of ``layer`` at points (..., 2) in the patch frame (edge-clamped)."""
+        return self._bilinear(self.layer(layer), xy)
+
+    def gradient(self, layer: str, xy: np.ndarray) -> np.ndarray:
+        """(dh/dx, dh/dy) (..., 2) of ``layer``: central differences, interpolated bilinearly."""
+        if layer not in self._gradients:
+            gx, gy = np.gradient(self.layer(layer), self.params.resolution_m)
+            self._gradients[layer] = (gx, gy)
+        gx, gy = self._gradients[layer]
+        return np.stack([self._bilinear(gx, xy), self._bilinear(gy, xy)], axis=-1)

@@ -1,0 +1,181 @@
+"""GridMap layers against analytic cases (flat, step, slope), the paper's inequalities, crops."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from crawler_gym.robot.spec import DEFAULT_SPEC
+from crawler_gym.terrain import generate_terrain
+from crawler_gym.terrain.common import edge_crossing
+from crawler_gym.terrain.gridmap import (
+    PATCH_SHAPE,
+    GridMap,
+    GridMapParams,
+    crop_points,
+    expansion_layer,
+    robot_centred_crop,
+    separable_median,
+    smoothed_layer,
+)
+
+RES = 0.04
+R = DEFAULT_SPEC.pulley_radius_m
+
+
+def test_paper_parameters_satisfy_inequalities_under_half_width_reading() -> None:
+    rep = GridMapParams().check_inequalities(DEFAULT_SPEC)
+    assert rep.support_x_m == pytest.approx(1.20)
+    assert rep.need_x_m == pytest.approx(2 * 0.29 + 0.45)
+    assert rep.support_y_m == pytest.approx(0.88)
+    assert rep.limit_y_m == pytest.approx(0.92)
+    assert rep.holds
+    GridMapParams().validate(DEFAULT_SPEC)
+
+
+def test_violating_parameters_are_refused() -> None:
+    with pytest.raises(ValueError, match=r"\(2\).*fails"):
+        GridMapParams(k3x=5).validate(DEFAULT_SPEC)
+    with pytest.raises(ValueError, match=r"\(3\).*fails"):
+        GridMapParams(k3y=12).validate(DEFAULT_SPEC)
+    with pytest.raises(ValueError, match="k1"):
+        GridMapParams(k1=-1)
+    with pytest.raises(ValueError):
+        GridMap(np.zeros((10, 10)), params=GridMapParams(k3x=5))
+
+
+def test_flat_ground() -> None:
+    gm = GridMap(np.zeros((50, 50)))
+    np.testing.assert_allclose(gm.layer("expansion"), R, atol=1e-12)
+    np.testing.assert_allclose(gm.layer("smoothed"), 0.0, atol=1e-12)
+    np.testing.assert_allclose(gm.gradient("smoothed", np.array([[0.5, 0.5], [1.9, 0.1]])), 0.0, atol=1e-12)
+    raised = GridMap(np.full((50, 50), 0.3))
+    np.testing.assert_allclose(raised.layer("expansion"), 0.3 + R, atol=1e-12)
+    np.testing.assert_allclose(raised.layer("smoothed"), 0.3, atol=1e-12)
+
+
+def _step(nx: int, ny: int, i_edge: int, height: float) -> np.ndarray:
+    h = np.zeros((nx, ny))
+    h[i_edge:, :] = height
+    return h
+
+
+@pytest.mark.parametrize("height", [0.05, 0.3])
+def test_expansion_rounds_a_step_with_a_quarter_circle(height: float) -> None:
+    i_edge = 25
+    h = _step(50, 20, i_edge, height)
+    hf = expansion_layer(h, RES, R)
+    x = RES * np.arange(50)
+    x_edge = x[i_edge]  # the first high cell's centre is where the discrete edge lies
+    d = x_edge - x
+    circle = np.where(d <= R + 1e-12, height + np.sqrt(np.clip(R**2 - d**2, 0, None)), -np.inf)
+    analytic = np.where(d <= 0, height + R, np.maximum(R, circle))
+    np.testing.assert_allclose(hf[:, 10], analytic, atol=1e-12)
+    # The quarter circle starts a full r before the edge: the cells within r rise above the flat r.
+    assert hf[i_edge - 1, 10] == pytest.approx(height + math.sqrt(R**2 - RES**2))
+    assert hf[i_edge - 3, 10] == pytest.approx(max(R, 0.0))
+    # Along y nothing changes.
+    np.testing.assert_allclose(hf, np.repeat(hf[:, 10:11], 20, axis=1), atol=1e-12)
+
+
+def test_expansion_of_a_rotated_step_crop_is_within_a_cell_of_analytic() -> None:
+    t = generate_terrain("step", level_seed=7, overrides={"height_m": 0.3, "approach_deg": 30, "side": "left"})
+    e = edge_crossing(DEFAULT_SPEC, 30, "left", t.params["start_distance_m"])
+    base, yaw = np.array([e.edge_x_m - 0.2, 0.1]), 0.4
+    gm = GridMap.from_crop(t.elevation, base, yaw)
+    pts_world = crop_points(base, yaw)
+    dist = (pts_world - [e.edge_x_m, 0.0]) @ e.normal  # signed distance to the edge line
+    hf = gm.layer("expansion")
+
+    def analytic(d: np.ndarray) -> np.ndarray:
+        near = np.where(-d <= R, 0.3 + np.sqrt(np.clip(R**2 - d**2, 0, None)), -np.inf)
+        return np.where(d >= 0, 0.3 + R, np.maximum(R, near))
+
+    # Moving the edge by one cell diagonal (either way) brackets the discrete layer: the disc's
+    # offsets and the crop's sample points sit on the grid, not on the edge's normal, and the
+    # crop's bilinear look-up blurs the edge over one world cell.
+    cell = math.sqrt(2) * (RES + t.elevation.resolution_m)
+    lo = analytic(dist - cell)
+    hi = analytic(dist + cell)
+    assert np.all(hf >= lo - 1e-5) and np.all(hf <= hi + 1e-5)
+    assert np.mean(np.abs(hf - analytic(dist)) < 0.01) > 0.9
+
+
+def test_smoothed_layer_of_a_step_is_continuous_and_monotone() -> None:
+    nx, ny, i_edge, height = 120, 48, 60, 0.3
+    hr = smoothed_layer(_step(nx, ny, i_edge, height), GridMapParams())
+    profile = hr[:, ny // 2]
+    assert np.all(np.diff(profile) >= -1e-12)  # monotone
+    # Continuous: no jump between neighbours larger than a small part of the step.
+    assert np.max(np.diff(profile)) < 0.1 * height
+    # The ramp spans about the dilation+box support; far away it is the terrain itself.
+    assert profile[0] == pytest.approx(0.0, abs=1e-3) and profile[-1] == pytest.approx(height, abs=1e-3)
+    # The dilation (k2) shifts the ramp toward the low side: it starts rising before the edge.
+    assert profile[i_edge - 5] > 0.05 * height
+    np.testing.assert_allclose(hr, np.repeat(hr[:, :1], ny, axis=1), atol=1e-9)
+
+
+@pytest.mark.parametrize("incline_deg, direction_deg", [(10.0, 0.0), (30.0, 90.0), (20.0, 35.0)])
+def test_slope_gradient_is_tan_of_its_angle(incline_deg: float, direction_deg: float) -> None:
+    n = 140
+    x = RES * np.arange(n)
+    a, phi = math.radians(incline_deg), math.radians(direction_deg)
+    plane = math.tan(a) * (x[:, None] * math.cos(phi) + x[None, :] * math.sin(phi))
+    gm = GridMap(plane)
+    expected = math.tan(a) * np.array([math.cos(phi), math.sin(phi)])
+    pts = np.array([[2.8, 2.8], [2.5, 3.0], [3.1, 2.6]])  # interior: filter supports stay inside
+    np.testing.assert_allclose(gm.gradient("elevation", pts), np.tile(expected, (3, 1)), atol=1e-9)
+    np.testing.assert_allclose(gm.gradient("smoothed", pts), np.tile(expected, (3, 1)), atol=1e-6)
+    np.testing.assert_allclose(gm.gradient("expansion", pts), np.tile(expected, (3, 1)), atol=1e-6)
+    assert gm.height("elevation", pts[0]) == pytest.approx(math.tan(a) * 2.8 * (math.cos(phi) + math.sin(phi)))
+
+
+def test_separable_median_keeps_planes_and_straight_edges_and_removes_spikes() -> None:
+    x = RES * np.arange(60)
+    plane = 0.3 * x[:, None] + 0.2 * x[None, :]
+    np.testing.assert_allclose(separable_median(plane, 7)[10:-10, 10:-10], plane[10:-10, 10:-10], atol=1e-12)
+    i, j = np.meshgrid(np.arange(60), np.arange(60), indexing="ij")
+    edge = np.where(0.6 * i + 0.8 * j >= 40.3, 0.2, 0.0)
+    np.testing.assert_array_equal(separable_median(edge, 7), edge)
+    spiky = np.zeros((40, 40))
+    spiky[20, 20] = 1.0
+    spiky[5:8, 30:33] = 0.5  # 3 x 3 pole, narrower than k + 1 = 8 cells
+    np.testing.assert_array_equal(separable_median(spiky, 7), 0.0)
+
+
+def test_layers_work_on_batches() -> None:
+    rng = np.random.default_rng(0)
+    batch = rng.uniform(0, 0.3, size=(3, 2, 30, 20))
+    hf = expansion_layer(batch, RES, R)
+    hr = smoothed_layer(batch, GridMapParams())
+    assert hf.shape == batch.shape and hr.shape == batch.shape
+    for idx in np.ndindex(3, 2):
+        np.testing.assert_allclose(hf[idx], expansion_layer(batch[idx], RES, R), atol=1e-12)
+        np.testing.assert_allclose(hr[idx], smoothed_layer(batch[idx], GridMapParams()), atol=1e-12)
+
+
+def test_robot_centred_crop_follows_equation_1() -> None:
+    t = generate_terrain("step", level_seed=9, overrides={"height_m": 0.2, "approach_deg": 0})
+    edge_x = edge_crossing(DEFAULT_SPEC, 0, "left", t.params["start_distance_m"]).edge_x_m
+    # Robot 0.5 m before the edge, heading +x: the step appears 0.5 m ahead in the base frame.
+    crop = robot_centred_crop(t.elevation, np.array([edge_x - 0.5, 0.0]), 0.0)
+    assert crop.shape == PATCH_SHAPE and crop.dtype == np.float32
+    bx = -1.20 + RES * np.arange(PATCH_SHAPE[0])
+    expected = np.where(bx >= 0.5 - 1e-9, 0.2, 0.0)
+    np.testing.assert_allclose(crop[:, 24], expected, atol=1e-5)
+    # Heading +y (yaw 90 deg) at the same spot: the step lies to the robot's right (negative base y).
+    crop = robot_centred_crop(t.elevation, np.array([edge_x - 0.5, 0.0]), math.pi / 2)
+    by = -0.96 + RES * np.arange(PATCH_SHAPE[1])
+    np.testing.assert_allclose(crop[30, :], np.where(by <= -0.5 + 1e-9, 0.2, 0.0), atol=1e-5)
+    # Batched poses give the same as one at a time.
+    poses = np.array([[edge_x - 0.5, 0.0], [edge_x, 0.3]])
+    yaws = np.array([0.0, 0.7])
+    both = robot_centred_crop(t.elevation, poses, yaws)
+    np.testing.assert_allclose(both[1], robot_centred_crop(t.elevation, poses[1], 0.7))
+
+
+def test_unknown_layer() -> None:
+    with pytest.raises(ValueError, match="allowed"):
+        GridMap(np.zeros((8, 8))).height("roughness", np.zeros(2))
