@@ -50,7 +50,7 @@ def test_paper_suite_scenarios() -> None:
     irregular = [e for e in suite.entries if "irregular_side_steps" in e.tags]
     assert irregular and all(e.env_id == "CrawlerRandomSteps-v0" for e in irregular)
     options = steps[9].reset_options()
-    assert options == {"level_seed": steps[9].level_seed, "terrain": {"height_m": 0.3, "approach_deg": 45.0}, "difficulty": 0.5}
+    assert options == {"level_seed": steps[9].level_seed, "terrain": {"height_m": 0.3, "approach_deg": 45.0, "side": "right"}, "difficulty": 0.5}
 
 
 def test_suite_terrain_overrides_are_valid_generator_parameters() -> None:
