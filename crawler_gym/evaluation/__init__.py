@@ -1,30 +1,53 @@
 """Leaderboard-style evaluation: suites of held-out levels, per-episode metrics, statistics,
 results files, the leaderboard and plots.
 
-Light to import: the simulator, SB3 and matplotlib load only inside the functions that need them.
+Light to import (the CLI's ``--help`` imports it): the names below load their module, and with it
+SciPy, the simulator, SB3 or matplotlib, only when first used.
+
+Main entry points: :func:`evaluate` (run a policy on a suite), :func:`load_suite`,
+:func:`load_policy`, :class:`EpisodeRecord` / :class:`EpisodeRecorder`, :func:`aggregate`,
+:func:`render_leaderboard`, and the statistics :func:`wilson_interval`, :func:`iqm_interval`,
+:func:`probability_of_improvement`, :func:`normalised_score`.
 """
 
-from crawler_gym.evaluation.metrics import EpisodeRecord, EpisodeRecorder, GroupSummary, aggregate
-from crawler_gym.evaluation.stats import (
-    Interval,
-    iqm,
-    iqm_interval,
-    normalised_score,
-    probability_of_improvement,
-    probability_of_improvement_interval,
-    wilson_interval,
-)
+from __future__ import annotations
 
-__all__ = [
-    "EpisodeRecord",
-    "EpisodeRecorder",
-    "GroupSummary",
-    "Interval",
-    "aggregate",
-    "iqm",
-    "iqm_interval",
-    "normalised_score",
-    "probability_of_improvement",
-    "probability_of_improvement_interval",
-    "wilson_interval",
-]
+import importlib
+from typing import Any
+
+_EXPORTS: dict[str, str] = {
+    "evaluate": "protocol",
+    "load_policy": "protocol",
+    "PolicyError": "protocol",
+    "EvaluationError": "protocol",
+    "load_suite": "suites",
+    "parse_suite": "suites",
+    "Suite": "suites",
+    "SuiteEntry": "suites",
+    "SuiteError": "suites",
+    "EpisodeRecord": "metrics",
+    "EpisodeRecorder": "metrics",
+    "GroupSummary": "metrics",
+    "aggregate": "metrics",
+    "render_leaderboard": "leaderboard",
+    "read_results": "leaderboard",
+    "write_results": "leaderboard",
+    "Interval": "stats",
+    "wilson_interval": "stats",
+    "iqm": "stats",
+    "iqm_interval": "stats",
+    "probability_of_improvement": "stats",
+    "probability_of_improvement_interval": "stats",
+    "normalised_score": "stats",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'crawler_gym.evaluation' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"crawler_gym.evaluation.{module}"), name)
+    globals()[name] = value
+    return value

@@ -1,0 +1,145 @@
+"""Evaluate a policy on a suite of held-out levels: prints a table, writes results JSON and plots.
+
+Examples:
+  crawler-gym eval                                     # geometric controller on the smoke suite
+  crawler-gym eval --policy fixed --suite standard --workers 2
+  crawler-gym eval --policy runs/ppo-s0/model.zip --policy runs/ppo-s1/model.zip --name ppo
+  crawler-gym eval --policy my_pkg.agents:make_policy --suite path/to/suite.yaml
+
+--policy takes geometric, fixed, synced, random, a Stable-Baselines3 .zip (the algorithm is read
+from it; repeat --policy for several training seeds of one agent) or package.module:factory.
+Loading an SB3 zip unpickles code stored in it: only evaluate model files you trust.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``crawler-gym eval`` options."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("--policy", action="append", default=None, metavar="P",
+                        help="policy spec (default geometric); repeat for several runs (training seeds) of one policy")
+    parser.add_argument("--suite", default="smoke", help="smoke | standard | paper | path to a suite .yaml (default smoke)")
+    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores; 1 = in process)")
+    parser.add_argument("--out", default="evaluate/results", help="folder for <policy>__<suite>.json (default evaluate/results)")
+    parser.add_argument("--plots-dir", default="evaluate/plots", help="folder for the PNG plots (default evaluate/plots)")
+    parser.add_argument("--no-plots", action="store_true", help="do not draw plots")
+    parser.add_argument("--cache-dir", default="evaluate/cache", help="per-episode cache, so a re-run resumes (default evaluate/cache)")
+    parser.add_argument("--no-cache", action="store_true", help="run every episode again, keep no cache")
+    parser.add_argument("--name", default=None, help="the policy's name in results and leaderboard (default from the spec)")
+    parser.add_argument("--kind", choices=["reference", "baseline", "agent"], default=None,
+                        help="leaderboard kind (default: reference for geometric, baseline for fixed/synced/random, else agent)")
+    parser.add_argument("--runs", type=int, nargs="+", default=None, help="run ids (training seeds) of the --policy flags, default 0 1 ...")
+    parser.add_argument("--env", dest="env_id", default=None, help="evaluate only the suite's entries of this env id")
+    parser.add_argument("--env-label", default=None, help="the leaderboard's env column (default: the agent's training env or the suite's envs)")
+    parser.add_argument("--env-kwargs", default=None, help='JSON of extra gym.make kwargs, e.g. \'{"action_mode": "residual"}\'')
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")  # fmt: skip
+
+
+def _command_line(args: argparse.Namespace, specs: list[str]) -> str:
+    parts = ["crawler-gym", "eval"]
+    for spec in specs:
+        parts += ["--policy", spec]
+    parts += ["--suite", str(args.suite)]
+    for flag, value in (("--env", args.env_id), ("--name", args.name), ("--env-kwargs", args.env_kwargs)):
+        if value:
+            parts += [flag, str(value)]
+    if args.runs:
+        parts += ["--runs", *map(str, args.runs)]
+    return shlex.join(parts)
+
+
+def _env_label(args: argparse.Namespace, specs: list[str], records: list[Any]) -> str:
+    if args.env_label:
+        return str(args.env_label)
+    import yaml
+
+    from crawler_gym.evaluation.protocol import policy_kind
+
+    for spec in specs:
+        if policy_kind(spec) == "sb3":
+            run_args = Path(spec).parent / "args.yml"
+            if run_args.is_file():
+                data = yaml.safe_load(run_args.read_text()) or {}
+                if isinstance(data, dict) and data.get("env_id"):
+                    return f"trained on {data['env_id']}"
+    envs = list(dict.fromkeys(r.env_id for r in records))
+    return envs[0] if len(envs) == 1 else f"{len(envs)} envs"
+
+
+def format_table(summaries: list[Any]) -> str:
+    """Plain-text table of family x difficulty summaries."""
+    header = ("family", "difficulty", "episodes", "success [95 % CI]", "progress", "tip-overs", "collisions/ep", "ends")
+    rows = [header]
+    for s in summaries:
+        ends = ", ".join(f"{k} {v}" for k, v in s.termination_counts.items())
+        rows.append((
+            str(s.key.get("family", "all")), str(s.key.get("bucket", "all")), str(s.episodes),
+            f"{100 * s.success.estimate:5.1f} % [{100 * s.success.low:4.1f}, {100 * s.success.high:5.1f}]",
+            f"{s.mean_progress:.2f}", f"{100 * s.tip_over_rate:.0f} %", f"{s.mean_flipper_collisions:.2f}", ends,
+        ))  # fmt: skip
+    widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the evaluation; 0 on success, 2 on a bad policy, suite or option."""
+    from crawler_gym.evaluation.leaderboard import default_kind, make_metadata, results_path, write_results
+    from crawler_gym.evaluation.metrics import aggregate
+    from crawler_gym.evaluation.protocol import EvaluationError, PolicyError, evaluate, policy_label
+    from crawler_gym.evaluation.suites import SuiteError, load_suite
+
+    specs = list(args.policy or ["geometric"])
+    try:
+        env_kwargs = json.loads(args.env_kwargs) if args.env_kwargs else None
+        if env_kwargs is not None and not isinstance(env_kwargs, dict):
+            raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
+        suite = load_suite(args.suite)
+        name = args.name or policy_label(specs[0])
+        kind = args.kind or default_kind(specs[0])
+        records = evaluate(
+            specs, suite, n_workers=args.workers, cache_dir=None if args.no_cache else args.cache_dir,
+            progress=not args.no_progress, name=name, runs=args.runs, env_kwargs=env_kwargs, env_id=args.env_id,
+        )  # fmt: skip
+    except (PolicyError, SuiteError, EvaluationError, ValueError, json.JSONDecodeError) as error:
+        print(f"crawler-gym eval: error: {error}", file=sys.stderr)
+        return 2
+
+    by_bucket = aggregate(records, by=("family", "bucket"), bucket_edges=suite.bucket_edges)
+    total = aggregate(records, by=())
+    print(f"\n{name} ({kind}) on suite {suite.name!r}: {len(records)} episodes, runs {sorted({r.run for r in records})}")
+    print(format_table(by_bucket + total))
+
+    runs = sorted({r.run for r in records})
+    meta = make_metadata(
+        name, kind, suite.name, runs, _command_line(args, specs), policy_specs=specs,
+        env=_env_label(args, specs, records), split=suite.split, suite_source=suite.source, bucket_edges=suite.bucket_edges,
+    )  # fmt: skip
+    path = write_results(results_path(args.out, name, suite.name), records, meta)
+    print(f"\nresults: {path}")
+    if not args.no_plots:
+        for plot in write_policy_plots(records, name, suite.name, args.plots_dir):
+            print(f"plot:    {plot}")
+    return 0
+
+
+def write_policy_plots(records: list[Any], name: str, suite: str, plots_dir: str | Path) -> list[Path]:
+    """Success by family and (when the suite has step levels) the traversability map."""
+    from crawler_gym.evaluation import plots
+    from crawler_gym.evaluation.leaderboard import safe_name
+
+    folder = Path(plots_dir)
+    stem = f"{safe_name(name)}__{safe_name(suite)}"
+    written = [plots.save_figure(plots.success_by_family({name: records}), folder / f"{stem}_success_by_family.png")]
+    if plots.step_points(records)[0].size:
+        written.append(plots.save_figure(plots.traversability_maps({name: records}), folder / f"{stem}_traversability.png"))
+    return written

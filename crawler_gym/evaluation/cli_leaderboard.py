@@ -1,0 +1,75 @@
+"""Regenerate evaluate/LEADERBOARD.md (and its plots) from the results in evaluate/results/*.json.
+
+To submit a row: evaluate your policy on the standard suite into evaluate/results
+(``crawler-gym eval --policy my.zip --suite standard --name my-agent``), run
+``crawler-gym leaderboard``, and commit the results JSON together with LEADERBOARD.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``crawler-gym leaderboard`` options."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("--results-dir", default="evaluate/results", help="folder of results JSON (default evaluate/results)")
+    parser.add_argument("--out", default="evaluate/LEADERBOARD.md", help="Markdown file to write (default evaluate/LEADERBOARD.md)")
+    parser.add_argument("--plots-dir", default="evaluate/plots", help="folder for the leaderboard plots (default evaluate/plots)")
+    parser.add_argument("--no-plots", action="store_true", help="write only the Markdown")
+    parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if --out differs from what the results give")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Render (or check) the leaderboard; 0 on success, 1 if --check finds it stale, 2 on bad results."""
+    from crawler_gym.evaluation.leaderboard import ResultsError, load_results_dir, render_leaderboard
+
+    try:
+        text = render_leaderboard(args.results_dir)
+    except ResultsError as error:
+        print(f"crawler-gym leaderboard: error: {error}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    if args.check:
+        current = out.read_text() if out.is_file() else ""
+        if current != text:
+            print(f"{out} is out of date: run `crawler-gym leaderboard`", file=sys.stderr)
+            return 1
+        print(f"{out} is up to date")
+        return 0
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    print(text)
+    print(f"wrote {out}")
+    if not args.no_plots:
+        for path in write_leaderboard_plots(load_results_dir(args.results_dir), args.plots_dir):
+            print(f"plot: {path}")
+    return 0
+
+
+def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
+    """Per suite: success by family for every policy, and the traversability maps of the step levels."""
+    from crawler_gym.evaluation import plots
+    from crawler_gym.evaluation.leaderboard import safe_name
+
+    by_suite: dict[str, dict[str, list]] = {}
+    for result in results:
+        if result.records:
+            by_suite.setdefault(result.suite, {})[result.policy] = result.records
+    written: list[Path] = []
+    folder = Path(plots_dir)
+    for suite, by_policy in sorted(by_suite.items()):
+        ordered = dict(sorted(by_policy.items(), key=lambda kv: _policy_order(kv[0])))
+        written.append(plots.save_figure(plots.success_by_family(ordered), folder / f"success_by_family__{safe_name(suite)}.png"))
+        with_steps = {p: r for p, r in ordered.items() if plots.step_points(r)[0].size}
+        if with_steps:
+            written.append(plots.save_figure(plots.traversability_maps(with_steps), folder / f"traversability__{safe_name(suite)}.png"))
+    return written
+
+
+def _policy_order(policy: str) -> tuple[int, str]:
+    """Reference first, then the baselines, then agents by name."""
+    order = {"geometric": 0, "synced": 1, "fixed": 2, "random": 3}
+    return (order.get(policy, 4), policy)

@@ -1,0 +1,89 @@
+"""`crawler-gym eval` and `crawler-gym leaderboard` modules, on the fake env."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from crawler_gym.evaluation import cli_eval, cli_leaderboard
+from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+
+SUITE_YAML = f"""
+name: fakecli
+split: test
+bucket_edges: [0.0, 0.5, 1.0]
+entries:
+  - {{id: low, env_id: "{QUALIFIED_FAKE_ENV_ID}", family: step, difficulty: 0.2, level_seed: 2147483700, terrain: {{height_m: 0.10, approach_deg: 10.0}}}}
+  - {{id: mid, env_id: "{QUALIFIED_FAKE_ENV_ID}", family: step, difficulty: 0.6, level_seed: 2147483701, terrain: {{height_m: 0.25, approach_deg: 40.0}}}}
+  - {{id: high, env_id: "{QUALIFIED_FAKE_ENV_ID}", family: step, difficulty: 0.9, level_seed: 2147483702, terrain: {{height_m: 0.35, approach_deg: 70.0}}}}
+"""
+LEVEL = "crawler_gym.evaluation.testing:level_policy"
+RAISE = "crawler_gym.evaluation.testing:raise_front_policy"
+
+
+def _parse(module, argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    module.add_arguments(parser)
+    return parser.parse_args(argv)
+
+
+def test_modules_import_light() -> None:
+    code = (
+        "import sys, crawler_gym.evaluation.cli_eval, crawler_gym.evaluation.cli_leaderboard;"
+        "print([m for m in ('pybullet', 'torch', 'matplotlib', 'scipy', 'stable_baselines3') if m in sys.modules])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_eval_defaults() -> None:
+    args = _parse(cli_eval, [])
+    assert args.policy is None and args.suite == "smoke" and args.out == "evaluate/results"
+
+
+@pytest.mark.slow  # three evaluations and five plots (~4 s)
+def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    suite = tmp_path / "fakecli.yaml"
+    suite.write_text(SUITE_YAML)
+    common = ["--suite", str(suite), "--workers", "1", "--out", str(tmp_path / "results"), "--plots-dir", str(tmp_path / "plots"),
+              "--cache-dir", str(tmp_path / "cache"), "--no-progress"]  # fmt: skip
+    for spec, name, kind in [(LEVEL, "random", "baseline"), (RAISE, "geometric", "reference"), (LEVEL, "level", "agent")]:
+        assert cli_eval.run(_parse(cli_eval, ["--policy", spec, "--name", name, "--kind", kind, *common])) == 0
+    out = capsys.readouterr().out
+    assert "level (agent) on suite 'fakecli': 3 episodes" in out
+    # level flippers: 0.10 m climbed, 0.25 and 0.35 m tip over -> 1 of 3 overall
+    total_line = next(line for line in out.splitlines() if line.startswith("all "))
+    assert " 33.3 % " in total_line and "goal 1, tipped_over 2" in total_line
+    data = json.loads((tmp_path / "results" / "level__fakecli.json").read_text())
+    assert data["metadata"]["kind"] == "agent" and data["metadata"]["command"].startswith("crawler-gym eval --policy crawler_gym")
+    assert [r["success"] for r in data["records"]] == [True, False, False]
+    assert (tmp_path / "plots" / "level__fakecli_traversability.png").stat().st_size > 5000
+
+    board = tmp_path / "LEADERBOARD.md"
+    largs = ["--results-dir", str(tmp_path / "results"), "--out", str(board), "--plots-dir", str(tmp_path / "lplots")]
+    assert cli_leaderboard.run(_parse(cli_leaderboard, largs)) == 0
+    text = board.read_text()
+    rows = [line for line in text.splitlines() if any(f" | {kind} | " in line for kind in ("reference", "agent", "baseline"))]
+    assert [row.split(" | ")[0].strip("| ") for row in rows[:3]] == ["geometric", "level", "random"]
+    assert (tmp_path / "lplots" / "traversability__fakecli.png").is_file()
+    assert (tmp_path / "lplots" / "success_by_family__fakecli.png").is_file()
+    assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 0
+    board.write_text(text + "edited\n")
+    assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 1
+
+
+def test_eval_bad_inputs_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    base = ["--workers", "1", "--out", str(tmp_path), "--no-plots", "--no-cache", "--no-progress"]
+    assert cli_eval.run(_parse(cli_eval, ["--policy", "geometrik", *base])) == 2
+    assert "unknown policy 'geometrik'" in capsys.readouterr().err
+    assert cli_eval.run(_parse(cli_eval, ["--policy", str(tmp_path / "gone.zip"), *base])) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert cli_eval.run(_parse(cli_eval, ["--suite", "nosuch", *base])) == 2
+    assert "no built-in suite named 'nosuch'" in capsys.readouterr().err
+    assert cli_eval.run(_parse(cli_eval, ["--env-kwargs", "[1, 2]", *base])) == 2
+    assert "JSON object" in capsys.readouterr().err
