@@ -40,6 +40,11 @@ def test_cell_edges_one_cell_per_paper_angle() -> None:
     np.testing.assert_allclose(single, [0.275, 0.325])
     many = plots._cell_edges(np.linspace(0.01, 0.39, 40), 0.05)
     np.testing.assert_allclose(many, np.arange(0.0, 0.401, 0.05))
+    # a few scattered values (not on a lattice) are binned, not given one cell each
+    scattered = plots._cell_edges(np.array([16.4, 22.1, 38.9, 47.0, 57.3, 66.0]), 10.0)
+    np.testing.assert_allclose(scattered, np.arange(10.0, 70.1, 10.0))
+    # a lattice with gaps keeps its spacing: 0, 10, 30 deg -> cells at 0, 10, 20, 30
+    np.testing.assert_allclose(plots._cell_edges(np.array([0.0, 10.0, 30.0]), 5.0), [-5.0, 5.0, 15.0, 25.0, 35.0])
 
 
 def test_traversability_map_shows_the_success_rates(tmp_path: Path) -> None:

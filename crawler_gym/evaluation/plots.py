@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
 HEIGHT_KEY = "height_m"
 APPROACH_KEY = "approach_deg"
-# With more distinct values than this a grid axis is binned instead of one cell per value.
+# With more distinct values than this a grid axis is binned instead of one cell per lattice point.
 _MAX_DISCRETE = 16
 
 
@@ -49,15 +49,16 @@ def step_points(records: Sequence[EpisodeRecord]) -> tuple[np.ndarray, np.ndarra
 
 
 def _cell_edges(values: np.ndarray, bin_width: float) -> np.ndarray:
-    """Cell edges: one cell per distinct value when there are few, else regular bins."""
+    """Cell edges: one cell per lattice point when the values lie on a regular lattice (a sweep such
+    as the paper's 0, 5, ..., 60 deg), else regular bins of ``bin_width``."""
     distinct = np.unique(np.round(values, 6))
     if distinct.size == 1:
         return np.array([distinct[0] - bin_width / 2, distinct[0] + bin_width / 2])
-    if distinct.size <= _MAX_DISCRETE:
-        mids = (distinct[1:] + distinct[:-1]) / 2
-        first = distinct[0] - (mids[0] - distinct[0])
-        last = distinct[-1] + (distinct[-1] - mids[-1])
-        return np.concatenate([[first], mids, [last]])
+    step = float(np.min(np.diff(distinct)))
+    multiples = (distinct - distinct[0]) / step
+    cells = int(round(multiples[-1])) + 1
+    if distinct.size <= _MAX_DISCRETE and cells <= 2 * _MAX_DISCRETE and np.allclose(multiples, np.round(multiples), atol=1e-6):
+        return distinct[0] + step * (np.arange(cells + 1) - 0.5)
     lo = math.floor(values.min() / bin_width) * bin_width
     hi = math.ceil(values.max() / bin_width + 1e-9) * bin_width
     return np.arange(lo, hi + bin_width / 2, bin_width)
