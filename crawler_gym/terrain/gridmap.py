@@ -269,6 +269,18 @@ class GridMap:
         elev = robot_centred_crop(elevation_map, base_xy, yaw_rad, shape, params.resolution_m, x_offset_m, y_offset_m)
         return cls(elev, (x_offset_m, y_offset_m), params, spec)
 
+    @classmethod
+    def from_world(
+        cls, elevation_map: ElevationMap, params: GridMapParams = GridMapParams(), spec: RobotSpec = DEFAULT_SPEC
+    ) -> "GridMap":
+        """Layers of a whole level, resampled at ``params.resolution_m`` on world axes (for pictures, checks)."""
+        xmin, xmax, ymin, ymax = elevation_map.extent_xy_m
+        res = params.resolution_m
+        xs = xmin + res * np.arange(int(np.floor((xmax - xmin) / res)) + 1)
+        ys = ymin + res * np.arange(int(np.floor((ymax - ymin) / res)) + 1)
+        pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+        return cls(elevation_map.sample(pts), (float(xmin), float(ymin)), params, spec)
+
     def _uv(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         xy = np.asarray(xy, dtype=np.float64)
         nx, ny = self.layers["elevation"].shape

@@ -3,8 +3,9 @@
 The robot starts inside the first straight, a cap wall 0.3 m behind it. Turns of ``turn_deg``
 go left or right at random, keeping the heading within 90 deg of the start so the corridor never
 folds back on itself. Walls are ``wall_height_m`` above the floor beside them (at least 0.5 m).
-Every width in the range lets the robot round a right-angle corner with its flippers raised (see
-``limits.corner_min_width_m``); with them level (1.19 m long) narrow corners need the flippers up.
+With turns the width is at least ``limits.corner_min_width_m(turn) + 0.01``: what the robot with
+its flippers raised (0.614 x 0.59 m) needs to round the corner; that peaks at 0.665 m near 55 deg
+(0.634 m at 90 deg). With the flippers level (1.19 m long) narrow corners need the flippers up.
 A step (``step_height_m`` >= 0.03 m) raises the floor of the last straight, wall to wall.
 """
 
@@ -20,7 +21,7 @@ from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.terrain.common import START_DISTANCE, Layout
 from crawler_gym.terrain.families.base import Family
 from crawler_gym.terrain.geometry import box_row
-from crawler_gym.terrain.limits import footprint_m
+from crawler_gym.terrain.limits import corner_min_width_m, footprint_m
 from crawler_gym.terrain.params import Param
 
 WALL_THICKNESS_M = 0.10
@@ -29,6 +30,7 @@ MIN_STEP_M = 0.03  # smaller steps are left out
 MIN_INNER_WALL_M = 0.5  # shortest inner wall between two corners (sets the segment length floor)
 WIDTH_MARGIN_M = 0.05
 MAX_WIDTH_M = 2.0
+CORNER_MARGIN_M = 0.01  # beyond the exact corner width of the raised footprint
 
 
 def min_width_m(spec: RobotSpec) -> float:
@@ -62,12 +64,38 @@ def _finalize(values: dict[str, Any], overrides: Mapping[str, Any], rng: np.rand
         values["width_m"] = float(lo + u * (MAX_WIDTH_M - lo))
     if "step_height_m" not in overrides and values["step_height_m"] < MIN_STEP_M:
         values["step_height_m"] = 0.0
+    if values["num_turns"] > 0:
+        values = _fit_corners(values, overrides, spec)
     if values["width_m"] < lo - 1e-9:
         raise ValueError(
             f"corridor.width_m={values['width_m']!r} is narrower than this robot allows: "
             f"[{lo:.3f}, {MAX_WIDTH_M}] m (spec.full_width_m + {WIDTH_MARGIN_M})"
         )
     return values
+
+
+def _fit_corners(values: dict[str, Any], overrides: Mapping[str, Any], spec: RobotSpec) -> dict[str, Any]:
+    """Make the width and turn angle passable (``corner_min_width_m`` + CORNER_MARGIN_M).
+
+    A sampled width is widened; a given width with a sampled turn moves the turn to the nearest
+    passable angle; both given and impassable is an error.
+    """
+    need = corner_min_width_m(spec, values["turn_deg"]) + CORNER_MARGIN_M
+    if values["width_m"] >= need:
+        return values
+    if "width_m" not in overrides:
+        values["width_m"] = float(min(MAX_WIDTH_M, need))
+        return values
+    if "turn_deg" not in overrides:
+        angles = np.linspace(30.0, 90.0, 601)
+        ok = np.array([corner_min_width_m(spec, a) + CORNER_MARGIN_M <= values["width_m"] for a in angles])
+        if ok.any():
+            values["turn_deg"] = float(angles[ok][np.argmin(np.abs(angles[ok] - values["turn_deg"]))])
+            return values
+    raise ValueError(
+        f"corridor.width_m={values['width_m']!r} is too narrow for turns of {values['turn_deg']!r} deg: "
+        f"the robot with raised flippers needs >= {need:.3f} m there (limits.corner_min_width_m + {CORNER_MARGIN_M})"
+    )
 
 
 def turn_signs(rng: np.random.Generator, num_turns: int, turn_rad: float) -> list[int]:
