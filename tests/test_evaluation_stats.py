@@ -69,6 +69,13 @@ def test_wilson_matches_statsmodels(k: int, n: int, confidence: float) -> None:
     assert interval.high == pytest.approx(high, abs=1e-10)
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 10, 13, 20, 49, 100, 480])
+def test_wilson_holds_the_estimate_at_the_ends(n: int) -> None:
+    for k in (0, n):
+        interval = stats.wilson_interval(k, n)
+        assert 0.0 <= interval.low <= interval.estimate <= interval.high <= 1.0
+
+
 @pytest.mark.parametrize(("k", "n", "message"), [(3, 0, "trials"), (-1, 5, "successes"), (6, 5, "successes")])
 def test_wilson_rejects_bad_counts(k: int, n: int, message: str) -> None:
     with pytest.raises(ValueError, match=message):

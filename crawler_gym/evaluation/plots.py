@@ -152,8 +152,8 @@ def success_by_family(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], 
             if fam:
                 interval = wilson_interval(sum(r.success for r in fam), len(fam), confidence)
                 rates.append(interval.estimate)
-                lows.append(interval.estimate - interval.low)
-                highs.append(interval.high - interval.estimate)
+                lows.append(max(0.0, interval.estimate - interval.low))
+                highs.append(max(0.0, interval.high - interval.estimate))
             else:
                 rates.append(np.nan)
                 lows.append(0.0)

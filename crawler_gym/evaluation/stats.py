@@ -68,8 +68,10 @@ def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> In
     z2_n = z * z / trials
     centre = (p_hat + z2_n / 2.0) / (1.0 + z2_n)
     half = z / (1.0 + z2_n) * math.sqrt(p_hat * (1.0 - p_hat) / trials + z2_n / (4.0 * trials))
-    # Clip rounding noise at the ends (k = 0 gives low = 0 exactly in exact arithmetic).
-    return Interval(p_hat, max(0.0, centre - half), min(1.0, centre + half))
+    # The interval always holds p_hat and lies in [0, 1]; clamp the rounding noise at k = 0 and k = n.
+    low = min(max(0.0, centre - half), p_hat)
+    high = max(min(1.0, centre + half), p_hat)
+    return Interval(p_hat, low, high)
 
 
 def _as_score_matrix(scores: np.ndarray, name: str = "scores") -> np.ndarray:
