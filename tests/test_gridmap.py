@@ -159,16 +159,19 @@ def test_layers_work_on_batches() -> None:
 def test_robot_centred_crop_follows_equation_1() -> None:
     t = generate_terrain("step", level_seed=9, overrides={"height_m": 0.2, "approach_deg": 0})
     edge_x = edge_crossing(DEFAULT_SPEC, 0, "left", t.params["start_distance_m"]).edge_x_m
-    # Robot 0.5 m before the edge, heading +x: the step appears 0.5 m ahead in the base frame.
-    crop = robot_centred_crop(t.elevation, np.array([edge_x - 0.5, 0.0]), 0.0)
+    # Robot 0.51 m before the edge, heading +x: the step appears 0.51 m ahead in the base frame
+    # (cell centres at -1.18, -1.14, ...; the edge falls between two of them).
+    crop = robot_centred_crop(t.elevation, np.array([edge_x - 0.51, 0.0]), 0.0)
     assert crop.shape == PATCH_SHAPE and crop.dtype == np.float32
-    bx = -1.20 + RES * np.arange(PATCH_SHAPE[0])
-    expected = np.where(bx >= 0.5 - 1e-9, 0.2, 0.0)
-    np.testing.assert_allclose(crop[:, 24], expected, atol=1e-5)
+    bx = -1.20 + RES * (np.arange(PATCH_SHAPE[0]) + 0.5)
+    np.testing.assert_allclose(crop[:, 24], np.where(bx >= 0.51, 0.2, 0.0), atol=1e-5)
     # Heading +y (yaw 90 deg) at the same spot: the step lies to the robot's right (negative base y).
-    crop = robot_centred_crop(t.elevation, np.array([edge_x - 0.5, 0.0]), math.pi / 2)
-    by = -0.96 + RES * np.arange(PATCH_SHAPE[1])
-    np.testing.assert_allclose(crop[30, :], np.where(by <= -0.5 + 1e-9, 0.2, 0.0), atol=1e-5)
+    crop = robot_centred_crop(t.elevation, np.array([edge_x - 0.51, 0.0]), math.pi / 2)
+    by = -0.96 + RES * (np.arange(PATCH_SHAPE[1]) + 0.5)
+    np.testing.assert_allclose(crop[30, :], np.where(by <= -0.51, 0.2, 0.0), atol=1e-5)
+    # The same cell centres as the env's observation grid.
+    obs_layout = pytest.importorskip("crawler_gym.obs_layout")
+    np.testing.assert_allclose(crop_points(np.zeros(2), 0.0), obs_layout.PatchGrid().cell_centres_base(), atol=1e-12)
     # Batched poses give the same as one at a time.
     poses = np.array([[edge_x - 0.5, 0.0], [edge_x, 0.3]])
     yaws = np.array([0.0, 0.7])

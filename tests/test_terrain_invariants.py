@@ -20,7 +20,7 @@ from crawler_gym.terrain import (
 from crawler_gym.terrain.common import MAP_MARGIN_M
 from crawler_gym.terrain.families.stairs import MAX_PITCH_DEG
 from crawler_gym.terrain.geometry import box_footprint_corners, box_top_z, quat_to_matrix
-from crawler_gym.terrain.gridmap import PATCH_RESOLUTION_M, PATCH_SHAPE, PATCH_X_OFFSET_M
+from crawler_gym.terrain.gridmap import PATCH_RESOLUTION_M, PATCH_SHAPE, PATCH_X_MIN_M
 from crawler_gym.terrain.limits import footprint_m
 
 N_LEVELS = 200
@@ -71,7 +71,7 @@ def check_level(t: Terrain) -> None:
     # The map covers the bounds plus the observation patch around any in-bounds pose.
     xmin, xmax, ymin, ymax = t.bounds_xy_m
     ex = t.elevation.extent_xy_m
-    reach = math.hypot(PATCH_X_OFFSET_M + PATCH_SHAPE[0] * PATCH_RESOLUTION_M, PATCH_SHAPE[1] / 2 * PATCH_RESOLUTION_M)
+    reach = math.hypot(PATCH_X_MIN_M + PATCH_SHAPE[0] * PATCH_RESOLUTION_M, PATCH_SHAPE[1] / 2 * PATCH_RESOLUTION_M)
     assert reach <= MAP_MARGIN_M
     assert ex[0] <= xmin - reach and ex[1] >= xmax + reach and ex[2] <= ymin - reach and ex[3] >= ymax + reach, where
 

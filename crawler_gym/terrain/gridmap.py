@@ -54,10 +54,10 @@ from crawler_gym.terrain.elevation import ElevationMap
 
 LAYERS = ("elevation", "expansion", "smoothed")
 
-# The env's observation patch (base frame): 64 x 48 points at 0.04 m, x in [-1.20, 1.36), y in [-0.96, 0.96).
+# The env's observation patch (base frame): 64 x 48 cells of 0.04 m covering x in [-1.20, 1.36), y in [-0.96, 0.96).
 PATCH_SHAPE = (64, 48)
 PATCH_RESOLUTION_M = 0.04
-PATCH_X_OFFSET_M = -1.20
+PATCH_X_MIN_M = -1.20
 
 
 class InequalityReport(NamedTuple):
@@ -189,20 +189,22 @@ def crop_points(
     yaw_rad: np.ndarray | float,
     shape: tuple[int, int] = PATCH_SHAPE,
     resolution_m: float = PATCH_RESOLUTION_M,
-    x_offset_m: float = PATCH_X_OFFSET_M,
-    y_offset_m: float | None = None,
+    x_min_m: float = PATCH_X_MIN_M,
+    y_min_m: float | None = None,
 ) -> np.ndarray:
-    """World xy (..., nx, ny, 2) of base-frame grid points x_i = x_off + i res, y_j = y_off + j res.
+    """World xy (..., nx, ny, 2) of the cell centres of a base-frame patch.
 
-    ``y_offset_m`` defaults to -ny/2 * res (so y = 0 is a grid point, as x = 0 is for the default patch).
+    The patch covers x in [x_min, x_min + nx res) and y in [y_min, y_min + ny res); cell (i, j) is
+    centred at (x_min + (i + 1/2) res, y_min + (j + 1/2) res), as ``crawler_gym.obs_layout.PatchGrid``.
+    ``y_min_m`` defaults to -ny res / 2 (a patch symmetric about the heading).
     """
     base_xy = np.asarray(base_xy, dtype=np.float64)
     yaw = np.asarray(yaw_rad, dtype=np.float64)
     nx, ny = shape
-    if y_offset_m is None:
-        y_offset_m = -(ny // 2) * resolution_m
-    bx = x_offset_m + resolution_m * np.arange(nx)
-    by = y_offset_m + resolution_m * np.arange(ny)
+    if y_min_m is None:
+        y_min_m = -ny * resolution_m / 2
+    bx = x_min_m + resolution_m * (np.arange(nx) + 0.5)
+    by = y_min_m + resolution_m * (np.arange(ny) + 0.5)
     c, s = np.cos(yaw)[..., None, None], np.sin(yaw)[..., None, None]
     wx = base_xy[..., 0, None, None] + c * bx[:, None] - s * by[None, :]
     wy = base_xy[..., 1, None, None] + s * bx[:, None] + c * by[None, :]
@@ -215,11 +217,11 @@ def robot_centred_crop(
     yaw_rad: np.ndarray | float,
     shape: tuple[int, int] = PATCH_SHAPE,
     resolution_m: float = PATCH_RESOLUTION_M,
-    x_offset_m: float = PATCH_X_OFFSET_M,
-    y_offset_m: float | None = None,
+    x_min_m: float = PATCH_X_MIN_M,
+    y_min_m: float | None = None,
 ) -> np.ndarray:
-    """World terrain heights (..., nx, ny) float32 on the base-frame grid of equation (1)."""
-    return elevation_map.sample(crop_points(base_xy, yaw_rad, shape, resolution_m, x_offset_m, y_offset_m))
+    """World terrain heights (..., nx, ny) float32 at the cell centres of a base-frame patch (eq. (1))."""
+    return elevation_map.sample(crop_points(base_xy, yaw_rad, shape, resolution_m, x_min_m, y_min_m))
 
 
 # GridMap ------------------------------------------------------------------------------------
@@ -260,14 +262,15 @@ class GridMap:
         shape: tuple[int, int] = PATCH_SHAPE,
         params: GridMapParams = GridMapParams(),
         spec: RobotSpec = DEFAULT_SPEC,
-        x_offset_m: float = PATCH_X_OFFSET_M,
-        y_offset_m: float | None = None,
+        x_min_m: float = PATCH_X_MIN_M,
+        y_min_m: float | None = None,
     ) -> "GridMap":
         """Layers of the robot-centred crop of a world elevation map (coordinates in the base frame)."""
-        if y_offset_m is None:
-            y_offset_m = -(shape[1] // 2) * params.resolution_m
-        elev = robot_centred_crop(elevation_map, base_xy, yaw_rad, shape, params.resolution_m, x_offset_m, y_offset_m)
-        return cls(elev, (x_offset_m, y_offset_m), params, spec)
+        res = params.resolution_m
+        if y_min_m is None:
+            y_min_m = -shape[1] * res / 2
+        elev = robot_centred_crop(elevation_map, base_xy, yaw_rad, shape, res, x_min_m, y_min_m)
+        return cls(elev, (x_min_m + res / 2, y_min_m + res / 2), params, spec)
 
     @classmethod
     def from_world(
