@@ -1,0 +1,87 @@
+"""Policies that need only an observation and a RobotSpec: the paper's controller and baselines.
+
+Every policy has the SB3 call ``predict(obs, state=None, episode_start=None, deterministic=True)
+-> (action, state)`` and accepts one observation or a batch (VecEnv). Build one for an env with
+:func:`make_policy`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from crawler_gym.control.base import AngleActionPolicy
+from crawler_gym.control.baselines import FixedPolicy, RandomPolicy, SyncedPolicy
+from crawler_gym.control.geometric import GeometricController, GeometricPlan
+from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
+
+POLICY_NAMES: tuple[str, ...] = ("geometric", "fixed", "synced", "random")
+
+__all__ = [
+    "POLICY_NAMES",
+    "AngleActionPolicy",
+    "FixedPolicy",
+    "GeometricController",
+    "GeometricPlan",
+    "RandomPolicy",
+    "SyncedPolicy",
+    "make_policy",
+]
+
+_MISSING = object()
+
+
+def _env_attr(env: Any, name: str, default: Any = _MISSING) -> Any:
+    """An attribute of the (unwrapped) env, or of the first sub-env of a vector env."""
+    for holder in (getattr(env, "unwrapped", env), env):
+        value = getattr(holder, name, _MISSING)
+        if value is not _MISSING:
+            return value
+    get_attr = getattr(env, "get_attr", None)  # SB3 VecEnv and Gymnasium vector envs
+    if callable(get_attr):
+        try:
+            return get_attr(name)[0]
+        except (AttributeError, IndexError, KeyError):
+            pass
+    if default is _MISSING:
+        raise ValueError(f"cannot read {name!r} from env {env!r}")
+    return default
+
+
+def _env_settings(env: Any) -> dict[str, Any]:
+    """spec, action_mode, control, control_dt_s, residual_scale of an env (defaults where it lacks them)."""
+    mapper = _env_attr(env, "actions", None)
+    # gym.make overwrites env.unwrapped.spec with its EnvSpec, so prefer the action mapper's RobotSpec
+    candidates = (getattr(mapper, "spec", None), _env_attr(env, "robot_spec", None), _env_attr(env, "spec", None))
+    robot = next((c for c in candidates if isinstance(c, RobotSpec)), DEFAULT_SPEC)
+    settings: dict[str, Any] = {"spec": robot}
+    settings["action_mode"] = _env_attr(env, "action_mode", "absolute")
+    control = _env_attr(env, "control", None)
+    if control is None:
+        space = _env_attr(env, "single_action_space", None) or _env_attr(env, "action_space")
+        size = int(space.shape[-1])
+        if size not in (4, 6):
+            raise ValueError(f"cannot infer control mode from an action space of size {size} (expected 4 or 6)")
+        control = "flippers" if size == 4 else "full"
+    settings["control"] = control
+    if mapper is not None and hasattr(mapper, "control_dt_s"):
+        settings["control_dt_s"] = mapper.control_dt_s
+        settings["residual_scale"] = mapper.residual_scale
+    return settings
+
+
+def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
+    """Build policy ``name`` (one of :data:`POLICY_NAMES`) for ``env``'s spaces, action mode and control.
+
+    Extra keyword arguments go to the policy's constructor, e.g. ``make_policy("fixed", env,
+    angle_deg=30)`` or ``make_policy("random", env, seed=0)``.
+    """
+    if name not in POLICY_NAMES:
+        raise ValueError(f"unknown policy {name!r}; allowed: {list(POLICY_NAMES)} (or an SB3 model path in the CLI)")
+    settings = {**_env_settings(env), **kwargs}
+    if name == "geometric":
+        return GeometricController(**settings)
+    if name == "fixed":
+        return FixedPolicy(**settings)
+    if name == "synced":
+        return SyncedPolicy(**settings)
+    return RandomPolicy(**settings)

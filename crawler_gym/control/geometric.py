@@ -1,0 +1,405 @@
+"""The paper's geometric flipper controller (Kanazawa, Sato, Morita; section 2), from an observation.
+
+Pipeline for each observation (all batched over a leading dim n, all four flippers and all candidate
+angles at once; no Python loop over angles, flippers or observations):
+
+1. Layers on the observation's patch: h_F = :func:`crawler_gym.terrain.gridmap.expansion_layer`
+   (the height of a pulley centre of radius r resting on the terrain) and h_R =
+   :func:`crawler_gym.terrain.gridmap.smoothed_layer` (the TAMOLS-like smoothed terrain).
+2. Next pose by eq. (4) from the command (v, omega) in ``proprio["command"]``, over ``horizon_s``.
+3. Target body height, roll and pitch from h_R's height and gradient at the next pose.
+4. Each flipper's angle: the largest candidate angle in the joint range at which its skeleton
+   (eq. (5), points from r to L_F along the flipper) touches or is below h_F, the body being at its
+   target pose.
+
+Conventions (the robot's, see :mod:`crawler_gym.robot.spec`, and PyBullet's)
+----------------------------------------------------------------------------
+* Base frame: the observation's frame: x along the heading, y left, z up, yaw-only rotation, origin
+  at the *current body centre* (the heightmap holds terrain height minus body-centre height).
+* Roll and pitch are PyBullet's ``getEulerFromQuaternion`` angles of the body, R = Rz(yaw) Ry(pitch)
+  Rx(roll) (checked: a quaternion from rpy (0, 0.1, 0) turns body x to (0.995, 0, -0.100)).
+  So **positive pitch = nose down**, **positive roll = left side up**; that is what the env reports in
+  ``proprio["roll"]``, ``proprio["pitch"]`` and ``info["roll_rad"/"pitch_rad"]``, and what the
+  targets here use.
+* Flipper angle: 0 level, positive raises the tip, front and rear alike (eq. (5): z = L_F sin(theta)).
+
+Where the paper is ambiguous, and what we chose
+-----------------------------------------------
+* **Base frame z (eq. (1))**: "z = 0 below the centre of the robot". Only height differences matter,
+  so we keep the observation's origin at the current body centre; the target height ``target_z_m``
+  is therefore relative to the current body centre (0 on flat ground at rest).
+* **R(psi, theta, 0)** names a pitch but the text says "rotation matrix with yaw angle psi": yaw only,
+  as the observation is built.
+* **Delta t of eq. (4)**: "a time step". The control period (0.05 s) would look 1.5 cm ahead, which
+  changes nothing; we use ``horizon_s`` (default 0.3 s: 9-18 cm at the tasks' 0.3-0.6 m/s), about the
+  time a flipper needs to swing 17 deg at its 1 rad/s limit. It must keep v_max * horizon_s within the
+  patch's 0.2 m look-ahead margin (checked).
+* **Eq. (4) at omega -> 0**: written with sinc-like factors, x = v dt sin(phi)/phi,
+  y = v dt (1 - cos(phi))/phi = v dt sin(phi/2) sinc(phi/2), phi = omega dt, exact at phi = 0.
+  The predicted heading is phi.
+* **"Velocity converted to the base frame"**: V_x^B = v cos(pitch), omega_z^B = omega cos(roll)
+  cos(pitch) (the body x and z axes rotated by the measured roll and pitch).
+* **Target height from h_R**: h_R is the smoothed *terrain*, so the body centre (on the pulley-axis
+  line, r above the track's contact line) is placed r along the smoothed surface's normal:
+  z' = h_R(x', y') + r sqrt(1 + |grad h_R|^2).
+* **Roll and pitch "from the slope"**: the body's z axis is set to the normal of the plane with
+  gradient (g_f, g_l) along the predicted heading and its left (the base-frame gradient rotated by
+  phi); for R = Ry(pitch) Rx(roll) this gives exactly pitch = -atan(g_f) and
+  roll = atan(g_l / sqrt(1 + g_f^2)) (a side slope of angle a gives roll = a). The gradient is a
+  central difference of bilinear h_R over +-``gradient_step_m`` (default one cell).
+* **Sign (-1)^floor((i-1)/2) of eq. (5)**: i = 1, 2, 3, 4 -> +1, +1, -1, -1, i.e. FL, FR (front,
+  pointing to +x) and RL, RR (rear, pointing to -x); y^R = y_i the flipper's own plane,
+  ``RobotSpec.flipper_joint_xy_m`` (outside the main tracks).
+* **"L_F to r are the values of the range of contact"**: the skeleton is checked at points at
+  distances s in [r, L_F] from the joint (every <= ``skeleton_step_m``), not from s = 0: the joint
+  itself sits on the main track's pulley axis, which rests on h_F, so a check from s = 0 would find
+  contact at every angle.
+* **"The maximum angle at which each flipper contacts the ground"**: the largest candidate angle
+  (every ``angle_step_deg`` from 0 both ways, plus the range's ends) at which any skeleton point is at
+  or below h_F + ``contact_tol_m`` (1 mm, so that float32 rounding of a flat patch does not matter).
+  Sweeping down from +90 deg this is the first angle at which the flipper meets the (expanded)
+  terrain. If no angle touches (terrain out of reach below), the flipper goes to the lowest angle of
+  its range: it reaches for the ground, and the angle is continuous with the one it takes once the
+  ground comes into reach.
+* Left and right flippers are independent (their skeletons lie in their own planes y = +-y_i).
+* Points outside the patch take the nearest edge cell's value (never reached with the defaults).
+* No rate limit or smoothing of the angles between steps (the paper notes continuity is not
+  guaranteed); the joints' speed limit in the simulator bounds the motion.
+
+Cost: see ``scripts`` in the report of issue 5 (``timeit`` on one obs and a batch of 8).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from crawler_gym.control.base import (
+    DEFAULT_CONTROL_DT_S,
+    DEFAULT_RESIDUAL_SCALE,
+    AngleActionPolicy,
+    Obs,
+    as_batch,
+)
+from crawler_gym.obs_layout import PATCH_GRID, PROPRIO, PatchGrid
+from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
+from crawler_gym.terrain.gridmap import GridMapParams, expansion_layer, smoothed_layer
+
+MAX_LOOKAHEAD_M = 0.2  # the patch's look-ahead margin in front of the body (see obs_layout)
+
+
+@dataclass(frozen=True)
+class GeometricPlan:
+    """The controller's intermediate quantities (base frame of the current pose; leading dim n if batched)."""
+
+    next_xy_m: np.ndarray  # (n, 2) predicted body-centre x, y by eq. (4)
+    next_yaw_rad: np.ndarray  # (n,) predicted heading change omega_B * dt
+    target_z_m: np.ndarray  # (n,) target body-centre height, relative to the current body centre
+    target_roll_rad: np.ndarray  # (n,) PyBullet roll, + = left side up
+    target_pitch_rad: np.ndarray  # (n,) PyBullet pitch, + = nose down
+    flipper_angles_rad: np.ndarray  # (n, 4) FL FR RL RR, 0 level, + tip up
+    contact_found: np.ndarray  # (n, 4) False where no candidate angle touched h_F (angle = range min)
+
+    def single(self) -> "GeometricPlan":
+        """The first (only) observation's plan without the leading dim."""
+        return GeometricPlan(**{k: v[0] for k, v in self.__dict__.items()})
+
+
+class PatchSampler:
+    """Bilinear look-ups on the observation's :class:`PatchGrid` (cell centres at integer grid units)."""
+
+    def __init__(self, grid: PatchGrid = PATCH_GRID) -> None:
+        self.grid = grid
+        self.inv_res = 1.0 / grid.resolution_m
+        self.u_offset = grid.x_min_m * self.inv_res + 0.5  # u = x / res - u_offset
+        self.v_offset = grid.y_min_m * self.inv_res + 0.5
+        self._u_max = grid.shape[0] - 1.0 - 1e-9  # keeps the lower corner index <= H - 2
+        self._v_max = grid.shape[1] - 1.0 - 1e-9
+
+    def value(self, layer: np.ndarray, x_m: float, y_m: float) -> float:
+        """One (H, W) layer's value at one base-frame point (edge-clamped); plain Python, for scalars."""
+        u = min(max(x_m * self.inv_res - self.u_offset, 0.0), self._u_max)
+        v = min(max(y_m * self.inv_res - self.v_offset, 0.0), self._v_max)
+        i, j = int(u), int(v)
+        fu, fv = u - i, v - j
+        top = layer[i, j] + fv * (layer[i, j + 1] - layer[i, j])
+        bottom = layer[i + 1, j] + fv * (layer[i + 1, j + 1] - layer[i + 1, j])
+        return float(top + fu * (bottom - top))
+
+    def __call__(self, layers: np.ndarray, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """Values of ``layers`` (n, H, W) at base-frame points ``x_m``, ``y_m`` (n, ...) -> (n, ...), edge-clamped."""
+        u = np.minimum(np.maximum(x_m * self.inv_res - self.u_offset, 0.0), self._u_max)
+        v = np.minimum(np.maximum(y_m * self.inv_res - self.v_offset, 0.0), self._v_max)
+        return self.at_grid_units(layers, u, v)
+
+    @staticmethod
+    def at_grid_units(layers: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Bilinear values at fractional (row, column) ``u``, ``v`` (n, ...) that lie inside the grid.
+
+        Few NumPy calls on purpose (the controller runs every env step). A point outside raises
+        IndexError or reads a neighbouring row: callers clamp or guarantee the range.
+        """
+        n, _, w = layers.shape
+        i0 = u.astype(np.intp)
+        j0 = v.astype(np.intp)
+        fu = u - i0
+        fv = v - j0
+        idx = i0 * w
+        idx += j0
+        if n > 1:
+            idx += (np.arange(n) * layers[0].size).reshape((n,) + (1,) * (idx.ndim - 1))
+        flat = layers.reshape(-1)
+        h00 = flat.take(idx)
+        h01 = flat.take(idx + 1)
+        h10 = flat.take(idx + w)
+        h11 = flat.take(idx + (w + 1))
+        top = h00 + fv * (h01 - h00)
+        top += fu * ((h10 + fv * (h11 - h10)) - top)
+        return top
+
+
+def next_pose(v_mps: float, omega_radps: float, dt_s: float) -> tuple[float, float, float]:
+    """Eq. (4): (x, y, heading change) after ``dt_s`` at base-frame speed v and yaw rate omega; exact at omega = 0."""
+    half = 0.5 * omega_radps * dt_s
+    # sin(phi)/phi = sinc(phi/2) cos(phi/2) and (1 - cos(phi))/phi = sinc(phi/2) sin(phi/2), sinc(0) = 1
+    scaled = v_mps * dt_s * (math.sin(half) / half if half != 0.0 else 1.0)
+    return scaled * math.cos(half), scaled * math.sin(half), 2.0 * half
+
+
+def roll_pitch_from_gradient(g_forward: float, g_left: float) -> tuple[float, float]:
+    """PyBullet (roll, pitch) that put the body's z axis on the normal of a plane with this gradient."""
+    return math.atan(g_left / math.sqrt(1.0 + g_forward * g_forward)), -math.atan(g_forward)
+
+
+def rotation_matrix(yaw_rad: float, pitch_rad: float, roll_rad: float) -> tuple[tuple[float, float, float], ...]:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), PyBullet's Euler convention, as row tuples."""
+    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
+    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+    return (
+        (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+        (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+        (-sp, cp * sr, cp * cr),
+    )
+
+
+def candidate_angles_rad(spec: RobotSpec, step_rad: float) -> np.ndarray:
+    """Ascending candidates: multiples of ``step_rad`` inside the joint range (0 included) plus its ends."""
+    lo, hi = spec.flipper_min_rad, spec.flipper_max_rad
+    k = np.arange(math.ceil(lo / step_rad - 1e-9), math.floor(hi / step_rad + 1e-9) + 1)
+    return np.unique(np.concatenate([[lo], k * step_rad, [hi]]).clip(lo, hi))
+
+
+def skeleton_distances_m(spec: RobotSpec, step_m: float) -> np.ndarray:
+    """Distances from the joint, r to L_F, of the checked skeleton points (eq. (5)'s range of contact)."""
+    r, length = spec.pulley_radius_m, spec.flipper_length_m
+    count = max(2, math.ceil((length - r) / step_m - 1e-9) + 1)
+    return np.linspace(r, length, count)
+
+
+class GeometricController(AngleActionPolicy):
+    """The paper's controller as a policy: ``predict`` (SB3 style), ``flipper_angles_rad`` and ``plan``.
+
+    Args:
+        spec: the robot.
+        gridmap_params: resolution and filter sizes of the two grid-map layers (the paper's by default).
+        action_mode, control: the env's, to convert angles into its actions (see :mod:`.base`).
+        horizon_s: Delta t of eq. (4), the look-ahead of the next pose.
+        angle_step_deg: spacing of the candidate flipper angles (all evaluated at once).
+        interpolate: refine the largest touching candidate to where the skeleton's clearance above
+            h_F crosses zero on the way to the next candidate (continuous angles, no extra look-ups).
+        skeleton_step_m: largest spacing of the checked points along a flipper (default half a cell).
+        contact_tol_m: a skeleton point counts as touching h_F within this margin.
+        gradient_step_m: half-baseline of the central difference for h_R's gradient (default one cell).
+        control_dt_s: the env's control period (delta mode); residual_scale: unused by this policy
+            (its residual is zero by definition), accepted for a uniform constructor.
+    """
+
+    def __init__(
+        self,
+        spec: RobotSpec = DEFAULT_SPEC,
+        gridmap_params: GridMapParams | None = None,
+        action_mode: str = "absolute",
+        control: str = "flippers",
+        horizon_s: float = 0.3,
+        angle_step_deg: float = 2.0,
+        interpolate: bool = True,
+        skeleton_step_m: float | None = None,
+        contact_tol_m: float = 1e-3,
+        gradient_step_m: float | None = None,
+        control_dt_s: float = DEFAULT_CONTROL_DT_S,
+        residual_scale: float = DEFAULT_RESIDUAL_SCALE,
+    ) -> None:
+        super().__init__(spec, action_mode, control, control_dt_s, residual_scale)
+        self.gridmap_params = GridMapParams() if gridmap_params is None else gridmap_params
+        if not math.isclose(self.gridmap_params.resolution_m, PATCH_GRID.resolution_m):
+            raise ValueError(
+                f"gridmap_params.resolution_m={self.gridmap_params.resolution_m} must equal the observation "
+                f"patch's resolution {PATCH_GRID.resolution_m} m"
+            )
+        res = PATCH_GRID.resolution_m
+        skeleton_step_m = 0.5 * res if skeleton_step_m is None else skeleton_step_m
+        gradient_step_m = res if gradient_step_m is None else gradient_step_m
+        for name, value in (
+            ("horizon_s", horizon_s),
+            ("angle_step_deg", angle_step_deg),
+            ("skeleton_step_m", skeleton_step_m),
+            ("gradient_step_m", gradient_step_m),
+        ):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}={value!r} must be a finite number > 0")
+        if not (math.isfinite(contact_tol_m) and contact_tol_m >= 0):
+            raise ValueError(f"contact_tol_m={contact_tol_m!r} must be a finite number >= 0")
+        if horizon_s * spec.belt_max_speed_mps > MAX_LOOKAHEAD_M + 1e-9:
+            raise ValueError(
+                f"horizon_s={horizon_s!r} looks {horizon_s * spec.belt_max_speed_mps:.3f} m ahead at top speed; "
+                f"the observation patch allows at most {MAX_LOOKAHEAD_M} m "
+                f"(horizon_s <= {MAX_LOOKAHEAD_M / spec.belt_max_speed_mps:.3f} s)"
+            )
+        if angle_step_deg > 0.5 * (spec.flipper_max_deg - spec.flipper_min_deg):
+            raise ValueError(f"angle_step_deg={angle_step_deg!r} must be at most half the joint range")
+        self.horizon_s = float(horizon_s)
+        self.interpolate = bool(interpolate)
+        self.contact_tol_m = float(contact_tol_m)
+        self.gradient_step_m = float(gradient_step_m)
+        self.angles_rad = candidate_angles_rad(spec, math.radians(angle_step_deg))  # (A,)
+        self.skeleton_m = skeleton_distances_m(spec, skeleton_step_m)  # (S,)
+        # Skeleton point = joint + s cos(theta) e1 + s sin(theta) e2 (eq. (5) in the base frame): all points
+        # of all flippers and candidates are one product of a per-pose (u, v, z) x (joint, e1, e2) matrix
+        # with this fixed (1, s cos, s sin) basis.
+        cos_s = np.cos(self.angles_rad)[:, None] * self.skeleton_m
+        sin_s = np.sin(self.angles_rad)[:, None] * self.skeleton_m
+        self._basis = np.stack([np.ones(cos_s.size), cos_s.ravel(), sin_s.ravel()])  # (3, A * S)
+        self._index = np.arange(self.angles_rad.size)
+        self._joints_xy = tuple((float(x), float(y)) for x, y in spec.flipper_joint_xy_m())
+        self._direction = tuple(float(d) for d in spec.flipper_direction())  # eq. (5)'s (-1)^floor((i-1)/2)
+        self._sample = PatchSampler(PATCH_GRID)
+        self._check_reach_inside_patch()
+        self.last_plan: GeometricPlan | None = None
+
+    # Public ------------------------------------------------------------------------------------------
+    def layers(self, heightmap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(h_F, h_R) of a (n, H, W) or (H, W) heightmap, same shape, from :mod:`crawler_gym.terrain.gridmap`."""
+        h = np.asarray(heightmap, dtype=np.float64)
+        h_f = expansion_layer(h, self.gridmap_params.resolution_m, self.spec.pulley_radius_m)
+        h_r = smoothed_layer(h, self.gridmap_params)
+        return np.asarray(h_f, dtype=np.float64), np.asarray(h_r, dtype=np.float64)
+
+    def plan(self, obs: Obs) -> GeometricPlan:
+        """Next pose, target pose and flipper angles for one obs (no leading dim) or a batch."""
+        proprio, heightmap, single = as_batch(obs)
+        plan = self._plan(proprio, heightmap)
+        return plan.single() if single else plan
+
+    def plan_from_layers(
+        self,
+        h_f: np.ndarray,
+        h_r: np.ndarray,
+        command: np.ndarray,
+        roll_rad: np.ndarray | float = 0.0,
+        pitch_rad: np.ndarray | float = 0.0,
+    ) -> GeometricPlan:
+        """The geometry alone, on given layers (n, H, W), commands (n, 2) and measured roll, pitch (n,)."""
+        h_f = np.asarray(h_f, dtype=np.float64)
+        h_r = np.asarray(h_r, dtype=np.float64)
+        if h_f.ndim != 3 or h_f.shape[1:] != PATCH_GRID.shape or h_r.shape != h_f.shape:
+            raise ValueError(f"h_f and h_r must both have shape (n, *{PATCH_GRID.shape}), got {h_f.shape}, {h_r.shape}")
+        n = h_f.shape[0]
+        command = np.asarray(command, dtype=np.float64).reshape(n, 2)
+        tilt = np.empty((n, 2))
+        tilt[:, 0], tilt[:, 1] = roll_rad, pitch_rad
+        if not (np.isfinite(command).all() and np.isfinite(tilt).all()):
+            raise ValueError(f"command and roll/pitch must be finite, got command={command!r}, roll, pitch={tilt!r}")
+        # Per observation the pose is a few dozen scalars: plain Python is ~10x cheaper than NumPy calls here.
+        poses = [self._target_pose(h_r[i], *command[i].tolist(), *tilt[i].tolist()) for i in range(n)]
+        pose = np.array(poses).reshape(n, 6)
+        frames = np.array([self._skeleton_frame(*p) for p in poses]).reshape(n, 3, 4, 3)
+        angles, found = self._flipper_angles(h_f, frames)
+        plan = GeometricPlan(pose[:, :2], pose[:, 2], pose[:, 3], pose[:, 4], pose[:, 5], angles, found)
+        self.last_plan = plan
+        return plan
+
+    # Internals ---------------------------------------------------------------------------------------
+    def _plan(self, proprio: np.ndarray, heightmap: np.ndarray) -> GeometricPlan:
+        h_f, h_r = self.layers(heightmap)
+        return self.plan_from_layers(
+            h_f, h_r, proprio[:, PROPRIO["command"]], proprio[:, PROPRIO["roll"]][:, 0], proprio[:, PROPRIO["pitch"]][:, 0]
+        )
+
+    def _angles_rad(self, proprio: np.ndarray, heightmap: np.ndarray) -> np.ndarray:
+        return self._plan(proprio, heightmap).flipper_angles_rad
+
+    def _flipper_actions(self, proprio: np.ndarray, heightmap: np.ndarray, obs: Obs) -> np.ndarray:
+        if self.action_mode == "residual":
+            # This controller is the env's reference: its residual is zero by definition. Still
+            # plan, so that last_plan stays current for plotting.
+            self._plan(proprio, heightmap)
+            return np.zeros((proprio.shape[0], 4))
+        return super()._flipper_actions(proprio, heightmap, obs)
+
+    def _check_reach_inside_patch(self) -> None:
+        """Every checked point lies inside the patch for any pose (so no look-up needs clamping)."""
+        x, y = self._joints_xy[0]
+        reach = math.hypot(abs(x) + self.spec.flipper_length_m, abs(y)) + MAX_LOOKAHEAD_M + PATCH_GRID.resolution_m
+        g = PATCH_GRID
+        room = min(-g.x_min_m, g.x_min_m + g.shape[0] * g.resolution_m, -g.y_min_m, g.y_min_m + g.shape[1] * g.resolution_m)
+        if reach > room:
+            raise ValueError(f"the flippers reach {reach:.2f} m from the body centre, beyond the patch ({room:.2f} m)")
+
+    def _target_pose(
+        self, h_r: np.ndarray, v_mps: float, omega_radps: float, roll_rad: float, pitch_rad: float
+    ) -> tuple[float, float, float, float, float, float]:
+        """(x, y, yaw, z, roll, pitch) of the target pose for one observation (base frame)."""
+        cos_pitch = math.cos(pitch_rad)
+        # The patch looks ahead at most MAX_LOOKAHEAD_M: a faster command is predicted at that distance.
+        limit = MAX_LOOKAHEAD_M / self.horizon_s
+        v = min(max(v_mps * cos_pitch, -limit), limit)
+        x, y, yaw = next_pose(v, omega_radps * math.cos(roll_rad) * cos_pitch, self.horizon_s)
+        d, value = self.gradient_step_m, self._sample.value
+        gx = (value(h_r, x + d, y) - value(h_r, x - d, y)) / (2 * d)
+        gy = (value(h_r, x, y + d) - value(h_r, x, y - d)) / (2 * d)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        roll, pitch = roll_pitch_from_gradient(cy * gx + sy * gy, cy * gy - sy * gx)
+        z = value(h_r, x, y) + self.spec.pulley_radius_m * math.sqrt(1.0 + gx * gx + gy * gy)
+        return x, y, yaw, z, roll, pitch
+
+    def _skeleton_frame(self, x: float, y: float, yaw: float, z: float, roll: float, pitch: float) -> list[float]:
+        """36 numbers (3, 4, 3): for u, v (grid units) and z (m), per flipper, the joint, e1 and e2 terms."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_matrix(yaw, pitch, roll)
+        k = self._sample.inv_res
+        u0, v0 = x * k - self._sample.u_offset, y * k - self._sample.v_offset
+        pairs = tuple(zip(self._joints_xy, self._direction))
+        out: list[float] = []
+        for (jx, jy), d in pairs:
+            out += (u0 + k * (r00 * jx + r01 * jy), k * d * r00, k * r02)
+        for (jx, jy), d in pairs:
+            out += (v0 + k * (r10 * jx + r11 * jy), k * d * r10, k * r12)
+        for (jx, jy), d in pairs:
+            out += (z + r20 * jx + r21 * jy, d * r20, r22)
+        return out
+
+    def _flipper_angles(self, h_f: np.ndarray, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 4) largest touching angle per flipper and (n, 4) whether any candidate touched."""
+        n = h_f.shape[0]
+        points = frames @ self._basis  # (n, 3, 4, A * S): u, v in grid units, z in metres
+        h = self._sample.at_grid_units(h_f, points[:, 0], points[:, 1])
+        count = self.angles_rad.size
+        clearance = (points[:, 2] - h).reshape(n, 4, count, -1).min(axis=-1)  # (n, 4, A)
+
+        top = np.where(clearance <= self.contact_tol_m, self._index, -1).max(axis=-1)  # largest touching
+        found = top >= 0
+        top = np.maximum(top, 0)
+        angles = self.angles_rad[top]
+        if self.interpolate:
+            # The clearance is continuous in theta: put the angle where it crosses zero on the way to the
+            # next (non-touching) candidate.
+            nxt = np.minimum(top + 1, count - 1)
+            flat = clearance.reshape(-1)
+            offset = np.arange(0, flat.size, count).reshape(n, 4)
+            m0 = flat.take(offset + top)
+            m1 = flat.take(offset + nxt)
+            frac = np.minimum(np.maximum(-m0 / np.maximum(m1 - m0, 1e-12), 0.0), 1.0)
+            angles = angles + frac * (self.angles_rad[nxt] - angles)
+        return np.where(found, angles, self.spec.flipper_min_rad), found
