@@ -112,6 +112,13 @@ def test_contract_names_through_make_policy() -> None:
     assert random_a[0].energy_j > 0.0  # random actions move the flippers
 
 
+def test_mixed_entries_take_the_family_the_env_reports() -> None:
+    suite = _suite()
+    mixed = replace(suite, entries=(replace(suite.entries[0], family="mixed", env_kwargs={"family": "slope"}),))
+    (record,) = evaluate(LEVEL, mixed, n_workers=1, progress=False)
+    assert record.family == "slope"
+
+
 def test_episode_errors_name_the_entry() -> None:
     suite = _suite()
     bad = replace(suite, entries=(replace(suite.entries[0], env_kwargs={"wheels": 6}),))

@@ -460,6 +460,11 @@ def render_leaderboard(
         "stratified-bootstrap 95 % interval over training seeds (rliable); \"(levels)\": one seed, the interval "
         "resamples test levels instead. Tip-overs: share of episodes. Flipper collisions: flipper-wall contacts an episode.",
         "",
+        "Submit a row: `crawler-gym eval --policy <model.zip | package.module:factory> --suite standard --name <name>` "
+        "(repeat `--policy` for each training seed), then `crawler-gym leaderboard`, and commit "
+        "`evaluate/results/<name>__standard.json` with this file. An SB3 zip runs pickled code when loaded: "
+        "evaluate only model files you trust.",
+        "",
     ]
     if not by_suite:
         lines += ["No results yet: run `crawler-gym eval --policy geometric --suite standard`.", ""]

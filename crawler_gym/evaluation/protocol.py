@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from crawler_gym.evaluation.leaderboard import safe_name
-from crawler_gym.evaluation.metrics import EpisodeRecord, EpisodeRecorder
+from crawler_gym.evaluation.metrics import EpisodeRecord, EpisodeRecorder, family_of
 from crawler_gym.evaluation.suites import Suite, SuiteEntry, load_suite
 
 POLICY_NAMES: tuple[str, ...] = ("geometric", "fixed", "synced", "random")
@@ -318,8 +318,11 @@ def run_episode(task: EpisodeTask) -> EpisodeRecord:
             raise EvaluationError(
                 f"suite {task.suite!r} entry {entry.entry_id!r}: asked for level_seed {entry.level_seed}, the env placed {placed}"
             )
+        family = entry.family
+        if family == "mixed":  # CrawlerMixed draws a family per level and reports it
+            family = family_of(entry.env_id, info.get("terrain")) if isinstance(info.get("terrain"), dict) else family
         recorder = EpisodeRecorder(
-            policy=task.policy_name, env_id=entry.env_id, family=entry.family, dt_s=control_dt_s(env),
+            policy=task.policy_name, env_id=entry.env_id, family=family, dt_s=control_dt_s(env),
             difficulty=entry.difficulty, level_seed=entry.level_seed, suite=task.suite, entry_id=entry.entry_id, run=task.run,
         )  # fmt: skip
         recorder.reset(obs, info)
