@@ -53,6 +53,8 @@ from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.terrain.elevation import ElevationMap
 
 LAYERS = ("elevation", "expansion", "smoothed")
+# scipy.ndimage mode -> numpy.pad mode for the patch's boundary.
+BOUNDARY_MODES = {"nearest": "edge", "reflect": "symmetric"}
 
 # The env's observation patch (base frame): 64 x 48 cells of 0.04 m covering x in [-1.20, 1.36), y in [-0.96, 0.96).
 PATCH_SHAPE = (64, 48)
@@ -85,6 +87,7 @@ class GridMapParams:
     k3x: int = 11
     k3y: int = 7
     sigma: float = 5.0
+    boundary: str = "nearest"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.resolution_m, (int, float)) and self.resolution_m > 0):
@@ -93,6 +96,8 @@ class GridMapParams:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
                 raise ValueError(f"GridMapParams.{name} must be an integer >= 0 (half-width in cells), got {v!r}")
+        if self.boundary not in BOUNDARY_MODES:
+            raise ValueError(f"GridMapParams.boundary must be one of {list(BOUNDARY_MODES)}, got {self.boundary!r}")
         if not (isinstance(self.sigma, (int, float)) and self.sigma >= 0 and math.isfinite(self.sigma)):
             raise ValueError(f"GridMapParams.sigma must be >= 0 (cells), got {self.sigma!r}")
 
@@ -153,18 +158,19 @@ def smoothed_layer(heights: np.ndarray, params: GridMapParams = GridMapParams())
         h = h.astype(np.float64)
     lead = (1,) * (h.ndim - 2)
     out = h
+    mode = params.boundary
     if params.k1 > 0:
-        out = separable_median(out, params.k1)
+        out = separable_median(out, params.k1, BOUNDARY_MODES[mode])
     if params.k2 > 0:
-        out = ndimage.maximum_filter(out, size=lead + (2 * params.k2 + 1,) * 2, mode="nearest")
+        out = ndimage.maximum_filter(out, size=lead + (2 * params.k2 + 1,) * 2, mode=mode)
     if params.k3x > 0 or params.k3y > 0:
-        out = ndimage.uniform_filter(out, size=lead + (2 * params.k3x + 1, 2 * params.k3y + 1), mode="nearest")
+        out = ndimage.uniform_filter(out, size=lead + (2 * params.k3x + 1, 2 * params.k3y + 1), mode=mode)
     if params.sigma > 0:
-        out = ndimage.gaussian_filter(out, sigma=(0.0,) * len(lead) + (params.sigma,) * 2, mode="nearest")
+        out = ndimage.gaussian_filter(out, sigma=(0.0,) * len(lead) + (params.sigma,) * 2, mode=mode)
     return out.astype(h.dtype, copy=False)
 
 
-def separable_median(heights: np.ndarray, half_width: int) -> np.ndarray:
+def separable_median(heights: np.ndarray, half_width: int, pad_mode: str = "edge") -> np.ndarray:
     """Median over 2k+1 cells along x, then along y (edge-clamped): Narendra's separable median.
 
     Why not the square median: scipy's 15 x 15 median takes ~9 ms on a 50 x 50 patch, the
@@ -178,7 +184,7 @@ def separable_median(heights: np.ndarray, half_width: int) -> np.ndarray:
     for axis in (-2, -1):
         pad = [(0, 0)] * out.ndim
         pad[axis] = (k, k)
-        windows = np.ascontiguousarray(sliding_window_view(np.pad(out, pad, mode="edge"), 2 * k + 1, axis=axis))
+        windows = np.ascontiguousarray(sliding_window_view(np.pad(out, pad, mode=pad_mode), 2 * k + 1, axis=axis))
         out = np.partition(windows, k, axis=-1)[..., k]
     return out
 
