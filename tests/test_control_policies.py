@@ -1,0 +1,206 @@
+"""predict() and action-mode handling of every policy in crawler_gym.control, and make_policy."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from crawler_gym.control import (
+    POLICY_NAMES,
+    FixedPolicy,
+    GeometricController,
+    RandomPolicy,
+    SyncedPolicy,
+    make_policy,
+)
+from crawler_gym.envs.actions import ActionMapper
+from crawler_gym.obs_layout import PATCH_GRID, PROPRIO, PROPRIO_SIZE
+from crawler_gym.robot.spec import DEFAULT_SPEC
+
+R = DEFAULT_SPEC.pulley_radius_m
+X = PATCH_GRID.cell_centres_base()[..., 0]
+HALF_RANGE = math.radians(90.0)
+DT = 0.05
+
+
+def make_obs(heights, v_mps=0.3, omega_radps=0.0, flipper_angles_rad=(0.0, 0.0, 0.0, 0.0), pitch_rad=0.0):
+    proprio = np.zeros(PROPRIO_SIZE, dtype=np.float32)
+    proprio[PROPRIO["pitch"]] = pitch_rad
+    proprio[PROPRIO["flipper_angles"]] = flipper_angles_rad
+    proprio[PROPRIO["command"]] = (v_mps, omega_radps)
+    return {"proprio": proprio, "heightmap": np.asarray(heights, dtype=np.float32)}
+
+
+FLAT = np.full(PATCH_GRID.shape, -R)
+STEP_AHEAD = np.where(X >= 0.46, 0.2, 0.0) - R  # a 0.2 m step 0.235 m ahead of the front joints
+STEP_BEHIND = np.where(X <= -0.46, 0.2, 0.0) - R
+
+
+# Geometric controller: angles -> actions ----------------------------------------------------------
+def test_absolute_action_is_angle_over_half_range():
+    ctl = GeometricController(action_mode="absolute")
+    obs = make_obs(STEP_AHEAD)
+    action, state = ctl.predict(obs, state="kept")
+    assert state == "kept"
+    assert action.dtype == np.float32 and action.shape == (4,)
+    np.testing.assert_allclose(action, ctl.flipper_angles_rad(obs) / HALF_RANGE, atol=1e-6)
+    assert action[0] > 0.1  # the front flippers rise to the step
+    # the env maps it back to the controller's angles
+    mapper = ActionMapper(DEFAULT_SPEC, "absolute", "flippers", DT)
+    np.testing.assert_allclose(mapper.flipper_targets(action, np.zeros(4), None), ctl.flipper_angles_rad(obs), atol=1e-6)
+
+
+def test_delta_action_moves_towards_the_angle_at_the_speed_limit():
+    ctl = GeometricController(action_mode="delta", control_dt_s=DT)
+    max_step = DEFAULT_SPEC.flipper_max_speed_radps * DT  # 0.05 rad a control period
+    current = (0.02, -0.03, 0.0, 0.5)
+    action, _ = ctl.predict(make_obs(FLAT, flipper_angles_rad=current))
+    # flat ground: the target is 0, so a = -current / max_step, clipped to [-1, 1]
+    np.testing.assert_allclose(action, np.clip(-np.array(current) / max_step, -1, 1), atol=1e-5)
+    mapper = ActionMapper(DEFAULT_SPEC, "delta", "flippers", DT)
+    targets = mapper.flipper_targets(action.astype(np.float64), np.array(current), None)
+    np.testing.assert_allclose(targets[:3], 0.0, atol=1e-6)  # within one step: reached
+    assert targets[3] == pytest.approx(0.5 - max_step)  # beyond: one full step towards it
+
+
+def test_residual_action_is_zero_and_plan_still_updates():
+    ctl = GeometricController(action_mode="residual")
+    action, _ = ctl.predict(make_obs(STEP_AHEAD))
+    np.testing.assert_array_equal(action, np.zeros(4, dtype=np.float32))
+    assert ctl.last_plan is not None and ctl.last_plan.flipper_angles_rad[0, 0] > 0.1
+
+
+@pytest.mark.parametrize("mode", ["absolute", "delta", "residual"])
+def test_full_control_appends_the_normalised_task_command(mode):
+    ctl = GeometricController(action_mode=mode, control="full")
+    v, omega = 0.3, -0.8
+    action, _ = ctl.predict(make_obs(FLAT, v, omega))
+    assert action.shape == (6,)
+    assert action[4:] == pytest.approx([v / DEFAULT_SPEC.belt_max_speed_mps, omega / DEFAULT_SPEC.max_yaw_rate_radps], abs=1e-6)
+    mapper = ActionMapper(DEFAULT_SPEC, mode, "full", DT)
+    assert mapper.drive(action.astype(np.float64), (0.0, 0.0)) == pytest.approx((v, omega), abs=1e-6)
+
+
+def test_predict_accepts_a_batch():
+    ctl = GeometricController(control="full")
+    obs = [make_obs(FLAT, 0.2), make_obs(STEP_AHEAD, 0.4), make_obs(STEP_BEHIND, 0.3, 0.5)]
+    batch = {k: np.stack([o[k] for o in obs]) for k in ("proprio", "heightmap")}
+    actions, _ = ctl.predict(batch, episode_start=np.ones(3, dtype=bool))
+    assert actions.shape == (3, 6)
+    for i, o in enumerate(obs):
+        np.testing.assert_allclose(actions[i], ctl.predict(o)[0], atol=1e-6)
+
+
+# Baselines -------------------------------------------------------------------------------------------
+def test_fixed_policy_holds_its_angle():
+    pol = FixedPolicy(angle_deg=30.0)
+    np.testing.assert_allclose(pol.predict(make_obs(STEP_AHEAD))[0], 30.0 / 90.0, atol=1e-6)
+    delta = FixedPolicy(angle_deg=30.0, action_mode="delta")
+    at_target = make_obs(FLAT, flipper_angles_rad=(math.radians(30.0),) * 4)
+    np.testing.assert_allclose(delta.predict(at_target)[0], 0.0, atol=1e-5)
+    with pytest.raises(ValueError, match="angle_deg"):
+        FixedPolicy(angle_deg=120.0)
+
+
+def test_fixed_policy_in_residual_mode_offsets_the_reference():
+    reference = np.radians([10.0, 20.0, -10.0, 80.0])
+    pol = FixedPolicy(angle_deg=15.0, action_mode="residual", residual_scale=0.25, reference=lambda obs: reference)
+    action, _ = pol.predict(make_obs(FLAT))
+    reach = 0.25 * HALF_RANGE  # what a residual of 1 adds
+    np.testing.assert_allclose(action, np.clip((math.radians(15.0) - reference) / reach, -1, 1), atol=1e-6)
+    assert action[3] == -1.0  # 65 deg below the reference: more than a residual can reach
+
+
+def test_fixed_policy_in_residual_mode_defaults_to_the_geometric_reference():
+    pol = FixedPolicy(angle_deg=0.0, action_mode="residual")
+    obs = make_obs(STEP_AHEAD)
+    expected = np.clip(-GeometricController().flipper_angles_rad(obs) / (0.25 * HALF_RANGE), -1, 1)
+    np.testing.assert_allclose(pol.predict(obs)[0], expected, atol=1e-6)
+
+
+def test_synced_policy_flat_ground_is_level():
+    np.testing.assert_allclose(SyncedPolicy().flipper_angles_rad(make_obs(FLAT)), 0.0, atol=1e-6)
+
+
+def test_synced_policy_front_pair_points_at_the_step_top():
+    angles = SyncedPolicy().flipper_angles_rad(make_obs(STEP_AHEAD))
+    # highest pulley-centre point within one flipper length ahead: the step top (0.2 m up) at its face
+    joint_x = DEFAULT_SPEC.body_length_m / 2
+    face_x = float(X[X >= 0.46].min())
+    assert angles[0] == angles[1] == pytest.approx(math.atan2(0.2, face_x - joint_x), abs=1e-5)
+    np.testing.assert_allclose(angles[2:], 0.0, atol=1e-6)
+    behind = SyncedPolicy().flipper_angles_rad(make_obs(STEP_BEHIND))
+    assert behind[2] == behind[3] > 0.5 and behind[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_synced_policy_drives_left_and_right_together_on_an_oblique_step():
+    heights = np.where(X - PATCH_GRID.cell_centres_base()[..., 1] >= 0.47, 0.25, 0.0) - R
+    synced = SyncedPolicy().flipper_angles_rad(make_obs(heights))
+    assert synced[0] == synced[1]
+    geometric = GeometricController().flipper_angles_rad(make_obs(heights))
+    assert abs(geometric[0] - geometric[1]) > math.radians(10)
+
+
+def test_random_policy_is_seeded_and_in_bounds():
+    obs = make_obs(FLAT)
+    a = [RandomPolicy(seed=4).predict(obs)[0] for _ in range(2)]
+    np.testing.assert_array_equal(a[0], a[1])
+    pol = RandomPolicy(seed=1, control="full")
+    many = np.stack([pol.predict(obs)[0] for _ in range(200)])
+    assert many.shape == (200, 6) and many.dtype == np.float32
+    assert many.min() >= -1 and many.max() <= 1 and many.std(axis=0).min() > 0.4  # uniform on [-1, 1]: std 0.577
+    task_drive = RandomPolicy(seed=1, control="full", random_drive=False).predict(make_obs(FLAT, 0.3, 0.6))[0]
+    assert task_drive[4:] == pytest.approx([0.3 / DEFAULT_SPEC.belt_max_speed_mps, 0.6 / DEFAULT_SPEC.max_yaw_rate_radps])
+
+
+# make_policy -----------------------------------------------------------------------------------------
+def test_make_policy_unknown_name_lists_the_allowed_ones():
+    env = SimpleNamespace(action_mode="absolute", control="flippers")
+    with pytest.raises(ValueError) as err:
+        make_policy("clever", env)
+    for name in POLICY_NAMES:
+        assert name in str(err.value)
+
+
+def test_make_policy_reads_the_env_settings():
+    spec = DEFAULT_SPEC.with_changes(flipper_length_m=0.25)
+    inner = SimpleNamespace(
+        action_mode="delta", control="full", robot_spec=spec, actions=ActionMapper(spec, "delta", "full", 0.1, 0.5)
+    )
+    env = SimpleNamespace(unwrapped=inner)
+    kinds = {"geometric": GeometricController, "fixed": FixedPolicy, "synced": SyncedPolicy, "random": RandomPolicy}
+    for name, kind in kinds.items():
+        pol = make_policy(name, env)
+        assert isinstance(pol, kind)
+        assert (pol.action_mode, pol.control, pol.spec, pol.control_dt_s) == ("delta", "full", spec, 0.1)
+        assert pol.residual_scale == 0.5
+        assert pol.action_size == 6
+    assert make_policy("fixed", env, angle_deg=20.0).angle_rad == pytest.approx(math.radians(20.0))
+
+
+def test_make_policy_infers_control_from_the_action_space():
+    env = SimpleNamespace(action_space=gym.spaces.Box(-1, 1, (6,)))
+    pol = make_policy("synced", env)
+    assert (pol.control, pol.action_mode, pol.spec) == ("full", "absolute", DEFAULT_SPEC)
+    with pytest.raises(ValueError, match="size 5"):
+        make_policy("synced", SimpleNamespace(action_space=gym.spaces.Box(-1, 1, (5,))))
+
+
+def test_make_policy_on_a_registered_env_gives_actions_in_its_space():
+    import crawler_gym  # noqa: F401  (registers the ids)
+
+    env = gym.make("CrawlerStep-v0", action_mode="delta", control="full")
+    try:
+        obs = {k: v.sample() * 0 for k, v in env.observation_space.spaces.items()}
+        obs["heightmap"] = FLAT.astype(np.float32)
+        for name in POLICY_NAMES:
+            pol = make_policy(name, env, **({"seed": 0} if name == "random" else {}))
+            assert (pol.action_mode, pol.control) == ("delta", "full")
+            action, _ = pol.predict(obs)
+            assert env.action_space.contains(action), (name, action)
+    finally:
+        env.close()
