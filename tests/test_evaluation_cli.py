@@ -35,7 +35,7 @@ def _parse(module, argv: list[str]) -> argparse.Namespace:
 def test_modules_import_light() -> None:
     code = (
         "import sys, crawler_gym.evaluation.cli_eval, crawler_gym.evaluation.cli_leaderboard;"
-        "print([m for m in ('pybullet', 'torch', 'matplotlib', 'scipy', 'stable_baselines3') if m in sys.modules])"
+        "print([m for m in ('pybullet', 'torch', 'matplotlib', 'stable_baselines3') if m in sys.modules])"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -141,6 +141,10 @@ def test_load_policy_errors(tmp_path: Path) -> None:
     env = FakeCrawlerEnv()
     with pytest.raises(PolicyError, match="does not exist"):
         load_policy(str(tmp_path / "missing.zip"), env)
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "model.zip").write_bytes(b"")
+    with pytest.raises(PolicyError, match=r"is a folder; give the model .zip inside it \(\['model.zip'\]\)"):
+        load_policy(str(tmp_path / "run"), env)
     garbage = tmp_path / "garbage.zip"
     garbage.write_bytes(b"this is not a zip file at all")
     with pytest.raises(PolicyError, match="not a zip archive"):
@@ -200,6 +204,22 @@ def test_sb3_zip_algorithm_detection_and_evaluation(tmp_path: Path) -> None:
     policy = load_policy(str(tmp_path / "ppo_agent.zip"), env)
     obs, _ = env.reset(seed=SEED, options={"level_seed": SEED})
     np.testing.assert_array_equal(policy.predict(obs)[0], ppo.predict(obs, deterministic=True)[0])
+    # observation statistics saved beside the model (as crawler-gym train does) are applied
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    ppo.save(run_dir / "model.zip")
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make(QUALIFIED_FAKE_ENV_ID, split="test")]), norm_reward=False)
+    venv.reset()
+    for _ in range(5):
+        venv.step(np.ones((1, 4), dtype=np.float32))
+    venv.save(str(run_dir / "vecnormalize.pkl"))
+    normalised = load_policy(str(run_dir / "model.zip"), env)
+    expected = ppo.predict(venv.normalize_obs(obs), deterministic=True)[0]
+    np.testing.assert_array_equal(normalised.predict(obs)[0], expected)
+    assert not np.array_equal(expected, ppo.predict(obs, deterministic=True)[0])  # normalising changes the action
+    assert normalised.normalizer is not None and not normalised.normalizer.training
     # a model for another action space is refused with a clear message
     full_env = gym.make(QUALIFIED_FAKE_ENV_ID, split="test", control="full")
     with pytest.raises(PolicyError, match="action_space"):

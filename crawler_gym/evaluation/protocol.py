@@ -115,6 +115,9 @@ def policy_cache_id(spec: str) -> str:
 
 def _existing_zip(spec: str) -> Path:
     path = Path(spec).expanduser()
+    if path.is_dir():
+        found = sorted(p.name for p in path.glob("*.zip"))
+        raise PolicyError(f"{spec!r} is a folder; give the model .zip inside it ({found or 'none there'})")
     if not path.is_file():
         raise PolicyError(f"model file {spec!r} does not exist (an SB3 policy must be a saved .zip)")
     return path
