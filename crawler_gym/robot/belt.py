@@ -1,47 +1,51 @@
 """Belt traction: how the crawler's tracks push on the ground.
 
 PyBullet cannot move a contact surface (see ``notes/physics.md``), so the belts are smooth
-collision links (stadiums, see ``urdf.py``) and the traction along each belt is computed here and
-applied as an external force before every physics substep.
+collision links (capsules, see ``urdf.py``) and, while a belt runs, all friction of its links is
+computed here and applied with ``applyExternalForce`` before every physics substep.
 
-Model
------
-Every contact point i of a belt link (a main track or a flipper) with anything gets
+Model (running belt)
+--------------------
+For every contact i of a running belt link (a main track or a flipper; the flippers' belts run at
+their side's main-belt speed s) with the terrain:
 
-* the belt direction t_i = y_body x n_i, with n_i the outward surface normal of the link at the
-  contact (PyBullet's contact normal, reversed). On the straight runs this is the link's x axis
-  (backwards on the bottom run, forwards on the top run); on a pulley it is the circle's tangent in
-  the link's x-z plane. Contacts on a belt's side face (|t_i| < ``side_contact_cutoff``) get none.
-* the slip u_i = (v_i + s) with v_i = the link's velocity at the contact point projected on t_i,
-  and s the belt's commanded surface speed relative to the link (positive drives forwards);
-* the force F_i = -mu N_i tanh(u_i / v0) t_i: Coulomb friction along the belt, regularised over
-  the slip speed v0, with N_i the contact's normal force from the previous substep.
+* the belt direction t_i = y_body x n_i, with n_i the outward surface normal at the contact: the
+  link's x axis on the straight runs (backwards on the bottom run), the circle's tangent on a
+  pulley. Its length |t_i| is the sine of the angle between n_i and the belt's axle; contacts on a
+  belt's flank (|t_i| < ``side_contact_cutoff``) see the belt speed faded out linearly to zero;
+* the slip u_i = v_i,tangential + s t_i / max(|t_i|, cutoff): the velocity of the belt's surface
+  over the (static) terrain, in the contact plane, with v_i the link's velocity at the contact;
+* the force F_i = -mu(u_i) N_i tanh(|u_i| / v0) u_i / |u_i|: Coulomb friction regularised over the
+  slip speed v0, with N_i the contact's normal force (from the previous substep) and mu(u) blended
+  between ``friction`` (slip along the belt) and ``lateral_friction`` (across it) by direction;
+* motor limit: a side's motor drives its main belt and both flipper belts; when the sum over the
+  side of |F_i . t_i| exceeds ``max_force_n``, the along-belt parts of that side's forces are scaled
+  down to it (the motor stalls); the lateral parts are friction only and stay.
 
-The forces of a link are summed and applied with one ``applyExternalForce`` at the link's
-normal-force-weighted contact centroid. A side's motor (the main track and both flippers of that
-side, whose belts run at the main belt's surface speed) delivers at most ``max_force_n``: when the
-sum of |F_i| of a side exceeds it, all of that side's forces are scaled down (the motor stalls).
+Each force is applied at its contact point (one ``applyExternalForce`` per contact), so the
+couples that resist skid steering are kept. Bullet's own friction on running belt links is zero:
+Bullet computes its friction along world-fixed directions for multibodies, which made anisotropic
+friction (tried first: small Bullet friction along the belt, full across) skew with the robot's
+heading: lateral grip varied from mu to 1.4 mu with heading, turning in place stalled near 45
+degrees and a straight drive at 30 degrees heading drifted sideways (measured).
 
-Bullet's own friction stays on for everything across the belt (lateral grip, static, exact), but is
-made anisotropic on belt links: ``along_belt_friction_factor`` times mu along the belt (x and z in
-the link frame), full mu across (y). Cone friction must be off (``enableConeFriction=0``) so that
-sliding along the belt does not eat the lateral friction budget; a factor of exactly 0 loses lateral
-grip in Bullet, hence a small non-zero default.
+Brake (stopped belt)
+--------------------
+A belt whose command is below ``brake_speed_threshold_mps`` is braked, as real non-backdrivable
+track drives are: its links get Bullet's (implicit, exactly static) friction back and no force from
+here, so a stopped robot holds on slopes with no creep. ``changeDynamics`` runs only when a side's
+brake state changes.
 
-Brake: a belt whose commanded speed is (near) zero is braked, as real non-backdrivable track drives
-are: its links' friction is switched back to isotropic so that Bullet's static friction holds the
-robot exactly (no tanh creep), and no belt force is applied. ``changeDynamics`` is called only when
-a side's brake state changes.
-
-Limits (what this model does not do)
-------------------------------------
-* No belt dynamics: the belt speed is the command (up to the force limit), no motor inertia.
-* The force uses the previous substep's normal forces (one substep lag); it is explicit, so it is
-  stable only while mu g dt / v0 stays well below 1 (0.65 with dt = 1/120 s and v0 = 0.1 m/s).
-* A moving belt needs slip to push: on a slope needing a fraction f of the friction the belt slips
-  by v0 atanh(f) (about 0.9 v0 on 30 degrees with mu = 0.8).
-* No grousers, no belt sag, no sinkage; terrain is rigid. The flippers' belts are driven at the
-  main belt's surface speed with no extra motor.
+Limits
+------
+* Explicit forces: stable while mu g dt / v0 stays well below 2. Measured at dt = 1/120 s: clean
+  at v0 = 0.05 m/s (ratio 1.3, the default), jitter from 0.035 (1.9), divergence at 0.025 (2.6);
+  ``Simulation`` refuses ratios above 2. A running belt slips by v0 atanh(f) when it must deliver
+  a fraction f of its friction: climbing 30 degrees with mu = 0.8 (f = 0.72) runs at 0.25 m/s for
+  a 0.3 m/s command, and a robot driving across a slope creeps sideways at about
+  v0 atanh(tan(slope) / mu) (3 cm/s on 25 degrees).
+* The normal forces lag one substep. No belt or motor dynamics: the belt runs at its command up
+  to the force limit. No grousers, sag or sinkage; terrain is rigid and static.
 """
 
 from __future__ import annotations
@@ -60,11 +64,10 @@ class BeltParams:
     friction: float | None = None  # mu along the belt; None -> spec.belt_friction
     lateral_friction: float | None = None  # mu across the belt (Bullet); None -> spec.lateral_friction
     max_force_n: float | None = None  # motor force limit per side; None -> spec.belt_max_force_n
-    slip_velocity_mps: float = 0.1  # v0 of the tanh regularisation
-    along_belt_friction_factor: float = 0.02  # Bullet's residual friction along a running belt
+    slip_velocity_mps: float = 0.05  # v0 of the tanh regularisation
     brake_when_stopped: bool = True
     brake_speed_threshold_mps: float = 1e-3  # |command| below this brakes the belt
-    side_contact_cutoff: float = 0.5  # |y x n| below this: a side-face contact, no belt force
+    side_contact_cutoff: float = 0.5  # |y x n| below this: a flank contact, belt speed faded out
 
     def __post_init__(self) -> None:
         for name in ("friction", "lateral_friction", "max_force_n"):
@@ -73,14 +76,10 @@ class BeltParams:
                 raise ValueError(f"BeltParams.{name} must be None or a finite number >= 0, got {value!r}")
         if not (math.isfinite(self.slip_velocity_mps) and self.slip_velocity_mps > 0):
             raise ValueError(f"BeltParams.slip_velocity_mps must be > 0, got {self.slip_velocity_mps!r}")
-        if not 0 < self.along_belt_friction_factor <= 1:
-            raise ValueError(
-                f"BeltParams.along_belt_friction_factor must be in (0, 1], got {self.along_belt_friction_factor!r}"
-            )
         if not self.brake_speed_threshold_mps >= 0:
             raise ValueError(f"BeltParams.brake_speed_threshold_mps must be >= 0, got {self.brake_speed_threshold_mps!r}")
-        if not 0 <= self.side_contact_cutoff < 1:
-            raise ValueError(f"BeltParams.side_contact_cutoff must be in [0, 1), got {self.side_contact_cutoff!r}")
+        if not 0 < self.side_contact_cutoff <= 1:
+            raise ValueError(f"BeltParams.side_contact_cutoff must be in (0, 1], got {self.side_contact_cutoff!r}")
 
     def resolved(self, spec: RobotSpec) -> "ResolvedBelt":
         return ResolvedBelt(
@@ -88,7 +87,6 @@ class BeltParams:
             lateral_friction=spec.lateral_friction if self.lateral_friction is None else self.lateral_friction,
             max_force_n=spec.belt_max_force_n if self.max_force_n is None else self.max_force_n,
             slip_velocity_mps=self.slip_velocity_mps,
-            along_belt_friction_factor=self.along_belt_friction_factor,
             brake_when_stopped=self.brake_when_stopped,
             brake_speed_threshold_mps=self.brake_speed_threshold_mps,
             side_contact_cutoff=self.side_contact_cutoff,
@@ -103,7 +101,6 @@ class ResolvedBelt:
     lateral_friction: float
     max_force_n: float
     slip_velocity_mps: float
-    along_belt_friction_factor: float
     brake_when_stopped: bool
     brake_speed_threshold_mps: float
     side_contact_cutoff: float
@@ -164,8 +161,14 @@ class BeltModel:
         # side by link index + 1 (index 0 is the hull, link -1): -1 means no belt
         n_links = max(self._belt_links) + 2
         self._side_table = tuple(self._side_of.get(i - 1, -1) for i in range(n_links))
-        for link in self._belt_links:
-            client.changeDynamics(robot_id, link, lateralFriction=self._params.lateral_friction)
+        params = self._params
+        # Braked: Bullet's friction, isotropic unless the two coefficients differ.
+        self._brake_friction = max(params.friction, params.lateral_friction)
+        if params.friction != params.lateral_friction and self._brake_friction > 0:
+            along = params.friction / self._brake_friction
+            self._brake_aniso = [along, params.lateral_friction / self._brake_friction, along]
+        else:
+            self._brake_aniso = [1.0, 1.0, 1.0]
         self.set_speeds(0.0, 0.0)
 
     @property
@@ -185,13 +188,15 @@ class BeltModel:
             brake = self._params.brake_when_stopped and abs(speed) < self._params.brake_speed_threshold_mps
             if brake != self._braked[side]:
                 self._braked[side] = brake
-                k = 1.0 if brake else self._params.along_belt_friction_factor
+                friction = self._brake_friction if brake else 0.0
                 for link in self._links_of_side[side]:
                     # x and z of the link frame span the belt's direction on runs and pulleys alike.
-                    self._p.changeDynamics(self._robot, link, anisotropicFriction=[k, 1.0, k])
+                    self._p.changeDynamics(
+                        self._robot, link, lateralFriction=friction, anisotropicFriction=self._brake_aniso
+                    )
 
     def apply(self) -> int:
-        """Compute and apply this substep's belt forces; returns the number of links pushed."""
+        """Compute and apply this substep's belt forces; returns the number of forces applied."""
         braked = self._braked
         if braked[0] and braked[1]:
             return 0
@@ -217,9 +222,12 @@ class BeltModel:
         states = self._pb_link_states(robot, links, 1, 0, cid)
         state_of = dict(zip(links, states))
         params = self._params
-        mu = params.friction
+        mu_b = params.friction
+        mu_l = params.lateral_friction
+        mu_d = mu_b - mu_l
         inv_v0 = 1.0 / params.slip_velocity_mps
-        cutoff2 = params.side_contact_cutoff * params.side_contact_cutoff
+        cutoff = params.side_contact_cutoff
+        cutoff2 = cutoff * cutoff
         speeds = self._speeds
         tanh = math.tanh
         sqrt = math.sqrt
@@ -228,19 +236,14 @@ class BeltModel:
         yx = 2.0 * (qx * qy - qw * qz)
         yy = 1.0 - 2.0 * (qx * qx + qz * qz)
         yz = 2.0 * (qy * qz + qw * qx)
-        acc: dict[int, list[float]] = {}
+        # per contact: link, side, force xyz, along-belt part xyz, point
+        out = []
         side_abs = [0.0, 0.0]
         for c in active:
             link = c[3]
-            # t = y x (outward normal) = -(y x n), n = normal on the terrain pointing to the robot
-            nx, ny, nz = c[7]
-            tx = yz * ny - yy * nz
-            ty = yx * nz - yz * nx
-            tz = yy * nx - yx * ny
-            t2 = tx * tx + ty * ty + tz * tz
-            if t2 < cutoff2:
-                continue
+            side = table[link + 1]
             state = state_of[link]
+            nx, ny, nz = c[7]  # normal on the terrain, pointing into the robot
             px, py, pz = c[5]
             cx, cy, cz = state[0]
             rx = px - cx
@@ -248,33 +251,50 @@ class BeltModel:
             rz = pz - cz
             vx, vy, vz = state[6]
             wx, wy, wz = state[7]
-            side = table[link + 1]
-            # slip of the belt surface over the ground along t (point velocity + belt speed)
-            slip = (
-                (vx + wy * rz - wz * ry) * tx + (vy + wz * rx - wx * rz) * ty + (vz + wx * ry - wy * rx) * tz
-            ) / sqrt(t2) + speeds[side]
-            normal = c[9]
-            f = -mu * normal * tanh(slip * inv_v0)
-            side_abs[side] += f if f > 0.0 else -f
-            f /= sqrt(t2)
-            a = acc.get(link)
-            if a is None:
-                acc[link] = [f * tx, f * ty, f * tz, normal * px, normal * py, normal * pz, normal]
+            vx += wy * rz - wz * ry
+            vy += wz * rx - wx * rz
+            vz += wx * ry - wy * rx
+            vn = vx * nx + vy * ny + vz * nz
+            # belt direction t = y x (outward normal) = n x y
+            tx = ny * yz - nz * yy
+            ty = nz * yx - nx * yz
+            tz = nx * yy - ny * yx
+            t2 = tx * tx + ty * ty + tz * tz
+            t_len = sqrt(t2)
+            k = speeds[side] / (t_len if t2 > cutoff2 else cutoff)
+            ux = vx - vn * nx + k * tx
+            uy = vy - vn * ny + k * ty
+            uz = vz - vn * nz + k * tz
+            u2 = ux * ux + uy * uy + uz * uz
+            if u2 < 1e-18:
+                continue
+            u = sqrt(u2)
+            if t2 > 1e-12:
+                ut = (ux * tx + uy * ty + uz * tz) / t_len  # slip along the belt
+                mu = mu_l + mu_d * (ut * ut / u2)
             else:
-                a[0] += f * tx
-                a[1] += f * ty
-                a[2] += f * tz
-                a[3] += normal * px
-                a[4] += normal * py
-                a[5] += normal * pz
-                a[6] += normal
+                ut = 0.0
+                mu = mu_l
+            f = -mu * c[9] * tanh(u * inv_v0) / u
+            fx = f * ux
+            fy = f * uy
+            fz = f * uz
+            if t2 > 1e-12:
+                ft = f * ut / t_len  # along-belt part = (F . t_hat) t_hat
+                side_abs[side] += abs(f * ut)
+                out.append((link, side, fx, fy, fz, ft * tx, ft * ty, ft * tz, px, py, pz))
+            else:
+                out.append((link, side, fx, fy, fz, 0.0, 0.0, 0.0, px, py, pz))
         limit = params.max_force_n
-        k0 = 1.0 if side_abs[0] <= limit else limit / side_abs[0]
-        k1 = 1.0 if side_abs[1] <= limit else limit / side_abs[1]
+        cut0 = 0.0 if side_abs[0] <= limit else 1.0 - limit / side_abs[0]
+        cut1 = 0.0 if side_abs[1] <= limit else 1.0 - limit / side_abs[1]
         force = self._pb_force
         frame = self._world_frame
-        for link, a in acc.items():
-            k = k0 if table[link + 1] == 0 else k1
-            inv_n = 1.0 / a[6]
-            force(robot, link, (a[0] * k, a[1] * k, a[2] * k), (a[3] * inv_n, a[4] * inv_n, a[5] * inv_n), frame, cid)
-        return len(acc)
+        for link, side, fx, fy, fz, ax, ay, az, px, py, pz in out:
+            cut = cut0 if side == 0 else cut1
+            if cut:
+                fx -= cut * ax
+                fy -= cut * ay
+                fz -= cut * az
+            force(robot, link, (fx, fy, fz), (px, py, pz), frame, cid)
+        return len(out)

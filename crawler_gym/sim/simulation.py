@@ -33,6 +33,9 @@ from crawler_gym.robot.urdf import (
 
 DEFAULT_PHYSICS_DT_S = 1.0 / 120.0
 DEFAULT_SOLVER_ITERATIONS = 10
+# Bullet position-motor gain: 0.1 (its default) leaves ~1.2 deg of error standing on the flippers,
+# 0.3 about 0.4 deg; 1.0 overshoots the speed limit by 7 % (measured).
+FLIPPER_POSITION_GAIN = 0.3
 GRAVITY_MPS2 = 9.81
 _GROUND_HALF_EXTENT_M = 200.0
 _TERRAIN_RGBA = (0.62, 0.60, 0.55, 1.0)
@@ -109,6 +112,14 @@ class Simulation:
             raise ValueError(f"physics_dt_s must be in (0, 0.05] s, got {physics_dt_s!r}")
         if not (isinstance(solver_iterations, int) and solver_iterations >= 1):
             raise ValueError(f"solver_iterations must be an int >= 1, got {solver_iterations!r}")
+        resolved = belt.resolved(spec)
+        ratio = max(resolved.friction, resolved.lateral_friction) * GRAVITY_MPS2 * physics_dt_s / belt.slip_velocity_mps
+        if ratio > 2.0:
+            raise ValueError(
+                f"explicit belt friction would be unstable: mu g dt / v0 = {ratio:.2f} > 2 "
+                f"(dt={physics_dt_s}, v0={belt.slip_velocity_mps}); use a smaller physics_dt_s or a larger "
+                "BeltParams.slip_velocity_mps"
+            )
         self.spec = spec
         self.belt_params = belt
         self.physics_dt_s = float(physics_dt_s)
@@ -123,9 +134,9 @@ class Simulation:
         self._step_fn = functools.partial(pybullet.stepSimulation, physicsClientId=self._cid)
         self._boxes = np.zeros((0, 10))
         self._is_wall = np.zeros(0, dtype=bool)
-        self._pose: tuple[tuple[float, float, float], float, tuple[float, float, float, float]] = (
+        self._pose: tuple[tuple[float, float, float], tuple[float, ...], tuple[float, ...]] = (
             (0.0, 0.0, spec.pulley_radius_m),
-            0.0,
+            (0.0, 0.0, 0.0, 1.0),
             (0.0, 0.0, 0.0, 0.0),
         )
         self._belt_speeds = (0.0, 0.0)
@@ -143,7 +154,7 @@ class Simulation:
             fixedTimeStep=self.physics_dt_s,
             numSubSteps=0,
             numSolverIterations=self.solver_iterations,
-            enableConeFriction=0,
+            enableConeFriction=1,
             deterministicOverlappingPairs=1,
         )
         # A plane collides a little cheaper than a big box (measured ~8 us a substep); the visual is a
@@ -209,8 +220,7 @@ class Simulation:
 
     def _place_robot(self) -> None:
         p = self._client
-        position, yaw, angles = self._pose
-        q = p.getQuaternionFromEuler([0.0, 0.0, yaw])
+        position, q, angles = self._pose
         off = _quat_rotate(q, self._com_offset)
         com = [position[0] + off[0], position[1] + off[1], position[2] + off[2]]
         p.resetBasePositionAndOrientation(self._robot, com, q)
@@ -253,9 +263,11 @@ class Simulation:
         position_m: Any = (0.0, 0.0, None),
         yaw_rad: float = 0.0,
         flipper_angles_rad: Any = (0.0, 0.0, 0.0, 0.0),
+        orientation_xyzw: Any = None,
     ) -> None:
         """Place the robot's body centre at ``position_m`` (z None: resting on the ground plane),
-        heading ``yaw_rad``, flippers at their angles, at rest, belts stopped."""
+        heading ``yaw_rad`` (or the full ``orientation_xyzw``, e.g. on a slope; it overrides the
+        yaw), flippers at their angles, at rest, belts stopped."""
         self._check_open()
         pos = list(position_m)
         if len(pos) != 3:
@@ -266,7 +278,15 @@ class Simulation:
         angles = self._checked_flipper_angles(flipper_angles_rad)
         if not all(math.isfinite(v) for v in (*position, yaw_rad)):
             raise ValueError(f"pose must be finite, got position={position_m!r}, yaw={yaw_rad!r}")
-        self._pose = (position, float(yaw_rad), tuple(float(a) for a in angles))  # type: ignore[assignment]
+        if orientation_xyzw is None:
+            q = tuple(self._client.getQuaternionFromEuler([0.0, 0.0, float(yaw_rad)]))
+        else:
+            q_arr = np.asarray(orientation_xyzw, dtype=float).reshape(-1)
+            norm = float(np.linalg.norm(q_arr)) if q_arr.shape == (4,) else 0.0
+            if not (math.isfinite(norm) and abs(norm - 1.0) < 1e-3):
+                raise ValueError(f"orientation_xyzw must be a unit quaternion, got {orientation_xyzw!r}")
+            q = tuple(float(v) for v in q_arr / norm)
+        self._pose = (position, q, tuple(float(a) for a in angles))  # type: ignore[assignment]
         self._belt_speeds = (0.0, 0.0)
         if self._dirty:
             self._build_world()
@@ -325,6 +345,7 @@ class Simulation:
                 targetPosition=float(target),
                 force=self.spec.flipper_max_torque_nm,
                 maxVelocity=self.spec.flipper_max_speed_radps,
+                positionGain=FLIPPER_POSITION_GAIN,
             )
 
     def step(self, n_substeps: int = 1) -> None:

@@ -1,0 +1,59 @@
+"""Belt parameters and skid-steer mixing."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from crawler_gym.robot import DEFAULT_SPEC, BeltParams, skid_steer
+
+
+def test_skid_steer_is_the_no_slip_kinematics() -> None:
+    half_gauge = DEFAULT_SPEC.skid_track_gauge_m / 2
+    left, right = skid_steer(0.2, 0.5, DEFAULT_SPEC)
+    assert left == pytest.approx(0.2 - 0.5 * half_gauge)
+    assert right == pytest.approx(0.2 + 0.5 * half_gauge)
+    # inverse: v = mean, omega = difference / gauge
+    assert (left + right) / 2 == pytest.approx(0.2)
+    assert (right - left) / DEFAULT_SPEC.skid_track_gauge_m == pytest.approx(0.5)
+
+
+def test_skid_steer_scales_both_belts_to_keep_the_turn_radius() -> None:
+    vmax = DEFAULT_SPEC.belt_max_speed_mps
+    left, right = skid_steer(0.6, 2.0, DEFAULT_SPEC)
+    assert max(abs(left), abs(right)) == pytest.approx(vmax)
+    # radius v / omega of the command is kept
+    v = (left + right) / 2
+    omega = (right - left) / DEFAULT_SPEC.skid_track_gauge_m
+    assert v / omega == pytest.approx(0.6 / 2.0)
+    assert skid_steer(-5.0, 0.0, DEFAULT_SPEC) == pytest.approx((-vmax, -vmax))
+
+
+def test_skid_steer_rejects_non_finite_commands() -> None:
+    with pytest.raises(ValueError, match="finite"):
+        skid_steer(math.nan, 0.0, DEFAULT_SPEC)
+
+
+def test_belt_params_take_spec_defaults_and_overrides() -> None:
+    resolved = BeltParams().resolved(DEFAULT_SPEC)
+    assert resolved.friction == DEFAULT_SPEC.belt_friction
+    assert resolved.lateral_friction == DEFAULT_SPEC.lateral_friction
+    assert resolved.max_force_n == DEFAULT_SPEC.belt_max_force_n
+    custom = BeltParams(friction=0.5, max_force_n=90.0).resolved(DEFAULT_SPEC)
+    assert (custom.friction, custom.max_force_n) == (0.5, 90.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"friction": -0.1}, "friction"),
+        ({"max_force_n": math.inf}, "max_force_n"),
+        ({"slip_velocity_mps": 0.0}, "slip_velocity_mps"),
+        ({"side_contact_cutoff": 0.0}, "side_contact_cutoff"),
+        ({"brake_speed_threshold_mps": -1.0}, "brake_speed_threshold_mps"),
+    ],
+)
+def test_belt_params_reject_bad_values(kwargs: dict, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        BeltParams(**kwargs)
