@@ -73,11 +73,11 @@ def test_2000_resets_grow_neither_memory_nor_bodies():
     for i in range(200):
         env.reset(seed=i)
     sim = env.unwrapped._sim
-    bodies_before = sim.num_bodies()
+    bodies_before = sim.num_bodies
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     for i in range(2000):
         env.reset(seed=i % 200)
     rss_after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    assert sim.num_bodies() <= bodies_before + 0  # the same levels again: not one body more
+    assert sim.num_bodies <= bodies_before + 0  # the same levels again: not one body more
     assert rss_after <= 1.10 * rss_before
     env.close()
