@@ -172,3 +172,16 @@ def test_course_helpers_on_a_straight_course() -> None:
     both = t.reached_goal(np.array([goal - [0.01, 0], goal + [0.01, 0]]))
     assert both.tolist() == [False, True]
 
+
+
+def test_docs_parameter_tables_are_current() -> None:
+    from pathlib import Path
+
+    from crawler_gym.terrain import parameter_tables_markdown
+
+    readme = Path(__file__).resolve().parents[1] / "docs" / "terrain" / "README.md"
+    if not readme.exists():
+        pytest.skip("docs/terrain/README.md not in this checkout")
+    assert parameter_tables_markdown() in readme.read_text(), (
+        "docs/terrain/README.md is stale: paste crawler_gym.terrain.parameter_tables_markdown() into it"
+    )

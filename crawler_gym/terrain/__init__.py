@@ -15,6 +15,7 @@ from crawler_gym.terrain.registry import (
     generate_terrain,
     get_family,
     parameter_table,
+    parameter_tables_markdown,
     parameter_tables_text,
     register_family,
 )
@@ -43,6 +44,7 @@ __all__ = [
     "level_seed_for",
     "max_incline_deg",
     "parameter_table",
+    "parameter_tables_markdown",
     "parameter_tables_text",
     "rasterise_boxes",
     "register_family",

@@ -105,6 +105,8 @@ class Param:
             row["difficulty"] = f"{_fmt(self.easy)} (d=0) -> {_fmt(self.hard)} (d=1)"
         elif self.kind == "choice":
             row["difficulty"] = "uniform choice"
+        elif self.sample_range is not None and self.sample_range[0] == self.sample_range[1]:
+            row["difficulty"] = f"fixed at {_fmt(self.sample_range[0])}"
         elif self.sample_range is not None:
             row["difficulty"] = f"uniform in [{_fmt(self.sample_range[0])}, {_fmt(self.sample_range[1])}]"
         else:

@@ -73,15 +73,13 @@ def draw_terrain(
     top = fig.add_subplot(grid[0, :])
     _image(top, emap.heights_m, extent, "top view: elevation, boxes (walls red), start, course, goal", vmin, vmax)
     for k, corners in enumerate(box_footprint_corners(terrain.boxes)):
-        hull = corners[[0, 2, 6, 4]] if terrain.boxes[k, 6:9].any() else corners[[0, 2, 6, 4]]
-        ax_poly = Polygon(_hull(corners), closed=True, fill=False,
-                          ec="red" if terrain.is_wall[k] else "black", lw=0.6)
-        top.add_patch(ax_poly)
-        del hull
+        top.add_patch(Polygon(_hull(corners), closed=True, fill=False,
+                              ec="red" if terrain.is_wall[k] else "black", lw=0.6))
     _mark_course(top, terrain, spec)
     top.set_xlim(extent[0], extent[1])
     top.set_ylim(extent[2], extent[3])
-    top.legend(loc="upper right", fontsize=7, framealpha=0.6)
+    top.legend(loc="upper left", bbox_to_anchor=(1.12, 1.0), fontsize=7, framealpha=0.6)
+    top.set_anchor("C")
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
     for col, (name, title) in enumerate(

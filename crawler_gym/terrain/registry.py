@@ -46,6 +46,20 @@ def parameter_tables_text() -> str:
     return "\n".join(f.table() for f in _REGISTRY.values())
 
 
+def parameter_tables_markdown() -> str:
+    """All families' parameter tables as Markdown (docs/terrain/README.md embeds this)."""
+    out = []
+    for fam in _REGISTRY.values():
+        out.append(f"### `{fam.name}`\n\n{fam.doc}\n")
+        out.append("| parameter | unit | allowed | sampled | meaning |\n|---|---|---|---|---|")
+        for p in fam.params:
+            row = p.table_row()
+            cells = [f"`{p.name}`", p.unit, row["range"], row["difficulty"], p.doc]
+            out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+        out.append("")
+    return "\n".join(out)
+
+
 def generate_terrain(
     family: str,
     rng: np.random.Generator | None = None,
