@@ -53,17 +53,20 @@ class ElevationMap:
         """Bilinear heights at world points ``xy`` (..., 2) -> (...) float32, edge-clamped."""
         xy = np.asarray(xy, dtype=np.float64)
         h, w = self.shape
-        u = np.clip((xy[..., 0] - self.origin_xy_m[0]) / self.resolution_m, 0.0, w - 1.0)
-        v = np.clip((xy[..., 1] - self.origin_xy_m[1]) / self.resolution_m, 0.0, h - 1.0)
+        u = (xy[..., 0] - self.origin_xy_m[0]) * (1.0 / self.resolution_m)
+        v = (xy[..., 1] - self.origin_xy_m[1]) * (1.0 / self.resolution_m)
+        np.clip(u, 0.0, w - 1.0, out=u)
+        np.clip(v, 0.0, h - 1.0, out=v)
         j0 = np.minimum(u.astype(np.intp), w - 2)
         i0 = np.minimum(v.astype(np.intp), h - 2)
         fu = (u - j0).astype(np.float32)
         fv = (v - i0).astype(np.float32)
-        hm = self.heights_m
-        h00 = hm[i0, j0]
-        h01 = hm[i0, j0 + 1]
-        h10 = hm[i0 + 1, j0]
-        h11 = hm[i0 + 1, j0 + 1]
+        flat = self.heights_m.reshape(-1)
+        k = i0 * w + j0  # flat gathers are cheaper than 2-D fancy indexing
+        h00 = flat.take(k)
+        h01 = flat.take(k + 1)
+        h10 = flat.take(k + w)
+        h11 = flat.take(k + w + 1)
         top = h00 + (h01 - h00) * fu
         bottom = h10 + (h11 - h10) * fu
         return top + (bottom - top) * fv

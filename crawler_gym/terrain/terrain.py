@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -44,9 +45,21 @@ class Terrain:
     meta: dict[str, Any] = field(default_factory=dict)
 
     # Course geometry -------------------------------------------------------------------------
+    @functools.cached_property
+    def _segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Course segments: starts (S,2), unit directions (S,2), lengths (S,), arc length at starts (S,)."""
+        pts = np.asarray(self.course_xy_m, dtype=np.float64)
+        d = pts[1:] - pts[:-1]
+        length = np.linalg.norm(d, axis=1)
+        if np.any(length <= 0):
+            raise ValueError("course_xy_m has repeated points")
+        cum = np.concatenate([[0.0], np.cumsum(length)[:-1]])
+        return pts[:-1], d / length[:, None], length, cum
+
     @property
     def course_length_m(self) -> float:
-        return float(np.sum(np.linalg.norm(np.diff(self.course_xy_m, axis=0), axis=1)))
+        _, _, length, cum = self._segments
+        return float(cum[-1] + length[-1])
 
     @property
     def goal_xy_m(self) -> np.ndarray:
@@ -55,22 +68,16 @@ class Terrain:
     def project(self, xy: np.ndarray) -> CourseProjection:
         """Closest-point projection of points (..., 2) on the course polyline (vectorised)."""
         xy = np.asarray(xy, dtype=np.float64)
-        pts = self.course_xy_m
-        a = pts[:-1]  # (S,2)
-        d = pts[1:] - a
-        seg_len = np.linalg.norm(d, axis=1)
-        u = d / seg_len[:, None]
-        cum = np.concatenate([[0.0], np.cumsum(seg_len)])[:-1]
+        a, u, seg_len, cum = self._segments
         rel = xy[..., None, :] - a  # (...,S,2)
-        t = np.clip(np.einsum("...sk,sk->...s", rel, u), 0.0, seg_len)
-        closest = a + t[..., None] * u
-        dist2 = np.sum((xy[..., None, :] - closest) ** 2, axis=-1)
-        seg = np.argmin(dist2, axis=-1)
+        t = np.clip(rel[..., 0] * u[:, 0] + rel[..., 1] * u[:, 1], 0.0, seg_len)
+        dx = rel[..., 0] - t * u[:, 0]
+        dy = rel[..., 1] - t * u[:, 1]
+        seg = np.argmin(dx * dx + dy * dy, axis=-1)
         take = lambda arr: np.take_along_axis(arr, seg[..., None], axis=-1)[..., 0]  # noqa: E731
         s = cum[seg] + take(t)
         heading = np.arctan2(u[seg, 1], u[seg, 0])
-        cross = rel[..., 0] * u[:, 1] - rel[..., 1] * u[:, 0]  # (...,S), negative = left
-        lateral = -take(cross)
+        lateral = take(rel[..., 1] * u[:, 0] - rel[..., 0] * u[:, 1])  # positive = left
         return CourseProjection(s, heading, lateral, seg)
 
     def progress(self, xy: np.ndarray) -> float | np.ndarray:
@@ -82,11 +89,12 @@ class Terrain:
     def reached_goal(self, xy: np.ndarray) -> bool | np.ndarray:
         """True once the point is past the goal line while nearest to the last course segment."""
         xy = np.asarray(xy, dtype=np.float64)
-        last = self.course_xy_m[-1] - self.course_xy_m[-2]
-        u = last / np.linalg.norm(last)
+        u = self._segments[1][-1]
         beyond = (xy - self.course_xy_m[-1]) @ u >= 0.0
-        p = self.project(xy)
-        out = beyond & (p.segment == len(self.course_xy_m) - 2)
+        if len(self.course_xy_m) == 2:
+            out = beyond
+        else:
+            out = beyond & (self.project(xy).segment == len(self.course_xy_m) - 2)
         return bool(out) if np.ndim(out) == 0 else out
 
     def course_heading(self, xy: np.ndarray, lookahead_m: float = 0.0) -> float | np.ndarray:
@@ -104,10 +112,9 @@ class Terrain:
         return float(lat) if np.ndim(lat) == 0 else lat
 
     def _heading_at(self, s: np.ndarray) -> np.ndarray:
-        d = np.diff(self.course_xy_m, axis=0)
-        ends = np.cumsum(np.linalg.norm(d, axis=1))
-        seg = np.minimum(np.searchsorted(ends, np.asarray(s), side="right"), len(d) - 1)
-        return np.arctan2(d[seg, 1], d[seg, 0])
+        _, u, length, cum = self._segments
+        seg = np.minimum(np.searchsorted(cum + length, np.asarray(s), side="right"), len(u) - 1)
+        return np.arctan2(u[seg, 1], u[seg, 0])
 
     def in_bounds(self, xy: np.ndarray) -> bool | np.ndarray:
         xy = np.asarray(xy, dtype=np.float64)
