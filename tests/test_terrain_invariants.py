@@ -8,7 +8,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from crawler_gym.robot.spec import DEFAULT_SPEC
+from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.terrain import (
     FAMILIES,
     Terrain,
@@ -25,7 +25,6 @@ from crawler_gym.terrain.limits import footprint_m
 
 N_LEVELS = 200
 DIFFICULTIES = (0.0, 0.25, 0.5, 0.75, 1.0, None)
-LENGTH_M, WIDTH_M = footprint_m(DEFAULT_SPEC)
 CLIMB_M = climbable_step_height_m(DEFAULT_SPEC)
 WALL_MIN_M = 0.5
 MAX_COURSE_M = {"corridor": 10.5}  # wide corridors with three right-angle turns need long straights
@@ -39,9 +38,10 @@ def _levels(family: str) -> list[Terrain]:
     ]
 
 
-def _footprint_points(t: Terrain, grow_m: float, step_m: float = 0.02) -> np.ndarray:
-    xs = np.arange(-LENGTH_M / 2 - grow_m, LENGTH_M / 2 + grow_m + 1e-9, step_m)
-    ys = np.arange(-WIDTH_M / 2 - grow_m, WIDTH_M / 2 + grow_m + 1e-9, step_m)
+def _footprint_points(t: Terrain, grow_m: float, step_m: float = 0.02, spec: RobotSpec = DEFAULT_SPEC) -> np.ndarray:
+    length, width = footprint_m(spec)
+    xs = np.arange(-length / 2 - grow_m, length / 2 + grow_m + 1e-9, step_m)
+    ys = np.arange(-width / 2 - grow_m, width / 2 + grow_m + 1e-9, step_m)
     local = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
     c, s = math.cos(t.start_yaw_rad), math.sin(t.start_yaw_rad)
     return t.start_xy_m + local @ np.array([[c, s], [-s, c]])
@@ -61,7 +61,9 @@ def _course_band(t: Terrain, half_width_m: float, step_m: float = 0.01) -> tuple
     return centre[:, None, :] + offsets[None, :, None] * n[:, None, :], s
 
 
-def check_level(t: Terrain) -> None:
+def check_level(t: Terrain, spec: RobotSpec = DEFAULT_SPEC, check_length: bool = True) -> None:
+    length_m, width_m = footprint_m(spec)
+    climb_m = climbable_step_height_m(spec)
     where = f"{t.family} seed {t.level_seed} params {t.params}"
     # Geometry is well formed.
     assert np.all(np.isfinite(t.boxes)), where
@@ -78,9 +80,9 @@ def check_level(t: Terrain) -> None:
     # Start on free flat ground: nothing above the start ground within 2 cm of the footprint.
     z0 = t.start_ground_z_m
     # (Exact geometry with a 2 cm margin, corridors leave >= 2.5 cm a side; the 2 cm map within the footprint.)
-    foot = _footprint_points(t, grow_m=0.02)
+    foot = _footprint_points(t, grow_m=0.02, spec=spec)
     assert np.all(t.in_bounds(foot)), where
-    np.testing.assert_allclose(t.elevation.nearest(_footprint_points(t, 0.0)), z0, atol=1e-6, err_msg=where)
+    np.testing.assert_allclose(t.elevation.nearest(_footprint_points(t, 0.0, spec=spec)), z0, atol=1e-6, err_msg=where)
     corners = box_footprint_corners(t.boxes)
     near = (corners[..., 0].min(1) <= foot[:, 0].max()) & (corners[..., 0].max(1) >= foot[:, 0].min()) & (
         corners[..., 1].min(1) <= foot[:, 1].max()) & (corners[..., 1].max(1) >= foot[:, 1].min())
@@ -88,20 +90,21 @@ def check_level(t: Terrain) -> None:
     assert np.all(tops <= z0 + 1e-9), f"geometry overlaps the start pose: {where}"
     # and flat for the first start_distance_m - 5 cm ahead of the robot's front.
     ahead = t.start_xy_m + np.stack(np.meshgrid(
-        np.arange(LENGTH_M / 2, LENGTH_M / 2 + t.params["start_distance_m"] - 0.05, 0.02),
-        np.linspace(-WIDTH_M / 2, WIDTH_M / 2, 15), indexing="ij"), axis=-1).reshape(-1, 2)
+        np.arange(length_m / 2, length_m / 2 + t.params["start_distance_m"] - 0.05, 0.02),
+        np.linspace(-width_m / 2, width_m / 2, 15), indexing="ij"), axis=-1).reshape(-1, 2)
     np.testing.assert_allclose(t.elevation.nearest(ahead), z0, atol=1e-6, err_msg=where)
 
     # Goal reachable along the course: inside the bounds, no wall and no edge above the climbable
     # limit anywhere the robot's width sweeps along it, no incline above the friction angle.
-    assert t.course_length_m <= MAX_COURSE_M.get(t.family, DEFAULT_MAX_COURSE_M), where
-    band, s = _course_band(t, WIDTH_M / 2)
+    if check_length:  # the limits are for the default robot (oblique crossings grow with its width)
+        assert t.course_length_m <= MAX_COURSE_M.get(t.family, DEFAULT_MAX_COURSE_M), where
+    band, s = _course_band(t, width_m / 2)
     assert np.all(t.in_bounds(band)), where
     heights = t.elevation.sample(band)
     floor_max = max(z0, float(np.max(heights[-1])))
-    assert np.all(heights < floor_max + CLIMB_M), where
+    assert np.all(heights < floor_max + climb_m), where
     jumps = np.abs(np.diff(heights, axis=0))
-    assert jumps.max() <= CLIMB_M, where
+    assert jumps.max() <= climb_m, where
     if not t.is_wall.any():
         assert heights.max() - heights.min() < 3.0, where
     # Grade over 10 cm baselines where no single 1 cm sample jumps (planes, not step edges).
@@ -111,7 +114,7 @@ def check_level(t: Terrain) -> None:
     max_jump = np.lib.stride_tricks.sliding_window_view(jumps[:, 6], win).max(axis=-1)
     smooth = max_jump < 0.01
     assert smooth.mean() > 0.5, where
-    assert np.all(np.degrees(np.arctan(grade[smooth])) <= max_incline_deg(DEFAULT_SPEC)), where
+    assert np.all(np.degrees(np.arctan(grade[smooth])) <= max_incline_deg(spec)), where
     assert t.progress(t.start_xy_m) == pytest.approx(0.0, abs=1e-9)
     assert t.progress(t.goal_xy_m) == pytest.approx(1.0)
     d = t.course_xy_m[-1] - t.course_xy_m[-2]
@@ -192,3 +195,17 @@ def test_corridor_width_and_turn_are_made_passable() -> None:
     straight = generate_terrain("corridor", level_seed=5, overrides={"width_m": 0.64, "num_turns": 0})
     assert straight.params["width_m"] == 0.64
     assert corner_min_width_m(DEFAULT_SPEC, 90.0) == pytest.approx((0.307 + 0.59) / math.sqrt(2), abs=1e-3)
+
+
+@pytest.mark.parametrize("changes", [{"body_width_m": 0.70, "flipper_length_m": 0.40}, {"body_length_m": 0.30, "flipper_length_m": 0.20}])
+def test_levels_follow_the_robot_spec(changes: dict) -> None:
+    """Start clearance, corridor widths and limits come from the spec, not from the default robot."""
+    spec = DEFAULT_SPEC.with_changes(**changes)
+    for family in [f for f in FAMILIES if f != "mixed"]:
+        for i in range(25):
+            t = generate_terrain(family, level_seed=3000 + i, difficulty=DIFFICULTIES[i % 6], spec=spec)
+            check_level(t, spec, check_length=False)
+            if family == "corridor":
+                assert t.params["width_m"] >= spec.full_width_m + 0.05 - 1e-9
+                if t.params["num_turns"]:
+                    assert t.params["width_m"] >= corner_min_width_m(spec, t.params["turn_deg"])
