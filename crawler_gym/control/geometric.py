@@ -1,16 +1,22 @@
 """The paper's geometric flipper controller (Kanazawa, Sato, Morita; section 2), from an observation.
 
-Pipeline for each observation (all batched over a leading dim n, all four flippers and all candidate
-angles at once; no Python loop over angles, flippers or observations):
+Pipeline, batched over a leading dim n of observations:
 
 1. Layers on the observation's patch: h_F = :func:`crawler_gym.terrain.gridmap.expansion_layer`
    (the height of a pulley centre of radius r resting on the terrain) and h_R =
-   :func:`crawler_gym.terrain.gridmap.smoothed_layer` (the TAMOLS-like smoothed terrain).
+   :func:`crawler_gym.terrain.gridmap.smoothed_layer` (the TAMOLS-like smoothed terrain), both on the
+   whole patch (see "Cost" for why not on a crop).
 2. Next pose by eq. (4) from the command (v, omega) in ``proprio["command"]``, over ``horizon_s``.
 3. Target body height, roll and pitch from h_R's height and gradient at the next pose.
 4. Each flipper's angle: the largest candidate angle in the joint range at which its skeleton
    (eq. (5), points from r to L_F along the flipper) touches or is below h_F, the body being at its
-   target pose.
+   target pose. All four flippers x all candidate angles x all skeleton points of all observations
+   are one array operation (no Python loop over angles or flippers); steps 2-3 are a few dozen
+   scalars per observation and run in plain Python, which is ~10x cheaper than NumPy calls on them.
+
+``plan(obs)`` returns a :class:`GeometricPlan` (next pose, target z / roll / pitch, angles) and the
+last one is kept in ``last_plan`` for plotting. ``plan_from_layers(h_f, h_r, command, roll, pitch)``
+runs steps 2-4 on layers from elsewhere (analytic tests, or layers precomputed on a whole level).
 
 Conventions (the robot's, see :mod:`crawler_gym.robot.spec`, and PyBullet's)
 ----------------------------------------------------------------------------
@@ -41,7 +47,9 @@ Where the paper is ambiguous, and what we chose
   cos(pitch) (the body x and z axes rotated by the measured roll and pitch).
 * **Target height from h_R**: h_R is the smoothed *terrain*, so the body centre (on the pulley-axis
   line, r above the track's contact line) is placed r along the smoothed surface's normal:
-  z' = h_R(x', y') + r sqrt(1 + |grad h_R|^2).
+  z' = h_R(x', y') + r sqrt(1 + |grad h_R|^2). (The chain's max filter lifts a plane of slope a by
+  k2 res tan(a): on 10 / 20 / 30 deg slopes the target is 2.8 / 5.8 / 9.2 cm above the resting body,
+  and all four flippers press down to reach it.)
 * **Roll and pitch "from the slope"**: the body's z axis is set to the normal of the plane with
   gradient (g_f, g_l) along the predicted heading and its left (the base-frame gradient rotated by
   phi); for R = Ry(pitch) Rx(roll) this gives exactly pitch = -atan(g_f) and
@@ -54,19 +62,40 @@ Where the paper is ambiguous, and what we chose
   distances s in [r, L_F] from the joint (every <= ``skeleton_step_m``), not from s = 0: the joint
   itself sits on the main track's pulley axis, which rests on h_F, so a check from s = 0 would find
   contact at every angle.
-* **"The maximum angle at which each flipper contacts the ground"**: the largest candidate angle
-  (every ``angle_step_deg`` from 0 both ways, plus the range's ends) at which any skeleton point is at
-  or below h_F + ``contact_tol_m`` (1 mm, so that float32 rounding of a flat patch does not matter).
-  Sweeping down from +90 deg this is the first angle at which the flipper meets the (expanded)
-  terrain. If no angle touches (terrain out of reach below), the flipper goes to the lowest angle of
-  its range: it reaches for the ground, and the angle is continuous with the one it takes once the
-  ground comes into reach.
+* **"The maximum angle at which each flipper contacts the ground"**: candidates every
+  ``angle_step_deg`` (default 2 deg) from 0 both ways plus the range's ends; a candidate touches when
+  any skeleton point is at or below h_F + ``contact_tol_m`` (1 mm, so that float32 rounding of a flat
+  patch does not matter). The answer is the largest touching candidate, refined (``interpolate``) to
+  where the skeleton's clearance above h_F (its minimum over the points, continuous in theta) crosses
+  zero before the next candidate: continuous angles from the same look-ups. Sweeping down from
+  +90 deg this is the first angle at which the flipper meets the expanded terrain. Against a
+  0.25 deg / 5 mm brute-force search on random steps, slopes and rubble the defaults err by 0.2 deg
+  on average and < 1.2 deg in 99 % of cases; like any grid, they can miss a touching band of angles
+  narrower than the step (it happens when terrain lies within r of the joint, where the checked
+  range starts). If no angle touches (terrain out of reach below), the flipper goes to the lowest
+  angle of its range: it reaches for the ground, continuous with the angle it takes once the ground
+  comes into reach.
 * Left and right flippers are independent (their skeletons lie in their own planes y = +-y_i).
-* Points outside the patch take the nearest edge cell's value (never reached with the defaults).
+* All checked points lie inside the patch for any pose (checked at construction; commands faster
+  than the patch's look-ahead are predicted at 0.2 m), so the skeleton look-ups need no clamping.
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
   guaranteed); the joints' speed limit in the simulator bounds the motion.
+* The patch cell centres are those of :data:`crawler_gym.obs_layout.PATCH_GRID` (what the env
+  observes), x_i = -1.18 + 0.04 i, y_j = -0.94 + 0.04 j.
 
-Cost: see ``scripts`` in the report of issue 5 (``timeit`` on one obs and a batch of 8).
+Cost (``python -m crawler_gym.control.bench``, this 2-core machine, other jobs running: noisy)
+---------------------------------------------------------------------------------------------
+Per ``predict`` of one observation about 1.9 ms, of which the smoothed layer ~1.2 ms (its separable
+15-cell median alone ~0.8 ms), the expansion layer ~0.33 ms and the geometry here ~0.25 ms; a batch
+of 8 about 9 ms. An env step costs ~1.75 ms, so the controller is ~100 % of a step, not the 20 %
+aimed at; the geometry alone is ~15 %. Evaluating h_R only where needed does not help: the chain's
+support (median 7 + max 4 + box 11 / 7 cells + Gaussian 4 sigma = 20 cells) covers the whole patch,
+which was sized for it, and cropping it changed the target roll by up to 5 deg while saving < 30 %.
+The way to the budget is the layers: a faster median in gridmap, or layers computed once per
+level (the terrain is static; the paper's grid map is a global map too) and passed to
+``plan_from_layers``.
+
+Not thread-safe: one controller reuses its work arrays between calls.
 """
 
 from __future__ import annotations
@@ -199,6 +228,60 @@ def skeleton_distances_m(spec: RobotSpec, step_m: float) -> np.ndarray:
     return np.linspace(r, length, count)
 
 
+class _SkeletonWorkspace:
+    """Preallocated arrays for the skeleton look-ups of a batch of ``n`` observations.
+
+    Why: the look-ups touch 4 x S x A points per observation (17k for a batch of 8 at the defaults);
+    fresh NumPy arrays of that size (over glibc's 128 kB mmap threshold) are page-faulted in at every
+    call, which made a batch of 8 five times slower than eight single calls. Every step here writes
+    into these buffers instead.
+    """
+
+    def __init__(self, n: int, points_per_flipper: int, layer_shape: tuple[int, int]) -> None:
+        self.n = n
+        shape = (n, 4, points_per_flipper)
+        self.points = np.empty((n, 3, 4, points_per_flipper))
+        self.i0, self.j0 = np.empty(shape, np.intp), np.empty(shape, np.intp)
+        self.idx, self.idx2 = np.empty(shape, np.intp), np.empty(shape, np.intp)
+        self.fu, self.fv = np.empty(shape), np.empty(shape)
+        self.a, self.b, self.c = np.empty(shape), np.empty(shape), np.empty(shape)
+        self.width = layer_shape[1]
+        self.offset = (np.arange(n) * (layer_shape[0] * layer_shape[1])).reshape(n, 1, 1)
+
+    def clearance(self, h_f: np.ndarray, frames: np.ndarray, basis: np.ndarray) -> np.ndarray:
+        """(n, 4, S * A) height of each skeleton point above bilinear h_F (a view into a buffer)."""
+        np.matmul(frames, basis, out=self.points)
+        u, v, z = self.points[:, 0], self.points[:, 1], self.points[:, 2]
+        w, a, b, c = self.width, self.a, self.b, self.c
+        np.copyto(self.i0, u, casting="unsafe")  # truncation = floor: every point lies inside (u, v >= 0)
+        np.copyto(self.j0, v, casting="unsafe")
+        np.subtract(u, self.i0, out=self.fu)
+        np.subtract(v, self.j0, out=self.fv)
+        np.multiply(self.i0, w, out=self.idx)
+        self.idx += self.j0
+        self.idx += self.offset
+        flat = np.ascontiguousarray(h_f, dtype=np.float64).reshape(-1)
+        # mode="clip" takes the unbuffered path; indices are in range by construction (see _check_reach_inside_patch)
+        flat.take(self.idx, out=a, mode="clip")  # h00
+        np.add(self.idx, 1, out=self.idx2)
+        flat.take(self.idx2, out=b, mode="clip")  # h01
+        b -= a
+        b *= self.fv
+        a += b  # a = h00 + fv (h01 - h00)
+        np.add(self.idx, w, out=self.idx2)
+        flat.take(self.idx2, out=b, mode="clip")  # h10
+        self.idx2 += 1
+        flat.take(self.idx2, out=c, mode="clip")  # h11
+        c -= b
+        c *= self.fv
+        b += c  # b = h10 + fv (h11 - h10)
+        b -= a
+        b *= self.fu
+        a += b  # bilinear h_F
+        np.subtract(z, a, out=a)
+        return a
+
+
 class GeometricController(AngleActionPolicy):
     """The paper's controller as a policy: ``predict`` (SB3 style), ``flipper_angles_rad`` and ``plan``.
 
@@ -269,9 +352,11 @@ class GeometricController(AngleActionPolicy):
         # Skeleton point = joint + s cos(theta) e1 + s sin(theta) e2 (eq. (5) in the base frame): all points
         # of all flippers and candidates are one product of a per-pose (u, v, z) x (joint, e1, e2) matrix
         # with this fixed (1, s cos, s sin) basis.
-        cos_s = np.cos(self.angles_rad)[:, None] * self.skeleton_m
-        sin_s = np.sin(self.angles_rad)[:, None] * self.skeleton_m
-        self._basis = np.stack([np.ones(cos_s.size), cos_s.ravel(), sin_s.ravel()])  # (3, A * S)
+        # Ordered (S, A) so that the minimum over the skeleton is an elementwise minimum of rows.
+        cos_s = self.skeleton_m[:, None] * np.cos(self.angles_rad)
+        sin_s = self.skeleton_m[:, None] * np.sin(self.angles_rad)
+        self._basis = np.stack([np.ones(cos_s.size), cos_s.ravel(), sin_s.ravel()])  # (3, S * A)
+        self._workspace: _SkeletonWorkspace | None = None
         self._index = np.arange(self.angles_rad.size)
         self._joints_xy = tuple((float(x), float(y)) for x, y in spec.flipper_joint_xy_m())
         self._direction = tuple(float(d) for d in spec.flipper_direction())  # eq. (5)'s (-1)^floor((i-1)/2)
@@ -383,10 +468,11 @@ class GeometricController(AngleActionPolicy):
     def _flipper_angles(self, h_f: np.ndarray, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(n, 4) largest touching angle per flipper and (n, 4) whether any candidate touched."""
         n = h_f.shape[0]
-        points = frames @ self._basis  # (n, 3, 4, A * S): u, v in grid units, z in metres
-        h = self._sample.at_grid_units(h_f, points[:, 0], points[:, 1])
         count = self.angles_rad.size
-        clearance = (points[:, 2] - h).reshape(n, 4, count, -1).min(axis=-1)  # (n, 4, A)
+        ws = self._workspace
+        if ws is None or ws.n != n:
+            ws = self._workspace = _SkeletonWorkspace(n, self._basis.shape[1], h_f.shape[1:])
+        clearance = ws.clearance(h_f, frames, self._basis).reshape(n, 4, -1, count).min(axis=2)  # (n, 4, A)
 
         top = np.where(clearance <= self.contact_tol_m, self._index, -1).max(axis=-1)  # largest touching
         found = top >= 0
