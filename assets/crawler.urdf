@@ -74,8 +74,8 @@
       <material name="flipper"><color rgba="0.85 0.45 0.10 1"/></material>
     </visual>
     <collision>
-      <origin xyz="0.145 -0.052 0" rpy="0 1.570796327 0"/>
-      <geometry><capsule radius="0.082" length="0.29"/></geometry>
+      <origin xyz="0.15 -0.052 0" rpy="0 1.570796327 0"/>
+      <geometry><capsule radius="0.082" length="0.28"/></geometry>
     </collision>
     <contact><lateral_friction value="0.8"/></contact>
   </link>
@@ -98,8 +98,8 @@
       <material name="flipper"><color rgba="0.85 0.45 0.10 1"/></material>
     </visual>
     <collision>
-      <origin xyz="0.145 0.052 0" rpy="0 1.570796327 0"/>
-      <geometry><capsule radius="0.082" length="0.29"/></geometry>
+      <origin xyz="0.15 0.052 0" rpy="0 1.570796327 0"/>
+      <geometry><capsule radius="0.082" length="0.28"/></geometry>
     </collision>
     <contact><lateral_friction value="0.8"/></contact>
   </link>
@@ -122,8 +122,8 @@
       <material name="flipper"><color rgba="0.85 0.45 0.10 1"/></material>
     </visual>
     <collision>
-      <origin xyz="-0.145 -0.052 0" rpy="0 1.570796327 0"/>
-      <geometry><capsule radius="0.082" length="0.29"/></geometry>
+      <origin xyz="-0.15 -0.052 0" rpy="0 1.570796327 0"/>
+      <geometry><capsule radius="0.082" length="0.28"/></geometry>
     </collision>
     <contact><lateral_friction value="0.8"/></contact>
   </link>
@@ -146,8 +146,8 @@
       <material name="flipper"><color rgba="0.85 0.45 0.10 1"/></material>
     </visual>
     <collision>
-      <origin xyz="-0.145 0.052 0" rpy="0 1.570796327 0"/>
-      <geometry><capsule radius="0.082" length="0.29"/></geometry>
+      <origin xyz="-0.15 0.052 0" rpy="0 1.570796327 0"/>
+      <geometry><capsule radius="0.082" length="0.28"/></geometry>
     </collision>
     <contact><lateral_friction value="0.8"/></contact>
   </link>

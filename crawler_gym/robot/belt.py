@@ -161,6 +161,7 @@ class BeltModel:
         # side by link index + 1 (index 0 is the hull, link -1): -1 means no belt
         n_links = max(self._belt_links) + 2
         self._side_table = tuple(self._side_of.get(i - 1, -1) for i in range(n_links))
+        self._run_table: tuple[int, ...] = tuple(-1 for _ in range(n_links))
         params = self._params
         # Braked: Bullet's friction, isotropic unless the two coefficients differ.
         self._brake_friction = max(params.friction, params.lateral_friction)
@@ -194,6 +195,9 @@ class BeltModel:
                     self._p.changeDynamics(
                         self._robot, link, lateralFriction=friction, anisotropicFriction=self._brake_aniso
                     )
+        self._run_table = tuple(
+            side if side >= 0 and not self._braked[side] else -1 for side in self._side_table
+        )
 
     def apply(self) -> int:
         """Compute and apply this substep's belt forces; returns the number of forces applied."""
@@ -205,26 +209,24 @@ class BeltModel:
         contacts = self._pb_contacts(robot, -1, -2, -2, cid)
         if not contacts:
             return 0
-        table = self._side_table
-        n_table = len(table)
-        run0 = not braked[0]
-        run1 = not braked[1]
-        active = []
-        for c in contacts:
-            link = c[3] + 1
-            if link < n_table and c[9] > 0.0:
-                side = table[link]
-                if (side == 0 and run0) or (side == 1 and run1):
-                    active.append(c)
+        run = self._run_table  # by link index + 1: side of a running belt link, else -1
+        n_run = len(run)
+        active = [c for c in contacts if c[9] > 0.0 and c[3] + 1 < n_run and run[c[3] + 1] >= 0]
         if not active:
             return 0
         links = sorted({c[3] for c in active})
         states = self._pb_link_states(robot, links, 1, 0, cid)
-        state_of = dict(zip(links, states))
+        # per link: velocity field v(p) = a + w x p with a = v_com - w x com
+        kin = {}
+        for link, st in zip(links, states):
+            cx, cy, cz = st[0]
+            vx, vy, vz = st[6]
+            wx, wy, wz = st[7]
+            kin[link] = (vx - wy * cz + wz * cy, vy - wz * cx + wx * cz, vz - wx * cy + wy * cx, wx, wy, wz)
         params = self._params
-        mu_b = params.friction
         mu_l = params.lateral_friction
-        mu_d = mu_b - mu_l
+        mu_d = params.friction - mu_l
+        blend = mu_d != 0.0
         inv_v0 = 1.0 / params.slip_velocity_mps
         cutoff = params.side_contact_cutoff
         cutoff2 = cutoff * cutoff
@@ -236,32 +238,35 @@ class BeltModel:
         yx = 2.0 * (qx * qy - qw * qz)
         yy = 1.0 - 2.0 * (qx * qx + qz * qz)
         yz = 2.0 * (qy * qz + qw * qx)
-        # per contact: link, side, force xyz, along-belt part xyz, point
-        out = []
+        force = self._pb_force
+        frame = self._world_frame
+        # When the friction available to a side cannot reach its motor limit, forces go straight
+        # out; otherwise they wait for the side's total (the motor-stall scaling).
+        limit = params.max_force_n
+        mu_max = max(params.friction, mu_l)
+        normal_sum = [0.0, 0.0]
+        for c in active:
+            normal_sum[run[c[3] + 1]] += c[9]
+        direct = (mu_max * normal_sum[0] <= limit, mu_max * normal_sum[1] <= limit)
+        pending = []
         side_abs = [0.0, 0.0]
+        applied = 0
         for c in active:
             link = c[3]
-            side = table[link + 1]
-            state = state_of[link]
+            side = run[link + 1]
+            ax, ay, az, wx, wy, wz = kin[link]
+            px, py, pz = point = c[5]
             nx, ny, nz = c[7]  # normal on the terrain, pointing into the robot
-            px, py, pz = c[5]
-            cx, cy, cz = state[0]
-            rx = px - cx
-            ry = py - cy
-            rz = pz - cz
-            vx, vy, vz = state[6]
-            wx, wy, wz = state[7]
-            vx += wy * rz - wz * ry
-            vy += wz * rx - wx * rz
-            vz += wx * ry - wy * rx
+            vx = ax + wy * pz - wz * py
+            vy = ay + wz * px - wx * pz
+            vz = az + wx * py - wy * px
             vn = vx * nx + vy * ny + vz * nz
-            # belt direction t = y x (outward normal) = n x y
+            # belt direction t = y x (outward normal) = n x y; |t| = sin(angle to the axle)
             tx = ny * yz - nz * yy
             ty = nz * yx - nx * yz
             tz = nx * yy - ny * yx
-            t2 = tx * tx + ty * ty + tz * tz
-            t_len = sqrt(t2)
-            k = speeds[side] / (t_len if t2 > cutoff2 else cutoff)
+            t_len = sqrt(tx * tx + ty * ty + tz * tz)
+            k = speeds[side] / (t_len if t_len > cutoff else cutoff)
             ux = vx - vn * nx + k * tx
             uy = vy - vn * ny + k * ty
             uz = vz - vn * nz + k * tz
@@ -269,32 +274,24 @@ class BeltModel:
             if u2 < 1e-18:
                 continue
             u = sqrt(u2)
-            if t2 > 1e-12:
+            if blend and t_len > 1e-6:
                 ut = (ux * tx + uy * ty + uz * tz) / t_len  # slip along the belt
-                mu = mu_l + mu_d * (ut * ut / u2)
+                f = -(mu_l + mu_d * (ut * ut / u2)) * c[9] * tanh(u * inv_v0) / u
             else:
-                ut = 0.0
-                mu = mu_l
-            f = -mu * c[9] * tanh(u * inv_v0) / u
-            fx = f * ux
-            fy = f * uy
-            fz = f * uz
-            if t2 > 1e-12:
-                ft = f * ut / t_len  # along-belt part = (F . t_hat) t_hat
-                side_abs[side] += abs(f * ut)
-                out.append((link, side, fx, fy, fz, ft * tx, ft * ty, ft * tz, px, py, pz))
-            else:
-                out.append((link, side, fx, fy, fz, 0.0, 0.0, 0.0, px, py, pz))
-        limit = params.max_force_n
+                f = -mu_l * c[9] * tanh(u * inv_v0) / u
+            applied += 1
+            if direct[side]:
+                force(robot, link, (f * ux, f * uy, f * uz), point, frame, cid)
+                continue
+            ft = 0.0
+            if t_len > 1e-6:
+                ft = f * (ux * tx + uy * ty + uz * tz) / t_len  # signed along-belt force
+                side_abs[side] += ft if ft > 0.0 else -ft
+                ft /= t_len
+            pending.append((link, side, f * ux, f * uy, f * uz, ft * tx, ft * ty, ft * tz, point))
         cut0 = 0.0 if side_abs[0] <= limit else 1.0 - limit / side_abs[0]
         cut1 = 0.0 if side_abs[1] <= limit else 1.0 - limit / side_abs[1]
-        force = self._pb_force
-        frame = self._world_frame
-        for link, side, fx, fy, fz, ax, ay, az, px, py, pz in out:
+        for link, side, fx, fy, fz, bx, by, bz, point in pending:
             cut = cut0 if side == 0 else cut1
-            if cut:
-                fx -= cut * ax
-                fy -= cut * ay
-                fz -= cut * az
-            force(robot, link, (fx, fy, fz), (px, py, pz), frame, cid)
-        return len(out)
+            force(robot, link, (fx - cut * bx, fy - cut * by, fz - cut * bz), point, frame, cid)
+        return applied

@@ -57,6 +57,10 @@ FLIPPER_JOINTS: tuple[str, ...] = tuple(f"{name}_joint" for name in FLIPPER_NAME
 FLIPPER_SIDES: tuple[int, int, int, int] = (0, 1, 0, 1)
 URDF_NAME = "crawler.urdf"
 MESH_DIR = "meshes"
+# The flipper's collision capsule starts this far out along the flipper: its joint-end pulley is
+# coaxial with the main track's and would only duplicate those contacts (measured: 8 instead of 4
+# contact points with raised flippers on flat ground); the tip is where the spec puts it.
+FLIPPER_JOINT_CLEARANCE_M = 0.01
 _STADIUM_SEGMENTS = 24  # per half circle of a visual mesh
 _HULL_RGBA = "0.55 0.57 0.60 1"
 _TRACK_RGBA = "0.12 0.12 0.12 1"
@@ -255,7 +259,12 @@ def urdf_text(spec: RobotSpec = DEFAULT_SPEC) -> str:
             f'  <link name="{link}">\n',
             _inertial_xml(flipper_inertial(spec, direction)),
             _visual_xml("flipper.obj", x_centre, _FLIPPER_RGBA, "flipper"),
-            _capsule_collision_xml(x_centre, flipper_collision_y_m(spec, side), spec.flipper_length_m, r),
+            _capsule_collision_xml(
+                direction * (spec.flipper_length_m + FLIPPER_JOINT_CLEARANCE_M) / 2,
+                flipper_collision_y_m(spec, side),
+                spec.flipper_length_m - FLIPPER_JOINT_CLEARANCE_M,
+                r,
+            ),
             _contact_xml(spec.belt_friction),
             "  </link>\n",
             f'  <joint name="{joint}" type="revolute">\n',
