@@ -1,0 +1,53 @@
+"""`crawler-gym bench`: table, JSON, and room for more sections."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from crawler_gym import bench
+from crawler_gym.cli import main
+
+
+def test_bench_prints_a_table_and_writes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--seconds", "0.2", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "flat" in printed and "step_0.30m" in printed and "substeps/s" in printed
+    payload = json.loads(out.read_text())
+    rows = {row["case"]: row for row in payload["rows"]}
+    assert set(rows) == {"flat", "step_0.30m"}
+    for row in rows.values():
+        assert row["section"] == "physics" and row["unit"] == "substeps/s"
+        assert row["rate"] > 100
+        d = row["details"]
+        # the split adds up to the measured CPU time per substep
+        assert d["bullet_us"] + d["belt_us"] == pytest.approx(d["cpu_us_per_substep"], rel=1e-6)
+        assert d["substeps"] > 0
+    assert "machine" in payload
+
+
+def test_sections_are_extensible(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(bench, "SECTIONS", dict(bench.SECTIONS))
+    bench.register_section("env", lambda seconds: [bench.Row("env", "CrawlerStep-v0", 1234.0, "env steps/s")])
+    out = tmp_path / "b.json"
+    assert main(["bench", "--sections", "env", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["rows"][0]["rate"] == 1234.0
+
+
+def test_bad_arguments_fail_cleanly(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--sections", "nope", "--out", "-"]) == 2
+    assert "unknown section" in capsys.readouterr().err
+    assert main(["bench", "--seconds", "0", "--out", "-"]) == 2
+
+
+def test_bench_module_does_not_import_pybullet() -> None:
+    """`crawler-gym --help` builds the bench's parser: that must stay light."""
+    import subprocess
+    import sys
+
+    code = "import sys, argparse, crawler_gym.bench as b; b.add_arguments(argparse.ArgumentParser()); print('pybullet' in sys.modules)"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip().splitlines()[-1] == "False"
