@@ -126,23 +126,41 @@ def test_synced_policy_flat_ground_is_level():
     np.testing.assert_allclose(SyncedPolicy().flipper_angles_rad(make_obs(FLAT)), 0.0, atol=1e-6)
 
 
-def test_synced_policy_front_pair_points_at_the_step_top():
-    angles = SyncedPolicy().flipper_angles_rad(make_obs(STEP_AHEAD))
-    # highest pulley-centre point within one flipper length ahead: the step top (0.2 m up) at its face
-    joint_x = DEFAULT_SPEC.body_length_m / 2
-    face_x = float(X[X >= 0.46].min())
-    assert angles[0] == angles[1] == pytest.approx(math.atan2(0.2, face_x - joint_x), abs=1e-5)
-    np.testing.assert_allclose(angles[2:], 0.0, atol=1e-6)
-    behind = SyncedPolicy().flipper_angles_rad(make_obs(STEP_BEHIND))
-    assert behind[2] == behind[3] > 0.5 and behind[0] == pytest.approx(0.0, abs=1e-6)
+def test_synced_policy_equals_the_geometric_controller_on_head_on_terrain():
+    """A head-on step is laterally uniform: the centre-line copy is the terrain itself."""
+    for heights in (STEP_AHEAD, STEP_BEHIND):
+        obs = make_obs(heights, 0.3, 0.0)
+        np.testing.assert_allclose(
+            SyncedPolicy().flipper_angles_rad(obs), GeometricController().flipper_angles_rad(obs), atol=1e-12
+        )
+    assert SyncedPolicy().flipper_angles_rad(make_obs(STEP_AHEAD))[0] > 0.2  # the front pair rises
 
 
 def test_synced_policy_drives_left_and_right_together_on_an_oblique_step():
-    heights = np.where(X - PATCH_GRID.cell_centres_base()[..., 1] >= 0.47, 0.25, 0.0) - R
-    synced = SyncedPolicy().flipper_angles_rad(make_obs(heights))
-    assert synced[0] == synced[1]
-    geometric = GeometricController().flipper_angles_rad(make_obs(heights))
+    y = PATCH_GRID.cell_centres_base()[..., 1]
+    obs = make_obs(np.where(X - y >= 0.47, 0.25, 0.0) - R, 0.3, 0.6)  # turning, too
+    synced = SyncedPolicy().flipper_angles_rad(obs)
+    assert synced[0] == synced[1] and synced[2] == synced[3]
+    geometric = GeometricController().flipper_angles_rad(obs)
     assert abs(geometric[0] - geometric[1]) > math.radians(10)
+
+
+def test_synced_policy_ignores_a_side_slope():
+    y = PATCH_GRID.cell_centres_base()[..., 1]
+    a = math.radians(20.0)
+    pol = SyncedPolicy()
+    plan = pol.plan(make_obs(y * math.tan(a) - R / math.cos(a)))
+    assert plan.target_roll_rad == pytest.approx(0.0, abs=1e-12)
+    assert GeometricController().plan(make_obs(y * math.tan(a) - R / math.cos(a))).target_roll_rad > math.radians(19)
+
+
+def test_synced_policy_in_residual_mode_is_a_residual_on_the_geometric_reference():
+    y = PATCH_GRID.cell_centres_base()[..., 1]
+    obs = make_obs(np.where(X - y >= 0.47, 0.25, 0.0) - R)
+    action, _ = SyncedPolicy(action_mode="residual").predict(obs)
+    expected = (SyncedPolicy().flipper_angles_rad(obs) - GeometricController().flipper_angles_rad(obs)) / (0.25 * HALF_RANGE)
+    np.testing.assert_allclose(action, np.clip(expected, -1, 1), atol=1e-6)
+    assert np.abs(action).max() > 0.1
 
 
 def test_random_policy_is_seeded_and_in_bounds():

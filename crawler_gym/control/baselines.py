@@ -2,8 +2,8 @@
 
 * :class:`FixedPolicy`: all four flippers held at one angle.
 * :class:`SyncedPolicy`: the kind of rule the paper improves on: the front pair and the rear pair each
-  driven together (left = right) from the terrain on the body's centre line only; each pair points at
-  the highest pulley-centre height within a flipper's reach ahead of (behind) its joints.
+  driven together (left = right) from the terrain on the body's centre line only (the paper's
+  pipeline on a laterally uniform copy of the centre line, looking straight ahead).
 * :class:`RandomPolicy`: uniform actions over the whole action space (the "random = 0" reference of
   normalised scores); with ``control="full"`` that includes the drive unless ``random_drive=False``.
 
@@ -26,6 +26,7 @@ from crawler_gym.control.base import (
     Obs,
     as_batch,
 )
+from crawler_gym.control.geometric import GeometricController, GeometricPlan
 from crawler_gym.obs_layout import PATCH_GRID, PROPRIO
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 
@@ -55,14 +56,16 @@ class FixedPolicy(AngleActionPolicy):
         return np.full((proprio.shape[0], 4), self.angle_rad)
 
 
-class SyncedPolicy(AngleActionPolicy):
-    """Front pair and rear pair synchronised, each from the centre line of the heightmap.
+class SyncedPolicy(GeometricController):
+    """Front pair and rear pair synchronised, from the terrain on the body's centre line only.
 
-    The centre line is the mean of the patch's two columns nearest y = 0. Its points are raised by the
-    pulley radius (the height a pulley centre resting there would have) and put into the body's x-z
-    plane with the measured pitch; a pair's angle is the largest elevation angle, seen from its
-    joints, of those points that lie ahead of (front) or behind (rear) the joints within one flipper
-    length horizontally. Flat ground gives 0 (level); a step ahead raises the front pair towards its top.
+    What the paper improves on ("many studies only consider obstacles in the forward direction and
+    often drive the left and right flippers in sync"): the paper's own pipeline run on a laterally
+    uniform copy of the terrain, every column replaced by the centre line (the mean of the two
+    columns nearest y = 0), and with the look-ahead straight ahead (yaw rate 0). So the target pitch
+    and height follow the centre line, the target roll is always 0, and each pair takes the contact
+    angle of the centre line's expanded profile: left = right exactly. On head-on terrain it equals
+    the geometric controller; on oblique steps and side slopes it cannot tell the sides apart.
     """
 
     def __init__(
@@ -73,30 +76,26 @@ class SyncedPolicy(AngleActionPolicy):
         control_dt_s: float = DEFAULT_CONTROL_DT_S,
         residual_scale: float = DEFAULT_RESIDUAL_SCALE,
         reference: Callable[[Obs], np.ndarray] | None = None,
+        **geometric_kwargs: Any,
     ) -> None:
-        super().__init__(spec, action_mode, control, control_dt_s, residual_scale, reference)
+        super().__init__(
+            spec=spec, action_mode=action_mode, control=control, control_dt_s=control_dt_s,
+            residual_scale=residual_scale, **geometric_kwargs,
+        )  # fmt: skip
+        self._reference = reference
         ys = PATCH_GRID.y_min_m + (np.arange(PATCH_GRID.shape[1]) + 0.5) * PATCH_GRID.resolution_m
-        self._centre_columns = np.argsort(np.abs(ys))[:2]
-        self._xs = PATCH_GRID.x_min_m + (np.arange(PATCH_GRID.shape[0]) + 0.5) * PATCH_GRID.resolution_m
-        self._joint_x_m = spec.body_length_m / 2
+        self._centre_columns = np.sort(np.argsort(np.abs(ys))[:2])
 
-    def _angles_rad(self, proprio: np.ndarray, heightmap: np.ndarray) -> np.ndarray:
-        profile = heightmap[:, :, self._centre_columns].mean(axis=2) + self.spec.pulley_radius_m  # (n, H)
-        pitch = proprio[:, PROPRIO["pitch"]]  # (n, 1), + nose down
-        c, s = np.cos(pitch), np.sin(pitch)
-        # base -> body (Ry(pitch) transposed): x_b = c x - s z, z_b = s x + c z
-        x_b = c * self._xs - s * profile
-        z_b = s * self._xs + c * profile
-        front = self._pair_angle(x_b - self._joint_x_m, z_b)
-        rear = self._pair_angle(-x_b - self._joint_x_m, z_b)
-        return np.stack([front, front, rear, rear], axis=1)
+    def _plan(self, proprio: np.ndarray, heightmap: np.ndarray) -> GeometricPlan:
+        centre = heightmap[:, :, self._centre_columns].mean(axis=2, keepdims=True)
+        strip = np.ascontiguousarray(np.broadcast_to(centre, heightmap.shape))
+        straight = proprio.copy()
+        straight[:, PROPRIO["command"].start + 1] = 0.0  # yaw rate: look straight ahead
+        return super()._plan(straight, strip)
 
-    def _pair_angle(self, dx: np.ndarray, dz: np.ndarray) -> np.ndarray:
-        reach = (dx > 0) & (dx <= self.spec.flipper_length_m)
-        elevation = np.where(reach, np.arctan2(dz, np.where(reach, dx, 1.0)), -np.inf)
-        best = elevation.max(axis=1)
-        best = np.where(np.isfinite(best), best, 0.0)  # nothing within reach: keep level
-        return np.clip(best, self.spec.flipper_min_rad, self.spec.flipper_max_rad)
+    def _flipper_actions(self, proprio: np.ndarray, heightmap: np.ndarray, obs: Obs) -> np.ndarray:
+        # not the env's reference: in residual mode, express the angles as a residual on it
+        return AngleActionPolicy._flipper_actions(self, proprio, heightmap, obs)
 
 
 class RandomPolicy(AngleActionPolicy):
