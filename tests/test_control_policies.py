@@ -222,3 +222,24 @@ def test_make_policy_on_a_registered_env_gives_actions_in_its_space():
             assert env.action_space.contains(action), (name, action)
     finally:
         env.close()
+
+
+def test_make_policy_on_an_sb3_vec_env_and_batched_predict():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_util import make_vec_env
+
+    import crawler_gym  # noqa: F401
+
+    venv = make_vec_env(
+        "CrawlerStep-v0", n_envs=2, env_kwargs={"action_mode": "delta", "control": "full"}, seed=0
+    )
+    try:
+        pol = make_policy("geometric", venv)
+        assert (pol.action_mode, pol.control) == ("delta", "full")
+        obs = venv.reset()
+        actions, _ = pol.predict(obs, episode_start=np.ones(2, dtype=bool))
+        assert actions.shape == (2, 6) and all(venv.action_space.contains(a) for a in actions)
+        single = {k: v[1] for k, v in obs.items()}
+        np.testing.assert_allclose(actions[1], pol.predict(single)[0], atol=1e-6)
+    finally:
+        venv.close()
