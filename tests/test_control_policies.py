@@ -67,11 +67,12 @@ def test_delta_action_moves_towards_the_angle_at_the_speed_limit():
     assert targets[3] == pytest.approx(0.5 - max_step)  # beyond: one full step towards it
 
 
-def test_residual_action_is_zero_and_plan_still_updates():
+def test_residual_action_is_zero():
     ctl = GeometricController(action_mode="residual")
     action, _ = ctl.predict(make_obs(STEP_AHEAD))
     np.testing.assert_array_equal(action, np.zeros(4, dtype=np.float32))
-    assert ctl.last_plan is not None and ctl.last_plan.flipper_angles_rad[0, 0] > 0.1
+    batch, _ = ctl.predict({k: np.stack([v, v]) for k, v in make_obs(STEP_AHEAD).items()})
+    np.testing.assert_array_equal(batch, np.zeros((2, 4), dtype=np.float32))
 
 
 @pytest.mark.parametrize("mode", ["absolute", "delta", "residual"])

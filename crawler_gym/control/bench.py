@@ -60,7 +60,9 @@ def controller_costs(observations: list[dict[str, np.ndarray]], batch: int, **co
 
     command = proprio[:, PROPRIO["command"]]
     return {
-        "expansion_layer": best_time_s(lambda: expansion_layer(heightmap, ctl.gridmap_params.resolution_m, ctl.spec.pulley_radius_m)),
+        "expansion_layer": best_time_s(
+            lambda: expansion_layer(heightmap, ctl.gridmap_params.resolution_m, ctl.spec.pulley_radius_m)
+        ),
         "smoothed_layer": best_time_s(lambda: smoothed_layer(heightmap, ctl.gridmap_params)),
         "geometry": best_time_s(lambda: ctl.plan_from_layers(h_f, h_r, command)),
         "predict": best_time_s(lambda: ctl.predict(obs)),

@@ -418,9 +418,8 @@ class GeometricController(AngleActionPolicy):
 
     def _flipper_actions(self, proprio: np.ndarray, heightmap: np.ndarray, obs: Obs) -> np.ndarray:
         if self.action_mode == "residual":
-            # This controller is the env's reference: its residual is zero by definition. Still
-            # plan, so that last_plan stays current for plotting.
-            self._plan(proprio, heightmap)
+            # This controller is the env's reference: its residual is zero by definition, and the env
+            # computes the angles itself (its own controller's last_plan holds them), so skip the work.
             return np.zeros((proprio.shape[0], 4))
         return super()._flipper_actions(proprio, heightmap, obs)
 
