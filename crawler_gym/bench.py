@@ -78,8 +78,9 @@ def _physics_rows(case: str, sim: Any, run_episode: Callable[[], tuple[float, fl
     )
 
 
-def physics_section(seconds: float) -> list[Row]:
-    """Substeps/s with the belt model: driving on flat ground, and climbing a 0.30 m step."""
+def physics_section(seconds: float, **sim_kwargs: Any) -> list[Row]:
+    """Substeps/s with the belt model: driving on flat ground (flippers level, a gentle turn), and
+    climbing a 0.30 m step with the scripted schedule. ``sim_kwargs`` go to ``Simulation``."""
     import numpy as np
 
     from crawler_gym.robot import DEFAULT_SPEC
@@ -87,7 +88,7 @@ def physics_section(seconds: float) -> list[Row]:
     from crawler_gym.sim.scenarios import CONTROL_DT_S, StepClimbSchedule, step_boxes
 
     rows = []
-    with Simulation() as sim:
+    with Simulation(**sim_kwargs) as sim:
         n = max(1, round(CONTROL_DT_S / sim.physics_dt_s))
         clock = time.perf_counter
         cpu_clock = time.thread_time

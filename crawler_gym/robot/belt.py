@@ -44,8 +44,16 @@ Limits
   a fraction f of its friction: climbing 30 degrees with mu = 0.8 (f = 0.72) runs at 0.25 m/s for
   a 0.3 m/s command, and a robot driving across a slope creeps sideways at about
   v0 atanh(tan(slope) / mu) (3 cm/s on 25 degrees).
-* The normal forces lag one substep. No belt or motor dynamics: the belt runs at its command up
-  to the force limit. No grousers, sag or sinkage; terrain is rigid and static.
+* Load sits where Bullet puts contact points, at the ends of each capsule's straight run (the
+  pulleys), not spread along the belt as on a real track: skid-steering resistance is that of a
+  vehicle on its pulleys, so turning in place runs at about 0.39 of the no-slip yaw rate (0.36
+  with the flippers level), where an evenly loaded track would turn faster.
+* The normal forces lag one substep (the very first substep of a contact has no belt force). No
+  belt or motor dynamics: the belt runs at its command up to the force limit. No grousers, sag
+  or sinkage; terrain is rigid and static (a moving body touched by a running belt would be
+  treated as static).
+* A belt link's flank on a wall gets the same regularised friction (the belt speed faded out),
+  so sliding along a wall is rubbed, not free.
 """
 
 from __future__ import annotations

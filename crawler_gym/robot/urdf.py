@@ -27,7 +27,9 @@ track (their outer face at 0.262 m lies inside the flippers' 0.295 m). The flipp
 shifted inwards so that their outer face is the real flipper's outer face: the robot's full width,
 corridor clearance and wall contacts are right, but a flipper's collision also covers the 0.10 m
 inboard of it (over the main track, no self-collision), so a narrow obstacle there touches the
-flipper rather than the track.
+flipper rather than the track. A flipper's capsule also starts ``FLIPPER_JOINT_CLEARANCE_M`` out
+from its joint, so that its joint-end pulley (coaxial with the main track's) does not duplicate the
+main track's ground contacts.
 
 Masses: the body's mass is spread uniformly over the hull and track volumes; the hull's inertial
 origin is raised so that the body's centre of mass lies ``com_height_offset_m`` above the

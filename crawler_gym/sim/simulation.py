@@ -7,7 +7,23 @@ Determinism and history: ``load_terrain`` and ``reset_robot`` (after the world h
 rebuild the whole world with ``resetSimulation``. Bullet keeps contact caches, warm-start impulses
 and pair orders across steps, which a teleport does not clear; a fresh world makes an episode's
 states bit-identical whatever ran in that client before. It also frees the terrain's collision
-shapes, which PyBullet cannot remove one by one. A rebuild costs a few milliseconds.
+shapes, which PyBullet cannot remove one by one (measured: 3.8 ms with no boxes, 8.6 ms with 100,
+13 ms with 300; a ``reset_robot`` without stepping since the last rebuild only moves the robot).
+
+Chosen parameters (measured on this machine's CPU time, `crawler-gym bench` workloads)
+------------------------------------------------------------------------------------
+| physics dt | solver iterations | flat substeps/s | 0.30 m step substeps/s | control steps/s at 20 Hz |
+| 1/120 s    | 15 (default)      | 8,000           | 8,500                  | 1,415                    |
+| 1/120 s    | 10                | 8,600           | 8,800                  | 1,460                    |
+| 1/120 s    | 20                | 8,100           | 8,300                  | 1,380                    |
+| 1/100 s    | 15                | 8,200           | 8,350                  | 1,670                    |
+| 1/240 s    | 15                | 7,900           | 8,300                  | 690                      |
+All of these pass the physics tests. 1/120 s gives 6 substeps a 20 Hz control step; 1/240 s halves
+the control rate for no test's gain; 1/100 s is faster but puts the explicit belt friction at
+mu g dt / v0 = 1.6, near its jitter onset (1.9). 15 iterations, not 10: with 10 a braked robot on
+25-35 degrees slips once by about 4 mm in its first seconds, with 15 by at most 0.4 mm, with 20 by
+0.2 mm; the cost is about 3 us a substep. Bullet's cost is mostly contact generation, not the
+solver (1 iteration: 42 us, 10: 59 us a substep on flat ground).
 """
 
 from __future__ import annotations
@@ -32,7 +48,7 @@ from crawler_gym.robot.urdf import (
 )
 
 DEFAULT_PHYSICS_DT_S = 1.0 / 120.0
-DEFAULT_SOLVER_ITERATIONS = 10
+DEFAULT_SOLVER_ITERATIONS = 15
 # Bullet position-motor gain: 0.1 (its default) leaves ~1.2 deg of error standing on the flippers,
 # 0.3 about 0.4 deg; 1.0 overshoots the speed limit by 7 % (measured).
 FLIPPER_POSITION_GAIN = 0.3
