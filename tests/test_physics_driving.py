@@ -123,8 +123,9 @@ def test_climbs_30_degrees(sim: Simulation) -> None:
 
 @pytest.mark.parametrize("flippers", [(0.0, 0.0, 0.0, 0.0), (0.6, 0.6, 0.0, 0.0), (0.6, 0.6, -0.4, -0.4)])
 def test_does_not_climb_45_degrees(sim: Simulation, flippers: tuple[float, ...]) -> None:
-    # the body gets onto the foot of the slope (its front rests on it) but no further
-    assert _climb(sim, 45.0, flippers) <= 0.6
+    # The front gets onto the foot of the slope, but the robot is never wholly on it: that would
+    # put its centre half its full length up the slope.
+    assert _climb(sim, 45.0, flippers) <= DEFAULT_SPEC.full_length_m / 2
 
 
 def test_motor_force_limit_sets_the_acceleration() -> None:
