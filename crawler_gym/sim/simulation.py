@@ -170,6 +170,9 @@ class Simulation:
             fixedTimeStep=self.physics_dt_s,
             numSubSteps=0,
             numSolverIterations=self.solver_iterations,
+            # Bullet's friction (braked belts, hull) as a true cone: with the pyramid (0) a load
+            # diagonal to Bullet's world-fixed friction axes gets up to 1.4 mu. The pyramid is
+            # 3-5 % faster (measured); the running belts' friction is computed in belt.py anyway.
             enableConeFriction=1,
             deterministicOverlappingPairs=1,
         )
