@@ -133,6 +133,17 @@ def physics_section(seconds: float, **sim_kwargs: Any) -> list[Row]:
 register_section("physics", physics_section)
 
 
+def _register_env_sections() -> None:
+    """The envs' sections (env steps/s per id, two-process scaling, controller cost)."""
+    from crawler_gym.envs.bench import SECTIONS as ENV_SECTIONS
+
+    for name, function in ENV_SECTIONS.items():
+        register_section(name, function)
+
+
+_register_env_sections()
+
+
 def _format_table(rows: list[Row]) -> str:
     header = ("section", "case", "rate", "unit", "details")
     lines = []

@@ -13,7 +13,7 @@ from crawler_gym.cli import main
 
 def test_bench_prints_a_table_and_writes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "bench.json"
-    assert main(["bench", "--seconds", "0.2", "--out", str(out)]) == 0
+    assert main(["bench", "--sections", "physics", "--seconds", "0.2", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "flat" in printed and "step_0.30m" in printed and "substeps/s" in printed
     payload = json.loads(out.read_text())
@@ -51,3 +51,28 @@ def test_bench_module_does_not_import_pybullet() -> None:
     code = "import sys, argparse, crawler_gym.bench as b; b.add_arguments(argparse.ArgumentParser()); print('pybullet' in sys.modules)"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip().splitlines()[-1] == "False"
+
+
+def test_env_sections_cover_every_id_with_a_consistent_split(tmp_path: Path) -> None:
+    from crawler_gym import ENV_IDS
+
+    out = tmp_path / "env.json"
+    assert main(["bench", "--sections", "env,controller", "--seconds", "0.3", "--out", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    env_rows = {r["case"]: r for r in rows if r["section"] == "env"}
+    assert set(env_rows) == set(ENV_IDS)
+    for row in env_rows.values():
+        d = row["details"]
+        parts = d["bullet_us"] + d["belt_us"] + d["observation_us"] + d["other_us"]
+        assert parts == pytest.approx(d["us_per_step"], rel=1e-6)
+        assert d["step_over_physics"] > 1.0  # a step runs its substeps and more
+    controller = [r for r in rows if r["section"] == "controller"]
+    assert len(controller) == 2 and all(r["details"]["us_per_obs"] > 0 for r in controller)
+
+
+@pytest.mark.slow
+def test_scaling_section_runs_two_processes(tmp_path: Path) -> None:
+    out = tmp_path / "scaling.json"
+    assert main(["bench", "--sections", "scaling", "--seconds", "0.5", "--out", str(out)]) == 0
+    (row,) = json.loads(out.read_text())["rows"]
+    assert row["details"]["one_process"] > 0 and row["details"]["speedup"] > 0

@@ -17,7 +17,7 @@ from gymnasium.utils import EzPickle
 
 from crawler_gym.envs.actions import ActionMapper
 from crawler_gym.envs.command import PathFollower
-from crawler_gym.envs.observation import PROPRIO_HIGH, base_frame_velocity, observation_space, patch_world_points
+from crawler_gym.envs.observation import PROPRIO_HIGH, base_frame_velocity, observation_space
 from crawler_gym.obs_layout import HEIGHTMAP_CLIP_M, PROPRIO_SIZE, PatchGrid
 from crawler_gym.envs.reward import RewardWeights, reward_terms, zero_terms
 from crawler_gym.envs.termination import (
@@ -112,7 +112,8 @@ class CrawlerEnv(gym.Env, EzPickle):
         self.render_size = render_size
 
         self.grid = PatchGrid()
-        self._cells_base = self.grid.cell_centres_base()
+        cells = self.grid.cell_centres_base()
+        self._patch_xs, self._patch_ys = cells[:, 0, 0], cells[0, :, 1]
         self.observation_space = observation_space(self.grid)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.actions.size,), dtype=np.float32)
         self._follower = PathFollower(max_yaw_rate_radps=robot_spec.max_yaw_rate_radps)
@@ -272,13 +273,14 @@ class CrawlerEnv(gym.Env, EzPickle):
         )
 
     def _course_progress_m(self, position_m) -> float:
-        return float(self.terrain.progress(np.asarray(position_m[:2])) * self._course_length_m)
+        """Arc length of the robot's projection on the course (m), clipped to the course."""
+        s = float(self.terrain.project(np.asarray(position_m[:2])).arc_length_m)
+        return min(max(s, 0.0), self._course_length_m)
 
     def _update_command(self) -> None:
         s = self._state
-        omega = self._follower.yaw_rate(
-            self.terrain.course_xy_m, np.asarray(s.position_m[:2]), s.yaw_rad, self._speed_mps
-        )
+        x, y = float(s.position_m[0]), float(s.position_m[1])
+        omega = self._follower.yaw_rate(self.terrain, self._progress_m, x, y, s.yaw_rad, self._speed_mps)
         self._command = (self._speed_mps, omega)
 
     def _termination_reason(self, state, progress_m: float) -> str | None:
@@ -296,8 +298,8 @@ class CrawlerEnv(gym.Env, EzPickle):
     def _observe(self) -> dict[str, np.ndarray]:
         s = self._state
         position = np.asarray(s.position_m)
-        world_xy = patch_world_points(self._cells_base, position[:2], s.yaw_rad)
-        heights = self.terrain.elevation.sample(world_xy) - position[2]
+        heights = self.terrain.elevation.sample_rotated_grid(position[:2], s.yaw_rad, self._patch_xs, self._patch_ys)
+        heights -= np.float32(position[2])
         proprio = np.concatenate(
             [
                 [s.roll_rad, s.pitch_rad],

@@ -39,10 +39,3 @@ def base_frame_velocity(world_vector: np.ndarray, yaw_rad: float) -> np.ndarray:
     c, s = np.cos(yaw_rad), np.sin(yaw_rad)
     x, y, z = world_vector
     return np.array([c * x + s * y, -s * x + c * y, z])
-
-
-def patch_world_points(cells_base: np.ndarray, xy_m: np.ndarray, yaw_rad: float) -> np.ndarray:
-    """World x, y of the patch cells for a robot at ``xy_m`` with heading ``yaw_rad``."""
-    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    rotation_t = np.array([[c, s], [-s, c]])  # row-vector form of R(yaw)
-    return cells_base @ rotation_t + xy_m

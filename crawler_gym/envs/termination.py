@@ -47,11 +47,14 @@ def tilt_rad(roll_rad: float, pitch_rad: float) -> float:
 
 
 def physics_broken(position_m: np.ndarray, linear_velocity: np.ndarray, params: TerminationParams) -> bool:
-    state = np.concatenate([position_m, linear_velocity])
-    return bool(not np.all(np.isfinite(state)) or np.linalg.norm(linear_velocity) > params.max_speed_mps)
+    """NaN/inf anywhere, or faster than any real crawler: the simulation exploded."""
+    x, y, z = (float(c) for c in position_m)
+    vx, vy, vz = (float(c) for c in linear_velocity)
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    return not (math.isfinite(x + y + z) and math.isfinite(speed)) or speed > params.max_speed_mps
 
 
 def out_of_bounds(position_m: np.ndarray, bounds_xy_m: tuple[float, float, float, float], params: TerminationParams) -> bool:
-    x, y, z = position_m
+    x, y, z = (float(c) for c in position_m)
     xmin, xmax, ymin, ymax = bounds_xy_m
     return bool(not (xmin <= x <= xmax and ymin <= y <= ymax) or z < -params.fall_depth_m)

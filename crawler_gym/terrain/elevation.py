@@ -52,9 +52,28 @@ class ElevationMap:
     def sample(self, xy: np.ndarray) -> np.ndarray:
         """Bilinear heights at world points ``xy`` (..., 2) -> (...) float32, edge-clamped."""
         xy = np.asarray(xy, dtype=np.float64)
-        h, w = self.shape
         u = (xy[..., 0] - self.origin_xy_m[0]) * (1.0 / self.resolution_m)
         v = (xy[..., 1] - self.origin_xy_m[1]) * (1.0 / self.resolution_m)
+        return self._bilinear(u, v)
+
+    def sample_rotated_grid(self, centre_xy_m: np.ndarray, yaw_rad: float, xs_m: np.ndarray, ys_m: np.ndarray) -> np.ndarray:
+        """Heights on the grid ``xs_m`` x ``ys_m`` of a frame at ``centre_xy_m`` rotated by ``yaw_rad``.
+
+        Equal to ``sample`` of the rotated points, but the map coordinates of an affine grid are
+        outer sums of two vectors, which saves building the (H, W, 2) point array (the env's
+        observation patch, every step).
+        """
+        c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+        inv = 1.0 / self.resolution_m
+        u0 = (centre_xy_m[0] - self.origin_xy_m[0]) * inv
+        v0 = (centre_xy_m[1] - self.origin_xy_m[1]) * inv
+        u = np.add.outer(u0 + xs_m * (c * inv), ys_m * (-s * inv))
+        v = np.add.outer(v0 + xs_m * (s * inv), ys_m * (c * inv))
+        return self._bilinear(u, v)
+
+    def _bilinear(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Bilinear interpolation at fractional cell coordinates (u along x, v along y), clamped."""
+        h, w = self.shape
         np.clip(u, 0.0, w - 1.0, out=u)
         np.clip(v, 0.0, h - 1.0, out=v)
         j0 = np.minimum(u.astype(np.intp), w - 2)

@@ -68,6 +68,8 @@ class Terrain:
     def project(self, xy: np.ndarray) -> CourseProjection:
         """Closest-point projection of points (..., 2) on the course polyline (vectorised)."""
         xy = np.asarray(xy, dtype=np.float64)
+        if xy.shape == (2,):
+            return self._project_point(float(xy[0]), float(xy[1]))
         a, u, seg_len, cum = self._segments
         rel = xy[..., None, :] - a  # (...,S,2)
         t = np.clip(rel[..., 0] * u[:, 0] + rel[..., 1] * u[:, 1], 0.0, seg_len)
@@ -79,6 +81,34 @@ class Terrain:
         heading = np.arctan2(u[seg, 1], u[seg, 0])
         lateral = take(rel[..., 1] * u[:, 0] - rel[..., 0] * u[:, 1])  # positive = left
         return CourseProjection(s, heading, lateral, seg)
+
+    @functools.cached_property
+    def _segment_tuples(self) -> list[tuple[float, float, float, float, float, float]]:
+        a, u, seg_len, cum = self._segments
+        return [(*map(float, a[i]), *map(float, u[i]), float(seg_len[i]), float(cum[i])) for i in range(len(a))]
+
+    def _project_point(self, x: float, y: float) -> CourseProjection:
+        """:meth:`project` for one point in plain Python: the env calls it every step, and for a
+        few segments per-element NumPy calls cost ten times the arithmetic."""
+        best = None
+        for i, (ax, ay, ux, uy, length, cum) in enumerate(self._segment_tuples):
+            rx, ry = x - ax, y - ay
+            t = min(max(rx * ux + ry * uy, 0.0), length)
+            dx, dy = rx - t * ux, ry - t * uy
+            d2 = dx * dx + dy * dy
+            if best is None or d2 < best[0]:  # first minimum wins, as np.argmin
+                best = (d2, i, cum + t, math.atan2(uy, ux), ry * ux - rx * uy)
+        _, seg, s, heading, lateral = best
+        return CourseProjection(np.float64(s), np.float64(heading), np.float64(lateral), np.int64(seg))
+
+    def point_at(self, arc_length_m: float) -> tuple[float, float]:
+        """The course point at ``arc_length_m`` from the start; beyond the goal the last segment goes on."""
+        segments = self._segment_tuples
+        for ax, ay, ux, uy, length, cum in segments:
+            if arc_length_m <= cum + length:
+                break
+        t = max(arc_length_m - cum, 0.0)
+        return ax + t * ux, ay + t * uy
 
     def progress(self, xy: np.ndarray) -> float | np.ndarray:
         """Arc length of the projection on the course over its total length, in [0, 1]."""
