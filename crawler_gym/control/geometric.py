@@ -76,6 +76,18 @@ Where the paper is ambiguous, and what we chose
   angle of its range: it reaches for the ground, continuous with the angle it takes once the ground
   comes into reach.
 * Left and right flippers are independent (their skeletons lie in their own planes y = +-y_i).
+* **y_i of eq. (5): the plane of the skeleton** (``skeleton_plane``). The skeleton model is a line
+  that touches h_F, the terrain dilated by a ball of radius r: it stands for the capsule of radius r
+  around that line. The simulated flipper *is* such a capsule, but its axis is not the joint's
+  y (``RobotSpec.flipper_joint_xy_m``, the middle of the real 6 cm flipper): it is shifted inwards
+  by r - flipper_width / 2 = 5.2 cm so that its outer face is the real flipper's
+  (:func:`crawler_gym.robot.urdf.flipper_collision_y_m`). ``"collision"`` (default) puts the
+  skeleton on that axis, so "skeleton touches h_F" is exactly "the robot's flipper touches the
+  terrain"; ``"joint"`` (the first version) checks the joint's plane, 5.2 cm outboard of what
+  collides. Measured with a 0.05 s look-ahead on 30 CrawlerStep-v0 test levels of difficulty
+  <= 0.5: "joint" 19/30 (11 oblique steps of 0.08-0.24 m at 14-39 deg failed: the flipper's
+  inboard part jammed against the step face, 10-17 cm below its top, where the controller's clearance
+  said +10 cm), "collision" 30/30.
 * All checked points lie inside the patch for any pose (checked at construction; commands faster
   than the patch's look-ahead are predicted at 0.2 m), so the skeleton look-ups need no clamping.
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
@@ -114,9 +126,11 @@ from crawler_gym.control.base import (
 )
 from crawler_gym.obs_layout import PATCH_GRID, PROPRIO, PatchGrid
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
+from crawler_gym.robot.urdf import FLIPPER_SIDES, flipper_collision_y_m
 from crawler_gym.terrain.gridmap import GridMapParams, expansion_layer, smoothed_layer
 
 MAX_LOOKAHEAD_M = 0.2  # the patch's look-ahead margin in front of the body (see obs_layout)
+SKELETON_PLANES = ("collision", "joint")
 
 
 @dataclass(frozen=True)
@@ -214,6 +228,16 @@ def rotation_matrix(yaw_rad: float, pitch_rad: float, roll_rad: float) -> tuple[
     )
 
 
+def skeleton_joints_xy_m(spec: RobotSpec, plane: str = "collision") -> tuple[tuple[float, float], ...]:
+    """(x, y) in the body frame where each flipper's skeleton starts (FL FR RL RR), for ``plane``."""
+    joints = tuple((float(x), float(y)) for x, y in spec.flipper_joint_xy_m())
+    if plane == "joint":
+        return joints
+    if plane != "collision":
+        raise ValueError(f"plane={plane!r} is not one of {SKELETON_PLANES}")
+    return tuple((x, y + flipper_collision_y_m(spec, side)) for (x, y), side in zip(joints, FLIPPER_SIDES))
+
+
 def candidate_angles_rad(spec: RobotSpec, step_rad: float) -> np.ndarray:
     """Ascending candidates: multiples of ``step_rad`` inside the joint range (0 included) plus its ends."""
     lo, hi = spec.flipper_min_rad, spec.flipper_max_rad
@@ -296,6 +320,8 @@ class GeometricController(AngleActionPolicy):
         skeleton_step_m: largest spacing of the checked points along a flipper (default half a cell).
         contact_tol_m: a skeleton point counts as touching h_F within this margin.
         gradient_step_m: half-baseline of the central difference for h_R's gradient (default one cell).
+        skeleton_plane: ``"collision"`` (the simulated flipper capsule's axis) or ``"joint"`` (the
+            joint's y, eq. (5) read literally); see the module docstring.
         control_dt_s: the env's control period (delta mode); residual_scale: unused by this policy
             (its residual is zero by definition), accepted for a uniform constructor.
     """
@@ -312,6 +338,7 @@ class GeometricController(AngleActionPolicy):
         skeleton_step_m: float | None = None,
         contact_tol_m: float = 1e-3,
         gradient_step_m: float | None = None,
+        skeleton_plane: str = "collision",
         control_dt_s: float = DEFAULT_CONTROL_DT_S,
         residual_scale: float = DEFAULT_RESIDUAL_SCALE,
     ) -> None:
@@ -358,7 +385,10 @@ class GeometricController(AngleActionPolicy):
         self._basis = np.stack([np.ones(cos_s.size), cos_s.ravel(), sin_s.ravel()])  # (3, S * A)
         self._workspace: _SkeletonWorkspace | None = None
         self._index = np.arange(self.angles_rad.size)
-        self._joints_xy = tuple((float(x), float(y)) for x, y in spec.flipper_joint_xy_m())
+        if skeleton_plane not in SKELETON_PLANES:
+            raise ValueError(f"skeleton_plane={skeleton_plane!r} is not one of {SKELETON_PLANES}")
+        self.skeleton_plane = skeleton_plane
+        self._joints_xy = skeleton_joints_xy_m(spec, skeleton_plane)
         self._direction = tuple(float(d) for d in spec.flipper_direction())  # eq. (5)'s (-1)^floor((i-1)/2)
         self._sample = PatchSampler(PATCH_GRID)
         self._check_reach_inside_patch()

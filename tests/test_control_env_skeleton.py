@@ -1,0 +1,61 @@
+"""The controller's skeleton model matches the simulated robot's flipper collision shapes.
+
+The paper's skeleton model (a line per flipper that must touch h_F, the terrain dilated by a ball of
+radius r) stands for a capsule of radius r around that line; the URDF's flippers are such capsules.
+If the two disagree the controller plans for a flipper that is not where the robot's is (the first
+version checked the joint's plane, 5.2 cm outboard of the capsule's axis, and jammed flippers
+against oblique step faces).
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from crawler_gym.control.geometric import GeometricController, skeleton_joints_xy_m
+from crawler_gym.robot.spec import DEFAULT_SPEC, FLIPPER_NAMES
+from crawler_gym.robot.urdf import cached_urdf
+
+NARROW = DEFAULT_SPEC.with_changes(flipper_width_m=0.04, pulley_radius_m=0.07)
+
+
+def _urdf_flipper_axes(spec) -> list[tuple[float, float, float]]:
+    """(joint x, capsule axis y in the body frame, capsule radius) of each flipper, read from the URDF."""
+    root = ET.parse(cached_urdf(spec)).getroot()
+    links = {link.get("name"): link for link in root.iter("link")}
+    joints = {joint.find("child").get("link"): joint for joint in root.iter("joint")}
+    out = []
+    for name in FLIPPER_NAMES:
+        link_name = f"flipper_{name}"
+        joint_xyz = [float(v) for v in joints[link_name].find("origin").get("xyz").split()]
+        collision = links[link_name].find("collision")
+        local_y = float(collision.find("origin").get("xyz").split()[1])
+        radius = float(collision.find("geometry/capsule").get("radius"))
+        out.append((joint_xyz[0], joint_xyz[1] + local_y, radius))
+    return out
+
+
+@pytest.mark.parametrize("spec", [DEFAULT_SPEC, NARROW], ids=["default", "narrow"])
+def test_skeleton_lies_on_the_flipper_capsule_axis(spec):
+    axes = _urdf_flipper_axes(spec)
+    skeleton = skeleton_joints_xy_m(spec, "collision")
+    for (jx, axis_y, radius), (sx, sy) in zip(axes, skeleton):
+        assert sx == pytest.approx(jx, abs=1e-6)
+        assert sy == pytest.approx(axis_y, abs=1e-6)
+        assert radius == pytest.approx(spec.pulley_radius_m, abs=1e-6)  # the expansion layer's radius
+    assert GeometricController(spec=spec)._joints_xy == skeleton
+
+
+def test_joint_plane_option_is_the_literal_eq5_plane():
+    joints = skeleton_joints_xy_m(DEFAULT_SPEC, "joint")
+    assert joints == tuple(tuple(map(float, xy)) for xy in DEFAULT_SPEC.flipper_joint_xy_m())
+    inward = DEFAULT_SPEC.pulley_radius_m - DEFAULT_SPEC.flipper_width_m / 2
+    collision = skeleton_joints_xy_m(DEFAULT_SPEC, "collision")
+    for (_, yj), (_, yc) in zip(joints, collision):
+        assert abs(yj) - abs(yc) == pytest.approx(inward, abs=1e-9)
+
+
+def test_unknown_skeleton_plane_raises():
+    with pytest.raises(ValueError, match="skeleton_plane"):
+        GeometricController(skeleton_plane="centre")
