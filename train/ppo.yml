@@ -2,7 +2,7 @@
 # Keys other than the zoo's own (n_timesteps, policy, n_envs, normalize, policy_kwargs, env_kwargs)
 # are PPO constructor arguments.
 default: &ppo-defaults
-  n_timesteps: !!float 2e5
+  n_timesteps: !!float 1e5
   policy: MultiInputPolicy
   n_envs: 2
   normalize: "{'norm_obs': True, 'norm_reward': False}"
@@ -14,7 +14,7 @@ default: &ppo-defaults
   learning_rate: !!float 3e-4
   ent_coef: 0.0
   clip_range: 0.2
-  policy_kwargs: "dict(net_arch=dict(pi=[256, 128], vf=[256, 128]), log_std_init=-1.0)"
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)"
 
 CrawlerMixed-v0:
   <<: *ppo-defaults

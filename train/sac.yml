@@ -13,7 +13,7 @@ default: &sac-defaults
   tau: 0.01
   learning_rate: !!float 3e-4
   ent_coef: auto
-  policy_kwargs: "dict(net_arch=[256, 128], log_std_init=-2.0)"
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-2.0)"
 
 CrawlerMixed-v0:
   <<: *sac-defaults

@@ -454,7 +454,7 @@ class Simulation:
                 counts["walls"] += 1
         return counts
 
-    def render_rgb(self, width: int = 320, height: int = 240, distance_m: float = 2.2) -> np.ndarray:
+    def render_rgb(self, width: int = 320, height: int = 240, distance_m: float = 2.0) -> np.ndarray:
         """An RGB image (H, W, 3) uint8 from a camera behind and above the robot (Tiny renderer)."""
         self._check_open()
         if width < 1 or height < 1:
@@ -466,8 +466,8 @@ class Simulation:
         view = p.computeViewMatrixFromYawPitchRoll(
             cameraTargetPosition=target,
             distance=distance_m,
-            yaw=math.degrees(state.yaw_rad) - 90.0 - 30.0,
-            pitch=-25.0,
+            yaw=math.degrees(state.yaw_rad) - 105.0,  # behind the robot, 15 deg to its left
+            pitch=-28.0,
             roll=0.0,
             upAxisIndex=2,
         )
