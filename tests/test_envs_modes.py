@@ -87,3 +87,18 @@ def test_full_control_drives_and_turns_as_commanded():
         _, _, _, _, info = env.step(np.array([0, 0, 0, 0, 0.0, 0.25], np.float32))
     env.close()
     assert info["yaw_rad"] - yaw0 > 0.1  # positive yaw rate turns left (counter-clockwise)
+
+
+def test_flipper_energy_counts_work_done_by_the_flipper_motors():
+    def energy(action):
+        env = gym.make("CrawlerStep-v0", difficulty=0.0, action_mode="absolute")
+        env.reset(seed=0)
+        for _ in range(30):
+            _, _, _, _, info = env.step(np.asarray(action, np.float32))
+        env.close()
+        return info["flipper_energy_j"], info["time_s"]
+
+    held, t = energy([0.0, 0.0, 0.0, 0.0])
+    raised, _ = energy([0.8, 0.8, 0.8, 0.8])  # swing all four up by 72 deg
+    assert t == pytest.approx(1.5)
+    assert held < 1.0 < raised  # lifting 4 x 1.5 kg by ~0.25 m is >= 3.7 J of work

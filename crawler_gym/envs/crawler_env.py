@@ -171,6 +171,8 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._delta_targets = np.zeros(4)
         self._wall_contacts = 0
         self._touching_walls = 0
+        self._steps = 0
+        self._flipper_energy_j = 0.0
         self._state = sim.robot_state()
         self._progress_m = self._course_progress_m(self._state.position_m)
         self._stuck.reset(self._progress_m)
@@ -197,6 +199,9 @@ class CrawlerEnv(gym.Env, EzPickle):
             terms = zero_terms()
             return self._last_obs, 0.0, True, False, self._info("physics_error", terms)
         self._state = state
+        self._steps += 1
+        # Mechanical work of the flipper motors, sampled once per control step.
+        self._flipper_energy_j += float(np.abs(state.flipper_torques_nm * state.flipper_speeds_radps).sum()) * CONTROL_DT_S
 
         touching = sim.flipper_wall_contacts()
         new_contacts = max(0, touching - self._touching_walls)
@@ -347,6 +352,8 @@ class CrawlerEnv(gym.Env, EzPickle):
             "yaw_rad": float(s.yaw_rad),
             "command": tuple(float(v) for v in self._command),
             "flipper_targets_rad": tuple(float(v) for v in self._targets),
+            "time_s": self._steps * CONTROL_DT_S,
+            "flipper_energy_j": self._flipper_energy_j,
         }
 
 

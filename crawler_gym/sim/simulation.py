@@ -72,6 +72,7 @@ class RobotState:
     angular_velocity_radps: np.ndarray  # (3,)
     flipper_angles_rad: np.ndarray  # (4,) FLIPPER_NAMES order
     flipper_speeds_radps: np.ndarray  # (4,)
+    flipper_torques_nm: np.ndarray  # (4,) applied by the joint motors in the last substep
 
 
 @dataclass
@@ -416,6 +417,7 @@ class Simulation:
             angular_velocity_radps=np.array(ang),
             flipper_angles_rad=np.array([j[0] for j in joints]),
             flipper_speeds_radps=np.array([j[1] for j in joints]),
+            flipper_torques_nm=np.array([j[3] for j in joints]),
         )
 
     def _contacts(self) -> tuple:
