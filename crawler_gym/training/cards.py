@@ -1,0 +1,174 @@
+"""Turn training run folders into a committed baseline: small model files, a training curve and a
+model card (``python -m crawler_gym.training.cards --name ppo --runs runs/ppo-...-s0 ...``).
+
+The models are re-saved with a fresh optimizer (Adam's moment estimates are two thirds of a zip
+and are not needed to evaluate or fine-tune), so each is about a third of the run's ``model.zip``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+CURVE_TAGS = (
+    ("crawler/success_rate", "training success rate"),
+    ("crawler/progress", "training progress (course fraction)"),
+    ("eval/mean_reward", "validation return"),
+)
+RUN_FILES = ("vecnormalize.pkl", "config.yml", "args.yml", "summary.json", "evaluations.npz")
+
+
+def export_model(run_dir: Path, out_dir: Path) -> Path:
+    """Copy a run's model without its optimizer state, plus the files needed to load and reproduce it."""
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    from crawler_gym.training.config import algorithm_class
+
+    args = yaml.safe_load((run_dir / "args.yml").read_text())
+    cls: type[BaseAlgorithm] = algorithm_class(args["algo"])
+    model = cls.load(run_dir / "model.zip", device="cpu")
+    for name in ("policy", "actor", "critic"):
+        module = getattr(model, name, None)
+        optimizer = getattr(module, "optimizer", None)
+        if optimizer is not None:
+            optimizer.state.clear()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    model.save(out_dir / "model.zip")
+    for name in RUN_FILES:
+        if (run_dir / name).exists():
+            shutil.copy2(run_dir / name, out_dir / name)
+    return out_dir / "model.zip"
+
+
+def read_scalars(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """TensorBoard scalars of a run: tag -> (steps, values)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    out: dict[str, tuple[list, list]] = {}
+    for event_file in sorted((run_dir / "tb").rglob("events.out.tfevents.*")):
+        acc = EventAccumulator(str(event_file), size_guidance={"scalars": 0})
+        acc.Reload()
+        for tag in acc.Tags()["scalars"]:
+            steps, values = out.setdefault(tag, ([], []))
+            for event in acc.Scalars(tag):
+                steps.append(event.step)
+                values.append(event.value)
+    return {tag: (np.asarray(s), np.asarray(v)) for tag, (s, v) in out.items()}
+
+
+def _ema(values: np.ndarray, weight: float = 0.8) -> np.ndarray:
+    """TensorBoard-style exponential smoothing (the raw values are drawn faintly beside it)."""
+    out = np.empty(len(values))
+    acc = values[0] if len(values) else 0.0
+    for i, v in enumerate(values):
+        acc = weight * acc + (1 - weight) * v
+        out[i] = acc
+    return out
+
+
+def plot_curves(runs: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]], title: str, path: Path) -> Path:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 3.2), dpi=110)
+    axes = fig.subplots(1, len(CURVE_TAGS))
+    for ax, (tag, label) in zip(axes, CURVE_TAGS):
+        for i, (seed, scalars) in enumerate(runs.items()):
+            if tag in scalars:
+                steps, values = scalars[tag]
+                color = f"C{i}"
+                ax.plot(steps, values, color=color, lw=0.6, alpha=0.3)
+                ax.plot(steps, _ema(values), color=color, lw=1.6, label=seed)
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel("env steps")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path)
+    return path
+
+
+def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, results: dict[str, Any] | None) -> str:
+    args = [yaml.safe_load((r / "args.yml").read_text()) for r in runs]
+    summaries = [json.loads((r / "summary.json").read_text()) for r in runs]
+    first = args[0]
+    lines = [
+        f"# {name}: {first['algo'].upper()} ({first['action_mode']} actions) on {first['env_id']}",
+        "",
+        "## How it was made",
+        "```bash",
+        *(
+            f"crawler-gym train --algo {a['algo']} --env {a['env_id']} --action-mode {a['action_mode']} "
+            f"--seed {a['seed']} --timesteps {a['timesteps']} --eval-freq {a['eval_freq']} "
+            f"--eval-episodes {a['eval_episodes']}"
+            for a in args
+        ),
+        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(f"runs/{r.name}" for r in runs),
+        "```",
+        f"Hyperparameters: `seed*/config.yml` (from `train/{first['algo']}.yml`); the files beside each model "
+        "are what `crawler-gym eval` needs to load it (normalisation, action mode).",
+        "",
+        "| seed | env steps | wall time | env steps/s | model |",
+        "|---|---|---|---|---|",
+        *(
+            f"| {a['seed']} | {s['timesteps']:,} | {s['wall_s'] / 60:.1f} min | {s['env_steps_per_s']:.0f} | "
+            f"`{m.parent.name}/{m.name}` |"
+            for a, s, m in zip(args, summaries, exported)
+        ),
+        "",
+        f"Hardware: {platform.processor() or platform.machine()}, 2 cores, no GPU "
+        f"(the machine was shared with other jobs, so wall times are upper bounds); Python {platform.python_version()}.",
+        "",
+        "## Training curves",
+        f"![training curves]({curve.name})",
+        "",
+        "## Evaluation",
+    ]
+    if results is None:
+        lines.append("Not evaluated yet: `crawler-gym eval --policy <each model.zip> --name " + name + " --suite standard`.")
+    else:
+        lines += results["lines"]
+    return "\n".join(lines) + "\n"
+
+
+def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results")) -> dict[str, Any] | None:
+    """The card's evaluation section, from this baseline's row of the leaderboard."""
+    from crawler_gym.evaluation.leaderboard import compute_rows, load_results_dir, render_rows
+
+    path = results_dir / f"{name}__standard.json"
+    if not path.exists():
+        return None
+    standard = [r for r in load_results_dir(results_dir) if r.suite == "standard"]
+    rows, _, _ = compute_rows(standard)
+    rows = [r for r in rows if r.policy == name]
+    return {"lines": [f"Standard suite (test split), from `{path}`:", "", *render_rows(rows)]}
+
+
+def build(name: str, runs: list[Path], out_root: Path = Path("baselines")) -> Path:
+    out = out_root / name
+    exported = [export_model(run, out / f"seed{yaml.safe_load((run / 'args.yml').read_text())['seed']}") for run in runs]
+    curve = plot_curves({run.name.rsplit("-", 1)[-1]: read_scalars(run) for run in runs}, name, out / "curves.png")
+    card = out / "MODEL_CARD.md"
+    card.write_text(_card(name, runs, exported, curve, evaluation_lines(name)))
+    return card
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--name", required=True, help="baseline name, e.g. ppo or residual-ppo")
+    parser.add_argument("--runs", nargs="+", required=True, type=Path, help="run folders, one per seed")
+    parser.add_argument("--out", type=Path, default=Path("baselines"))
+    args = parser.parse_args(argv)
+    print(build(args.name, args.runs, args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
