@@ -36,10 +36,17 @@ Where the paper is ambiguous, and what we chose
   is therefore relative to the current body centre (0 on flat ground at rest).
 * **R(psi, theta, 0)** names a pitch but the text says "rotation matrix with yaw angle psi": yaw only,
   as the observation is built.
-* **Delta t of eq. (4)**: "a time step". The control period (0.05 s) would look 1.5 cm ahead, which
-  changes nothing; we use ``horizon_s`` (default 0.3 s: 9-18 cm at the tasks' 0.3-0.6 m/s), about the
-  time a flipper needs to swing 17 deg at its 1 rad/s limit. It must keep v_max * horizon_s within the
-  patch's 0.2 m look-ahead margin (checked).
+* **Delta t of eq. (4)**: "a time step"; the pose and posture are those "in the next step", and the
+  conclusion says the targets "are calculated at each time step" and leaves "target angles that
+  match the flipper drive speed" to future work. So ``horizon_s`` defaults to the control period
+  (``control_dt_s``, 0.05 s in the envs: 1-2 cm ahead). The first version looked 0.3 s ahead to give
+  the flippers time to swing; that predicts the pose at the *commanded* speed, which a robot
+  blocked by the obstacle it is climbing never reaches: at a 0.30 m step met head-on (seed 3) the
+  predicted body 7 cm ahead had its front pulley inside the expanded step, every flipper angle up
+  to ~75 deg "touched" there, the front flippers stood at 65 deg on the edge instead of resting on
+  the step top (25 deg at the actual pose) and the robot stalled. At 0, 5 and 10 deg, seeds 0-5:
+  5 of 18 stuck with 0.3 s, 0 of 18 with 0.05 s. Longer horizons remain an option (``evaluate/paper/RESULTS.md`` compares 0.05, 0.15 and
+  0.3 s); v_max * horizon_s must stay within the patch's 0.2 m look-ahead margin (checked).
 * **Eq. (4) at omega -> 0**: written with sinc-like factors, x = v dt sin(phi)/phi,
   y = v dt (1 - cos(phi))/phi = v dt sin(phi/2) sinc(phi/2), phi = omega dt, exact at phi = 0.
   The predicted heading is phi.
@@ -313,7 +320,7 @@ class GeometricController(AngleActionPolicy):
         spec: the robot.
         gridmap_params: resolution and filter sizes of the two grid-map layers (the paper's by default).
         action_mode, control: the env's, to convert angles into its actions (see :mod:`.base`).
-        horizon_s: Delta t of eq. (4), the look-ahead of the next pose.
+        horizon_s: Delta t of eq. (4), the look-ahead of the next pose (default: ``control_dt_s``).
         angle_step_deg: spacing of the candidate flipper angles (all evaluated at once).
         interpolate: refine the largest touching candidate to where the skeleton's clearance above
             h_F crosses zero on the way to the next candidate (continuous angles, no extra look-ups).
@@ -322,7 +329,7 @@ class GeometricController(AngleActionPolicy):
         gradient_step_m: half-baseline of the central difference for h_R's gradient (default one cell).
         skeleton_plane: ``"collision"`` (the simulated flipper capsule's axis) or ``"joint"`` (the
             joint's y, eq. (5) read literally); see the module docstring.
-        control_dt_s: the env's control period (delta mode); residual_scale: unused by this policy
+        control_dt_s: the env's control period (delta mode, default horizon); residual_scale: unused by this policy
             (its residual is zero by definition), accepted for a uniform constructor.
     """
 
@@ -332,7 +339,7 @@ class GeometricController(AngleActionPolicy):
         gridmap_params: GridMapParams | None = None,
         action_mode: str = "absolute",
         control: str = "flippers",
-        horizon_s: float = 0.3,
+        horizon_s: float | None = None,
         angle_step_deg: float = 2.0,
         interpolate: bool = True,
         skeleton_step_m: float | None = None,
@@ -352,6 +359,7 @@ class GeometricController(AngleActionPolicy):
         res = PATCH_GRID.resolution_m
         skeleton_step_m = 0.5 * res if skeleton_step_m is None else skeleton_step_m
         gradient_step_m = res if gradient_step_m is None else gradient_step_m
+        horizon_s = self.control_dt_s if horizon_s is None else horizon_s
         for name, value in (
             ("horizon_s", horizon_s),
             ("angle_step_deg", angle_step_deg),
@@ -432,11 +440,24 @@ class GeometricController(AngleActionPolicy):
         pose = np.array(poses).reshape(n, 6)
         frames = np.array([self._skeleton_frame(*p) for p in poses]).reshape(n, 3, 4, 3)
         angles, found = self._flipper_angles(h_f, frames)
+        angles = self._on_action_grid(angles)
         plan = GeometricPlan(pose[:, :2], pose[:, 2], pose[:, 3], pose[:, 4], pose[:, 5], angles, found)
         self.last_plan = plan
         return plan
 
     # Internals ---------------------------------------------------------------------------------------
+    def _on_action_grid(self, angles_rad: np.ndarray) -> np.ndarray:
+        """The nearest angles that a float32 ``absolute`` action expresses exactly (< 1e-7 rad away).
+
+        Why: the env maps an absolute action a to centre + a * half_range from the float32 a, while
+        in residual mode it adds the residual to this controller's angles; on this grid both give
+        bit-identical targets, so a zero residual reproduces the controller exactly (contacts amplify
+        a 1e-7 rad difference to millimetres within a few seconds).
+        """
+        centre, half = self._centre_rad, self._half_range_rad
+        actions = ((angles_rad - centre) / half).astype(np.float32).astype(np.float64)
+        return centre + actions * half
+
     def _plan(self, proprio: np.ndarray, heightmap: np.ndarray) -> GeometricPlan:
         h_f, h_r = self.layers(heightmap)
         return self.plan_from_layers(
