@@ -65,8 +65,14 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert (tmp_path / "plots" / "level__fakecli_traversability.png").stat().st_size > 5000
 
     board = tmp_path / "LEADERBOARD.md"
-    largs = ["--results-dir", str(tmp_path / "results"), "--out", str(board), "--plots-dir", str(tmp_path / "lplots")]
+    readme = tmp_path / "README.md"
+    readme.write_text("# x\n<!-- leaderboard:start -->\nold\n<!-- leaderboard:end -->\nafter\n")
+    largs = ["--results-dir", str(tmp_path / "results"), "--out", str(board), "--plots-dir", str(tmp_path / "lplots"),
+             "--readme", str(readme)]  # fmt: skip
     assert cli_leaderboard.run(_parse(cli_leaderboard, largs)) == 0
+    # the fake suite is not 'standard': the README section says so and keeps its surroundings
+    assert readme.read_text().startswith("# x\n<!-- leaderboard:start -->") and readme.read_text().endswith("after\n")
+    assert "No results for the `standard` suite yet." in readme.read_text() and "old" not in readme.read_text()
     text = board.read_text()
     rows = [line for line in text.splitlines() if any(f" | {kind} | " in line for kind in ("reference", "agent", "baseline"))]
     assert [row.split(" | ")[0].strip("| ") for row in rows[:3]] == ["geometric", "level", "random"]

@@ -19,6 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="evaluate/LEADERBOARD.md", help="Markdown file to write (default evaluate/LEADERBOARD.md)")
     parser.add_argument("--plots-dir", default="evaluate/plots", help="folder for the leaderboard plots (default evaluate/plots)")
     parser.add_argument("--no-plots", action="store_true", help="write only the Markdown")
+    parser.add_argument("--readme", default="README.md", help="README whose marked leaderboard section is updated ('-': none)")
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if --out differs from what the results give")
 
 
@@ -43,6 +44,11 @@ def run(args: argparse.Namespace) -> int:
     out.write_text(text)
     print(text)
     print(f"wrote {out}")
+    if args.readme != "-" and Path(args.readme).is_file():
+        from crawler_gym.evaluation.leaderboard import update_readme
+
+        if update_readme(args.readme, args.results_dir, args.plots_dir):
+            print(f"updated the leaderboard section of {args.readme}")
     if not args.no_plots:
         for path in write_leaderboard_plots(load_results_dir(args.results_dir), args.plots_dir):
             print(f"plot: {path}")
