@@ -154,7 +154,7 @@ def test_out_of_range_actions_are_clipped():
 def test_unknown_id_kwarg_and_terrain_parameter_are_clear_errors():
     with pytest.raises(gym.error.Error, match="CrawlerStep"):
         gym.make("CrawlerStepp-v0")
-    with pytest.raises(TypeError, match="difficulti"):
+    with pytest.raises(TypeError, match=r"\['difficulti'\].*allowed: \['difficulty', 'split'"):
         gym.make("CrawlerStep-v0", difficulti=0.3)
     with pytest.raises(ValueError, match="height_m"):
         gym.make("CrawlerStep-v0", terrain={"heigth_m": 0.3})

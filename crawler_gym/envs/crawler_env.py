@@ -7,6 +7,7 @@ observation (proprioception + elevation patch in the base frame).
 
 from __future__ import annotations
 
+import inspect
 import math
 from typing import Any
 
@@ -67,7 +68,11 @@ class CrawlerEnv(gym.Env, EzPickle):
         stuck_time_s: float = 8.0,
         robot_spec: RobotSpec = DEFAULT_SPEC,
         render_size: tuple[int, int] = (480, 360),
+        **unknown: Any,
     ) -> None:
+        if unknown:
+            allowed = [n for n in inspect.signature(CrawlerEnv.__init__).parameters if n not in ("self", "unknown")]
+            raise TypeError(f"unknown argument(s) {sorted(unknown)} for {type(self).__name__}; allowed: {allowed}")
         EzPickle.__init__(
             self, difficulty, split, terrain, action_mode, control, render_mode,
             speed_range_mps=speed_range_mps, residual_scale=residual_scale,

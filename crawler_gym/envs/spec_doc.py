@@ -53,7 +53,7 @@ def _action_table() -> str:
 def _argument_table(env_cls: type) -> str:
     rows = []
     for name, p in inspect.signature(env_cls.__init__).parameters.items():
-        if name == "self":
+        if name == "self" or p.kind is inspect.Parameter.VAR_KEYWORD:
             continue
         default = "required" if p.default is inspect.Parameter.empty else repr(p.default)
         rows.append((f"`{name}`", default))
