@@ -87,11 +87,16 @@ class SyncedPolicy(GeometricController):
         self._centre_columns = np.sort(np.argsort(np.abs(ys))[:2])
 
     def _plan(self, proprio: np.ndarray, heightmap: np.ndarray) -> GeometricPlan:
-        centre = heightmap[:, :, self._centre_columns].mean(axis=2, keepdims=True)
-        strip = np.ascontiguousarray(np.broadcast_to(centre, heightmap.shape))
-        straight = proprio.copy()
-        straight[:, PROPRIO["command"].start + 1] = 0.0  # yaw rate: look straight ahead
-        return super()._plan(straight, strip)
+        centre = heightmap[:, :, self._centre_columns].mean(axis=2, keepdims=True)  # (n, H, 1)
+        # The layers of a laterally uniform map are uniform too (every filter is edge-clamped), so
+        # computing them on the one column and repeating it gives the same layers ~10x cheaper.
+        h_f, h_r = self.layers(centre)
+        command = proprio[:, PROPRIO["command"]].copy()
+        command[:, 1] = 0.0  # yaw rate: look straight ahead
+        return self.plan_from_layers(
+            np.broadcast_to(h_f, heightmap.shape), np.broadcast_to(h_r, heightmap.shape), command,
+            proprio[:, PROPRIO["roll"]][:, 0], proprio[:, PROPRIO["pitch"]][:, 0],
+        )  # fmt: skip
 
     def _flipper_actions(self, proprio: np.ndarray, heightmap: np.ndarray, obs: Obs) -> np.ndarray:
         # not the env's reference: in residual mode, express the angles as a residual on it
