@@ -133,6 +133,36 @@ def physics_section(seconds: float, **sim_kwargs: Any) -> list[Row]:
 register_section("physics", physics_section)
 
 
+def terrain_section(seconds: float, levels: int = 7) -> list[Row]:
+    """Milliseconds to generate a level and load it into the simulator, median over levels of the
+    hardest difficulty (the most boxes), one row a family."""
+    import numpy as np
+
+    from crawler_gym.sim import Simulation
+    from crawler_gym.terrain import FAMILIES, generate_terrain
+
+    rows = []
+    with Simulation() as sim:
+        for family in FAMILIES:
+            build_ms, load_ms = [], []
+            for i in range(levels):
+                t0 = time.perf_counter()
+                terrain = generate_terrain(family, level_seed=500 + i, difficulty=1.0)
+                t1 = time.perf_counter()
+                sim.load_terrain(terrain.boxes, terrain.is_wall)
+                t2 = time.perf_counter()
+                build_ms.append((t1 - t0) * 1e3)
+                load_ms.append((t2 - t1) * 1e3)
+            total = float(np.median(np.add(build_ms, load_ms)))
+            rows.append(Row(section="terrain", case=family, rate=1e3 / total, unit="levels/s",
+                            details={"build_ms": float(np.median(build_ms)), "load_ms": float(np.median(load_ms)),
+                                     "build_and_load_ms": total, "boxes": float(len(terrain.boxes))}))  # fmt: skip
+    return rows
+
+
+register_section("terrain", terrain_section)
+
+
 def _register_env_sections() -> None:
     """The envs' sections (env steps/s per id, two-process scaling, controller cost)."""
     from crawler_gym.envs.bench import SECTIONS as ENV_SECTIONS

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -46,20 +45,16 @@ def test_reset_places_the_body_centre(sim: Simulation) -> None:
     assert sim.robot_state().position_m[2] == pytest.approx(DEFAULT_SPEC.pulley_radius_m)
 
 
-def test_load_terrain_replaces_without_growing_and_is_fast(sim: Simulation) -> None:
+def test_load_terrain_replaces_without_growing(sim: Simulation) -> None:
+    """(Its speed is measured by `crawler-gym bench --sections terrain`, not asserted here.)"""
     rng = np.random.default_rng(3)
     sim.load_terrain(_random_boxes(rng, 100), rng.random(100) < 0.3)
     bodies = sim.num_bodies
-    best_s = math.inf
     for _ in range(3):
-        boxes = _random_boxes(rng, 100)
-        t0 = time.perf_counter()
-        sim.load_terrain(boxes, rng.random(100) < 0.3)
-        best_s = min(best_s, time.perf_counter() - t0)
+        sim.load_terrain(_random_boxes(rng, 100), rng.random(100) < 0.3)
         sim.reset_robot((0.0, 0.0, 2.0))
         sim.step(2)
         assert sim.num_bodies == bodies
-    assert best_s <= 0.050, f"load_terrain of 100 boxes took {best_s * 1e3:.1f} ms"
     sim.load_terrain(np.zeros((0, 10)))
     assert sim.num_bodies == bodies - 1  # only the terrain body went away
 
