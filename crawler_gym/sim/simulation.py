@@ -355,18 +355,14 @@ class Simulation:
         return angles
 
     def _apply_flipper_targets(self) -> None:
-        p = self._client
-        pb = self._pb
-        for joint, target in zip(self._flipper_joints, self._flipper_targets):
-            p.setJointMotorControl2(
-                self._robot,
-                joint,
-                pb.POSITION_CONTROL,
-                targetPosition=float(target),
-                force=self.spec.flipper_max_torque_nm,
-                maxVelocity=self.spec.flipper_max_speed_radps,
-                positionGain=FLIPPER_POSITION_GAIN,
-            )
+        # setJointMotorControlArray has no maxVelocity, so one call a joint; called on pybullet itself
+        # with the client id, because BulletClient's per-call wrapper costs as much as the call.
+        control = self._pb.setJointMotorControl2
+        mode, cid = self._pb.POSITION_CONTROL, self._cid
+        torque, speed = self.spec.flipper_max_torque_nm, self.spec.flipper_max_speed_radps
+        for joint, target in zip(self._flipper_joints, self._flipper_targets.tolist()):
+            control(self._robot, joint, mode, targetPosition=target, force=torque, maxVelocity=speed,
+                    positionGain=FLIPPER_POSITION_GAIN, physicsClientId=cid)  # fmt: skip
 
     def step(self, n_substeps: int = 1) -> None:
         """Advance ``n_substeps`` physics substeps (belt forces, then Bullet, each substep)."""
@@ -391,9 +387,9 @@ class Simulation:
     def robot_state(self) -> RobotState:
         """The robot's pose, velocities and flipper joints (a few batched queries)."""
         self._check_open()
-        p = self._client
-        com, q = p.getBasePositionAndOrientation(self._robot)
-        lin, ang = p.getBaseVelocity(self._robot)
+        pb, cid = self._pb, self._cid  # pybullet directly: see _apply_flipper_targets
+        com, q = pb.getBasePositionAndOrientation(self._robot, physicsClientId=cid)
+        lin, ang = pb.getBaseVelocity(self._robot, physicsClientId=cid)
         off = _quat_rotate(q, self._com_offset)
         position = np.array([com[0] - off[0], com[1] - off[1], com[2] - off[2]])
         # velocity of the body centre = v_com + w x (centre - com)
@@ -405,8 +401,8 @@ class Simulation:
                 lin[2] + ang[0] * r[1] - ang[1] * r[0],
             ]
         )
-        roll, pitch, yaw = p.getEulerFromQuaternion(q)
-        joints = p.getJointStates(self._robot, self._flipper_joints)
+        roll, pitch, yaw = pb.getEulerFromQuaternion(q)
+        joints = pb.getJointStates(self._robot, self._flipper_joints, physicsClientId=cid)
         return RobotState(
             position_m=position,
             quaternion_xyzw=np.array(q),
