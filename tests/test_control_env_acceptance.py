@@ -56,6 +56,7 @@ def test_geometric_controller_succeeds_on_easy_half_of_test_levels(env_id):
     assert len(records) == LEVELS
     ok = sum(r.success for r in records)
     iv = wilson_interval(ok, LEVELS)
+    print(f"{env_id}: geometric {ok}/{LEVELS} (95 % Wilson {iv.low:.0%}-{iv.high:.0%})")
     assert ok >= REQUIRED_RATE * LEVELS, (
         f"{env_id}: {ok}/{LEVELS} = {iv.estimate:.0%} (95 % Wilson {iv.low:.0%}-{iv.high:.0%}) < {REQUIRED_RATE:.0%}; "
         f"failed:\n  {_describe(records)}"
@@ -73,5 +74,6 @@ def test_geometric_controller_beats_fixed_and_synced_on_mixed_test_levels():
         rates[policy] = sum(r.success for r in records)
     summary = ", ".join(f"{p} {k}/{MIXED_LEVELS} ({wilson_interval(k, MIXED_LEVELS).low:.0%}-{wilson_interval(k, MIXED_LEVELS).high:.0%})"
                         for p, k in rates.items())  # fmt: skip
+    print(f"CrawlerMixed-v0: {summary}")
     assert rates["geometric"] > rates["fixed"], summary
     assert rates["geometric"] > rates["synced"], summary
