@@ -610,8 +610,9 @@ def figure_time_series(trace: Trace, title: str | None = None) -> Figure:
             continue
         for ax in axes:
             ax.axvline(touch, color=_FLIPPER_COLOURS[i], lw=0.8, alpha=0.6)
-        axes[0].annotate(f"{_FLIPPER_LABELS[i]} on step", (touch, 1.0), xycoords=("data", "axes fraction"),
-                         rotation=90, va="top", ha="right", fontsize=7, color=_FLIPPER_COLOURS[i])  # fmt: skip
+        axes[0].annotate(f"{_FLIPPER_LABELS[i]} on step", (touch, 0.97), xycoords=("data", "axes fraction"),
+                         rotation=90, va="top", ha="center", fontsize=7, color=_FLIPPER_COLOURS[i],
+                         bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})  # fmt: skip
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, ncol=2, loc="best")
@@ -661,7 +662,7 @@ def figure_frames(trace: Trace, title: str | None = None) -> Figure:
 
 def figure_step_sweep(summaries: Mapping[str, Sequence[CaseSummary]], labels: Mapping[str, str]) -> Figure:
     """Success rate (95 % Wilson interval) against approach angle, one line per variant, with the paper's result."""
-    fig = _figure(8.0, 4.2)
+    fig = _figure(8.0, 4.8)
     ax = fig.subplots()
     ax.axvspan(-2.5, 47.5, color="tab:green", alpha=0.08)
     ax.axvspan(47.5, 52.5, color="tab:red", alpha=0.12)
@@ -679,7 +680,7 @@ def figure_step_sweep(summaries: Mapping[str, Sequence[CaseSummary]], labels: Ma
     ax.set_ylim(-0.02, 1.05)
     ax.set_xticks(list(STEP_ANGLES_DEG))
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 0.12))
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     ax.set_title("Task (a): 0.30 m step, success against approach angle (error bars: 95 % Wilson)", fontsize=10)
     return fig
 
@@ -1148,7 +1149,7 @@ def _corridor_lines(results: Mapping[str, Any], variants: Mapping[str, Any], sum
             "skid-steered robot reaches only in part (above), so the robot overshoots each corner and its outer front "
             "corner meets the outer wall whatever the flippers do; on 90 deg corners the fixed policies stall there. "
             "The geometric controller raises a flipper that would reach the wall (the expansion layer rises to the "
-            "wall's height within r of it) and turns more 90 deg corners than the others, but it cannot keep the body "
-            "off the wall. The paper's robot turned as commanded; before this task can show its zero contacts the "
+            "wall's height within r of it), which gets it round more 90 deg corners than the synced and fixed policies, "
+            "but it cannot keep the body off the wall. The paper's robot turned as commanded; before this task can show its zero contacts the "
             "drive (env `PathFollower`, belt model) must reach the yaw rate it asks for or plan with the one it gets."]  # fmt: skip
     return lines + [""]
