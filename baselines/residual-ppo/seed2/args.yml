@@ -1,0 +1,14 @@
+algo: ppo
+env_id: CrawlerMixed-v0
+seed: 2
+timesteps: 100000
+action_mode: residual
+n_envs: null
+run_dir: /work/runs/ppo-residual-CrawlerMixed-v0-s2
+config_path: null
+resume: null
+eval_freq: 20000
+eval_episodes: 10
+checkpoint_freq: 50000
+progress_bar: false
+vec_env: subproc
