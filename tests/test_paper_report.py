@@ -62,7 +62,7 @@ def test_failure_boundary_first_majority_and_recovery():
     assert b["last_all_success_deg"] == 35.0
     clean = paper.failure_boundary(paper.summarize(_records({}))["step_approach"])
     assert clean["first_failure_deg"] is None and clean["majority_failure_deg"] is None
-    assert "no failure" in paper._boundary_text(clean)
+    assert "no failure" in paper.boundary_text(clean)
 
 
 def test_records_outside_the_suite_are_rejected():

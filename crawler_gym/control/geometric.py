@@ -45,8 +45,9 @@ Where the paper is ambiguous, and what we chose
   predicted body 7 cm ahead had its front pulley inside the expanded step, every flipper angle up
   to ~75 deg "touched" there, the front flippers stood at 65 deg on the edge instead of resting on
   the step top (25 deg at the actual pose) and the robot stalled. At 0, 5 and 10 deg, seeds 0-5:
-  5 of 18 stuck with 0.3 s, 0 of 18 with 0.05 s. Longer horizons remain an option (``evaluate/paper/RESULTS.md`` compares 0.05, 0.15 and
-  0.3 s); v_max * horizon_s must stay within the patch's 0.2 m look-ahead margin (checked).
+  5 of 18 stuck with 0.3 s, 0 of 18 with 0.05 s. Longer horizons remain an option
+  (``evaluate/paper/RESULTS.md`` compares 0.05 and 0.3 s); v_max * horizon_s must stay within the
+  patch's 0.2 m look-ahead margin (checked).
 * **Eq. (4) at omega -> 0**: written with sinc-like factors, x = v dt sin(phi)/phi,
   y = v dt (1 - cos(phi))/phi = v dt sin(phi/2) sinc(phi/2), phi = omega dt, exact at phi = 0.
   The predicted heading is phi.

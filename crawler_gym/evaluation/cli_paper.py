@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         diagnostics=not args.no_diagnostics, progress=not args.no_progress, command=shlex.join(command),
     )  # fmt: skip
     boundary = results["boundary"].get("geometric") or {}
-    print(f"failure boundary (geometric): {paper._boundary_text(boundary)}; the paper: climbed at 45 deg, fell at 50 deg")
+    print(f"failure boundary (geometric): {paper.boundary_text(boundary)}; the paper: climbed at 45 deg, fell at 50 deg")
     return 0
 
 

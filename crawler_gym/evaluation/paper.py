@@ -832,7 +832,8 @@ def _contacts_text(cases: Sequence[CaseSummary]) -> str:
     return f"mean {np.mean(contacts):.1f}, max {max(contacts)}; none in {zero}/{len(contacts)} episodes"
 
 
-def _boundary_text(b: Mapping[str, Any] | None) -> str:
+def boundary_text(b: Mapping[str, Any] | None) -> str:
+    """One line on a :func:`failure_boundary` result."""
     if not b or b["first_failure_deg"] is None:
         return "no failure at 0-60 deg"
     text = f"first failure at {b['first_failure_deg']:.0f} deg ({', '.join(f'{k} {v}' for k, v in b['first_failure_reasons'].items())})"
@@ -899,8 +900,8 @@ def render_report(results: Mapping[str, Any], summaries: Mapping[str, Mapping[st
     lines += [
         f"| (a) 0.30 m step, 45 deg | climbed | {_cell(_at(ga, 45.0))} | {_cell(_at(sa, 45.0))} |",
         f"| (a) 0.30 m step, 50 deg | fell: roll grew before the left front flipper touched | {_cell(_at(ga, 50.0))} | {_cell(_at(sa, 50.0))} |",
-        f"| (a) 0.30 m step, 0-60 deg | climbed up to 45, fell at 50 | {_k_of_n(ga or [])}: {_boundary_text(b.get('geometric'))} "
-        f"| {_k_of_n(sa or [])}: {_boundary_text(b.get('synced'))} |",
+        f"| (a) 0.30 m step, 0-60 deg | climbed up to 45, fell at 50 | {_k_of_n(ga or [])}: {boundary_text(b.get('geometric'))} "
+        f"| {_k_of_n(sa or [])}: {boundary_text(b.get('synced'))} |",
         f"| (b) turning close to a wall | no flipper-wall contact | {_k_of_n(g.get('corridor_wall', []))} reached the goal; "
         f"contacts {_contacts_text(g.get('corridor_wall', []))} | {_k_of_n(s.get('corridor_wall', []))}; contacts "
         f"{_contacts_text(s.get('corridor_wall', []))} |",
@@ -939,7 +940,7 @@ def _boundary_section(results: Mapping[str, Any], g: Mapping[str, Sequence[CaseS
     lines = ["", "## Failure boundary (task a)", ""]
     if not b:
         return lines + ["Not run."]
-    lines.append(f"Geometric controller: {_boundary_text(b)}; the paper: climbed at 45 deg, fell at 50 deg.")
+    lines.append(f"Geometric controller: {boundary_text(b)}; the paper: climbed at 45 deg, fell at 50 deg.")
     fig5 = results["traces"]["fig5"]
     fail = results["traces"]["failure"]
     for name, t in (("Fig. 5 episode", fig5), ("first failed episode", fail)):
