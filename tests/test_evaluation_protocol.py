@@ -78,7 +78,8 @@ def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.Monke
     monkeypatch.setattr(protocol, "run_episode", counting)
     first = evaluate(LEVEL, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
     assert calls == ["low", "high", "short"]
-    files = sorted((tmp_path / "crawler_gym.evaluation.testing_level_policy" / "fake").glob("*.json"))
+    folder = tmp_path / "crawler_gym.evaluation.testing_level_policy" / f"code-{protocol.code_fingerprint()}" / "fake"
+    files = sorted(folder.glob("*.json"))
     assert len(files) == 3
     next(f for f in files if f.name.startswith("high__")).unlink()
     calls.clear()
@@ -89,6 +90,11 @@ def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.Monke
     calls.clear()
     evaluate(LEVEL, changed, n_workers=1, progress=False, cache_dir=tmp_path)
     assert calls == ["low"]
+    # Other code (a changed controller, say) is not a cache hit either.
+    monkeypatch.setattr(protocol, "code_fingerprint", lambda: "other-code")
+    calls.clear()
+    evaluate(LEVEL, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
+    assert calls == ["low", "high", "short"]
 
 
 def _entry_dict(entry_id: str) -> dict[str, Any]:

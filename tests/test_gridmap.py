@@ -145,6 +145,70 @@ def test_separable_median_keeps_planes_and_straight_edges_and_removes_spikes() -
     np.testing.assert_array_equal(separable_median(spiky, 7), 0.0)
 
 
+@pytest.mark.parametrize("half_width", [1, 3, 7, 12, 16])
+def test_separable_median_is_the_exact_windowed_median(half_width: int) -> None:
+    # The selection network must give the very values np.median of each edge-clamped window gives,
+    # ties included (heights rounded to centimetres repeat a lot).
+    rng = np.random.default_rng(half_width)
+    h = np.round(rng.normal(0.0, 0.1, size=(2, 37, 29)), 2)
+    expected = h
+    for axis in (-2, -1):
+        pad = [(0, 0)] * 3
+        pad[axis] = (half_width, half_width)
+        padded = np.pad(expected, pad, mode="edge")
+        n = expected.shape[axis]
+        windows = np.stack([np.take(padded, np.arange(s, s + n), axis=axis) for s in range(2 * half_width + 1)])
+        expected = np.median(windows, axis=0)
+    np.testing.assert_array_equal(separable_median(h, half_width), expected)
+
+
+def test_smoothed_layer_linear_stages_match_scipy_filters() -> None:
+    from scipy import ndimage
+
+    rng = np.random.default_rng(3)
+    h = rng.uniform(0.0, 0.3, size=(64, 48))
+    p = GridMapParams()
+    m = ndimage.maximum_filter(separable_median(h, p.k1), size=2 * p.k2 + 1, mode="nearest")
+    chain = ndimage.gaussian_filter(ndimage.uniform_filter(m, size=(2 * p.k3x + 1, 2 * p.k3y + 1), mode="nearest"), p.sigma, mode="nearest")
+    np.testing.assert_allclose(smoothed_layer(h, p), chain, atol=1e-12)
+
+
+@pytest.mark.parametrize("edge_fraction", [0.05, 0.3, 0.5, 0.7, 0.95])
+def test_expansion_margin_covers_an_edge_anywhere_between_cell_centres(edge_fraction: float) -> None:
+    # A 0.2 m riser at x_e, a fraction of a cell past a cell centre, sampled at the centres. Its true
+    # expansion D(x; x_e) is the quarter circle of radius r before x_e. The grid sees the riser at the
+    # first high centre, up to a cell late; a margin of m cells moves it m cells earlier, so h_F lies
+    # between D with the edge moved (1 - m) cells later and D with it m cells earlier: with m = 1 it
+    # never under-dilates, with m = 0.5 it errs by at most half a cell either way.
+    height, i_low = 0.2, 20
+    x = RES * np.arange(50)
+    x_edge = x[i_low] + edge_fraction * RES
+    h = np.where(x >= x_edge, height, 0.0)[:, None].repeat(5, axis=1)
+
+    def expanded(edge_m: float) -> np.ndarray:
+        d = edge_m - x
+        quarter = np.where(d <= R, height + np.sqrt(np.clip(R**2 - d**2, 0.0, None)), R)
+        return np.where(d <= 0, height + R, np.maximum(R, quarter))
+
+    disc_tol = 0.003  # the discrete disc approaches the continuous one from below by up to ~2 mm
+    for margin in (0.0, 0.5, 1.0):
+        hf = expansion_layer(h, RES, R, margin)[:, 2]
+        assert np.all(hf >= expanded(x_edge + (1 - margin) * RES) - disc_tol), margin
+        assert np.all(hf <= expanded(x_edge - margin * RES) + 1e-12), margin
+    # Flat ground stays at r whatever the margin; a plane of slope a rises by margin * res * tan(a).
+    flat = expansion_layer(np.zeros((20, 20)), RES, R, 0.5)
+    np.testing.assert_allclose(flat, R, atol=1e-12)
+    # (Against the continuous dilation h + r sqrt(1 + g^2), which the discrete disc approaches from below.)
+    g = 0.3  # 16.7 deg
+    plane = g * RES * np.arange(30)[:, None].repeat(30, axis=1)
+    continuous = plane + R * math.sqrt(1 + g * g)
+    for margin in (0.5, 1.0):
+        lift = (expansion_layer(plane, RES, R, margin) - continuous)[10:20, 10:20]
+        assert -0.003 <= float(lift.min()) and float(lift.max()) <= margin * RES * g + 1e-12
+    with pytest.raises(ValueError, match="margin_cells"):
+        expansion_layer(h, RES, R, -1.0)
+
+
 def test_layers_work_on_batches() -> None:
     rng = np.random.default_rng(0)
     batch = rng.uniform(0, 0.3, size=(3, 2, 30, 20))

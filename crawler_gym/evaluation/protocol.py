@@ -365,10 +365,26 @@ def _run_episode_dict(task: EpisodeTask) -> dict[str, Any]:
 # --- the suite --------------------------------------------------------------------------------------
 
 
+@functools.cache
+def code_fingerprint() -> str:
+    """Hash of every ``crawler_gym`` source file: episodes cached under another code version are not reused.
+
+    Why: a built-in policy (``geometric``) is cached by its name, and a residual agent's actions go
+    through the controller, so a changed controller, simulator or env must never meet episodes that
+    older code produced. Any source change invalidates the cache (it is a resume aid, not an archive).
+    """
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
 def _cache_file(cache_dir: Path, cache_id: str, suite: str, task: EpisodeTask) -> Path:
     env_part = hashlib.sha256(json.dumps(task.env_kwargs, sort_keys=True).encode()).hexdigest()[:8]
     name = f"{safe_name(task.entry.entry_id)}__{task.entry.content_hash()}__e{env_part}__r{task.run}.json"
-    return cache_dir / cache_id / safe_name(suite) / name
+    return cache_dir / cache_id / f"code-{code_fingerprint()}" / safe_name(suite) / name
 
 
 def _read_cache(path: Path) -> EpisodeRecord | None:

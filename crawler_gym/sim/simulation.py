@@ -123,7 +123,6 @@ class Simulation:
         gui: bool = False,
     ) -> None:
         import pybullet
-        from pybullet_utils.bullet_client import BulletClient
 
         if not (math.isfinite(physics_dt_s) and 0 < physics_dt_s <= 0.05):
             raise ValueError(f"physics_dt_s must be in (0, 0.05] s, got {physics_dt_s!r}")
@@ -145,7 +144,7 @@ class Simulation:
         self._pb = pybullet
         self._urdf_path = str(cached_urdf(spec))
         self._com_offset = body_com_offset_m(spec)
-        self._client: Any = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._client: Any = _quiet_bullet_client(pybullet.GUI if gui else pybullet.DIRECT)
         self._closed = False
         self._cid: int = self._client._client
         self._step_fn = functools.partial(pybullet.stepSimulation, physicsClientId=self._cid)
@@ -519,3 +518,23 @@ class Simulation:
             self.close()
         except Exception:
             pass
+
+
+def _quiet_bullet_client(connection_mode: int) -> Any:
+    """A ``BulletClient`` connected without an options string.
+
+    Why: ``BulletClient`` always passes ``options=""``, and pybullet then prints ``argv[0]=`` on
+    stdout at every connect: one line per env reset in every evaluation worker.
+    """
+    import os
+
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
+
+    client = BulletClient.__new__(BulletClient)
+    client._shapes = {}  # the attributes BulletClient.__init__ sets (its __del__ and __getattr__ use them)
+    client._pid = os.getpid()
+    client._client = pybullet.connect(connection_mode)
+    if client._client < 0:
+        raise RuntimeError(f"pybullet.connect({connection_mode}) failed")
+    return client

@@ -41,6 +41,7 @@ reports them for any spec.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -127,20 +128,32 @@ class GridMapParams:
 
 
 # Layers -------------------------------------------------------------------------------------
-def _disc_offsets(resolution_m: float, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
-    m = int(math.floor(radius_m / resolution_m + 1e-9))
+def _disc_offsets(resolution_m: float, radius_m: float, margin_cells: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Cell offsets within ``radius_m`` of a cell's square of half-width ``margin_cells``, and their lift."""
+    m = int(math.floor(radius_m / resolution_m + margin_cells + 1e-9))
     di, dj = np.meshgrid(np.arange(-m, m + 1), np.arange(-m, m + 1), indexing="ij")
-    d2 = (di**2 + dj**2) * resolution_m**2
+    gap_i = np.maximum(np.abs(di) - margin_cells, 0.0)
+    gap_j = np.maximum(np.abs(dj) - margin_cells, 0.0)
+    d2 = (gap_i**2 + gap_j**2) * resolution_m**2
     keep = d2 <= radius_m**2 + 1e-12
     return np.stack([di[keep], dj[keep]], axis=1), np.sqrt(np.maximum(radius_m**2 - d2[keep], 0.0))
 
 
-def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: float) -> np.ndarray:
-    """h_F: max over |d| <= r of h(p + d) + sqrt(r^2 - |d|^2), over the last two axes (edge-clamped)."""
+def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: float, margin_cells: float = 0.0) -> np.ndarray:
+    """h_F: max over |d| <= r of h(p + d) + sqrt(r^2 - |d|^2), over the last two axes (edge-clamped).
+
+    ``margin_cells`` > 0 counts each cell's height over the square of that half-width around its
+    centre before the disc (|d| measured to the square): a grid sampled at cell centres places an
+    edge only to within a cell, and without the margin it under-dilates a riser by up to a cell,
+    which next to the riser is a height error of up to r (see ``GeometricController``). Flat ground
+    is unchanged; a plane of slope a is raised by margin * resolution * tan(a).
+    """
+    if not (math.isfinite(margin_cells) and 0.0 <= margin_cells <= 2.0):
+        raise ValueError(f"margin_cells={margin_cells!r} must be in [0, 2]")
     h = np.asarray(heights)
     dtype = h.dtype if np.issubdtype(h.dtype, np.floating) else np.float64
     h = h.astype(dtype, copy=False)
-    offsets, lift = _disc_offsets(resolution_m, pulley_radius_m)
+    offsets, lift = _disc_offsets(resolution_m, pulley_radius_m, margin_cells)
     m = int(np.abs(offsets).max()) if len(offsets) else 0
     pad = [(0, 0)] * (h.ndim - 2) + [(m, m), (m, m)]
     hp = np.pad(h, pad, mode="edge")
@@ -152,7 +165,12 @@ def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: f
 
 
 def smoothed_layer(heights: np.ndarray, params: GridMapParams = GridMapParams()) -> np.ndarray:
-    """h_R: Gauss_sigma(Box_{k3x,k3y}(Max_{k2}(Median_{k1}(h)))) over the last two axes (x, y), edge-clamped."""
+    """h_R: Gauss_sigma(Box_{k3x,k3y}(Max_{k2}(Median_{k1}(h)))) over the last two axes (x, y), edge-clamped.
+
+    The box and Gaussian stages are linear and separable, so they run as K_x @ M @ K_y^T with
+    their (H, H) and (W, W) matrices (built once from scipy's own filters, so the result is
+    scipy's to rounding): two small matrix products instead of four filter passes.
+    """
     h = np.asarray(heights)
     if not np.issubdtype(h.dtype, np.floating):
         h = h.astype(np.float64)
@@ -163,30 +181,101 @@ def smoothed_layer(heights: np.ndarray, params: GridMapParams = GridMapParams())
         out = separable_median(out, params.k1, BOUNDARY_MODES[mode])
     if params.k2 > 0:
         out = ndimage.maximum_filter(out, size=lead + (2 * params.k2 + 1,) * 2, mode=mode)
-    if params.k3x > 0 or params.k3y > 0:
-        out = ndimage.uniform_filter(out, size=lead + (2 * params.k3x + 1, 2 * params.k3y + 1), mode=mode)
-    if params.sigma > 0:
-        out = ndimage.gaussian_filter(out, sigma=(0.0,) * len(lead) + (params.sigma,) * 2, mode=mode)
+    if params.k3x > 0 or params.k3y > 0 or params.sigma > 0:
+        rows = _linear_stage_matrix(out.shape[-2], params.k3x, float(params.sigma), mode)
+        cols = _linear_stage_matrix(out.shape[-1], params.k3y, float(params.sigma), mode)
+        out = rows @ np.asarray(out, dtype=np.float64) @ cols.T
     return out.astype(h.dtype, copy=False)
+
+
+@functools.lru_cache(maxsize=16)
+def _linear_stage_matrix(n: int, box_half_width: int, sigma: float, mode: str) -> np.ndarray:
+    """(n, n) matrix of the box (half-width in cells) then the Gaussian filter along one axis of length n."""
+    out = np.eye(n)
+    if box_half_width > 0:
+        out = ndimage.uniform_filter1d(out, 2 * box_half_width + 1, axis=0, mode=mode)
+    if sigma > 0:
+        out = ndimage.gaussian_filter1d(out, sigma, axis=0, mode=mode)
+    out.setflags(write=False)
+    return out
 
 
 def separable_median(heights: np.ndarray, half_width: int, pad_mode: str = "edge") -> np.ndarray:
     """Median over 2k+1 cells along x, then along y (edge-clamped): Narendra's separable median.
 
     Why not the square median: scipy's 15 x 15 median takes ~9 ms on a 50 x 50 patch, the
-    separable one ~0.6 ms. Both leave planes and straight edges of any direction unchanged (a
-    line through a symmetric window leaves its centre on the majority side) and remove features
+    separable one well under 1 ms. Both leave planes and straight edges of any direction unchanged
+    (a line through a symmetric window leaves its centre on the majority side) and remove features
     narrower than k + 1 cells; they differ at corners and on noise, which the box and Gaussian
     stages then smooth anyway.
+
+    Each 1-D pass is a selection network (:func:`_median_network`) applied to the 2k+1 shifted
+    views of the padded array: elementwise minima and maxima of whole arrays, about 3x faster than
+    ``np.partition`` over copied windows for k = 7 (the paper's k1), and exact. Windows wider than
+    31 cells fall back to ``np.partition``.
     """
     out = np.asarray(heights)
     k = int(half_width)
+    if k == 0:
+        return out.copy()
+    network = _median_network(k) if 2 * k + 1 <= 31 else None
     for axis in (-2, -1):
         pad = [(0, 0)] * out.ndim
         pad[axis] = (k, k)
-        windows = np.ascontiguousarray(sliding_window_view(np.pad(out, pad, mode=pad_mode), 2 * k + 1, axis=axis))
-        out = np.partition(windows, k, axis=-1)[..., k]
+        padded = np.pad(out, pad, mode=pad_mode)
+        if network is None:
+            windows = np.ascontiguousarray(sliding_window_view(padded, 2 * k + 1, axis=axis))
+            out = np.partition(windows, k, axis=-1)[..., k]
+            continue
+        n = out.shape[axis]
+        wires: list = [padded[..., s : s + n, :] if axis == -2 else padded[..., s : s + n] for s in range(2 * k + 1)]
+        for op, i, j in network:
+            if op == "move":
+                wires[i] = wires[j]
+            else:
+                a, b = wires[i], wires[j]
+                wires[i], wires[j] = np.minimum(a, b), np.maximum(a, b)
+        out = wires[k]
     return out
+
+
+@functools.lru_cache(maxsize=8)
+def _median_network(half_width: int) -> tuple[tuple[str, int, int], ...]:
+    """Compare-exchange steps that leave the median of 2k+1 inputs on wire k.
+
+    Batcher's odd-even merge sort on the next power of two of wires, the extra wires +inf; then
+    only the comparators the median depends on are kept (a backward pass from wire k) and those
+    with a +inf input become moves. k = 7: 49 compare-exchanges on 15 wires.
+    """
+    n_in = 2 * half_width + 1
+    size = 1 << (n_in - 1).bit_length()
+    network: list[tuple[int, int]] = []
+    p = 1
+    while p < size:
+        k = p
+        while k >= 1:
+            for j in range(k % p, size - k, 2 * k):
+                for i in range(min(k, size - j - k)):
+                    if (i + j) // (2 * p) == (i + j + k) // (2 * p):
+                        network.append((i + j, i + j + k))
+            k //= 2
+        p *= 2
+    needed, kept = {half_width}, []
+    for i, j in reversed(network):
+        if i in needed or j in needed:
+            kept.append((i, j))
+            needed |= {i, j}
+    infinite, steps = set(range(n_in, size)), []
+    for i, j in reversed(kept):
+        if j in infinite:
+            continue  # min(x, inf) = x stays on i, inf stays on j
+        if i in infinite:  # the finite value moves down to i, +inf up to j
+            steps.append(("move", i, j))
+            infinite.discard(i)
+            infinite.add(j)
+            continue
+        steps.append(("cmp", i, j))
+    return tuple(steps)
 
 
 # Crops --------------------------------------------------------------------------------------
