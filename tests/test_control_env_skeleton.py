@@ -59,3 +59,28 @@ def test_joint_plane_option_is_the_literal_eq5_plane():
 def test_unknown_skeleton_plane_raises():
     with pytest.raises(ValueError, match="skeleton_plane"):
         GeometricController(skeleton_plane="centre")
+
+
+@pytest.mark.slow  # two 10-20 s episodes
+def test_expansion_margin_frees_the_stairs_dead_point():
+    # Validation stairs level (0.14 m rise, 0.41 m run): with the paper's h_F (margin 0) the front
+    # flipper tips press the next riser just below its nosing and the robot stalls there; with a
+    # one-cell margin h_F sees the nosing and the flippers land on it (see GeometricController).
+    import gymnasium as gym
+
+    import crawler_gym  # noqa: F401
+    from crawler_gym.control import make_policy
+
+    outcomes = {}
+    for margin in (0.0, 1.0):
+        env = gym.make("CrawlerStairs-v0", split="validation", difficulty=0.3)
+        policy = make_policy("geometric", env, expansion_margin_cells=margin)
+        obs, info = env.reset(seed=0, options={"level_seed": 1073771927})
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs, deterministic=True)[0])
+            done = terminated or truncated
+        outcomes[margin] = (info["termination_reason"], round(info["progress"], 2))
+        env.close()
+    assert outcomes[0.0][0] == "stuck" and outcomes[0.0][1] < 0.5
+    assert outcomes[1.0] == ("goal", 1.0)

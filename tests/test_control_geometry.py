@@ -286,6 +286,8 @@ def test_bad_observations_raise_clear_errors(ctl):
         ({"action_mode": "torque"}, "action_mode"),
         ({"control": "wheels"}, "control"),
         ({"contact_tol_m": -1.0}, "contact_tol_m"),
+        ({"expansion_margin_cells": 3.0}, "expansion_margin_cells"),
+        ({"expansion_margin_cells": float("nan")}, "expansion_margin_cells"),
     ],
 )
 def test_bad_constructor_arguments_raise(kwargs, match):

@@ -88,16 +88,26 @@ def test_results_round_trip_and_errors(tmp_path: Path) -> None:
 
 
 def test_normalised_scores_hand_computed() -> None:
-    random_rates = task_success_rates(_policy_records("random", RANDOM))
     reference_rates = task_success_rates(_policy_records("geometric", GEOMETRIC))
-    assert random_rates == {("slope", "0.4-0.6"): 0.0, ("step", "0.0-0.2"): 0.2, ("step", "0.8-1.0"): 0.0}
+    assert reference_rates == {("slope", "0.4-0.6"): 0.6, ("step", "0.0-0.2"): 1.0, ("step", "0.8-1.0"): 0.0}
     ppo = [r for run, c in enumerate(PPO_RUNS) for r in _policy_records("ppo", c, run)]
-    scores = normalised_scores(ppo, random_rates, reference_rates)
-    # step 0.9: reference = random = 0, left out.
+    scores = normalised_scores(ppo, reference_rates)
+    # step 0.9: the reference never succeeds, nothing to divide by: left out.
     assert scores.excluded == (("step", "0.8-1.0"),)
     assert scores.tasks == (("slope", "0.4-0.6"), ("step", "0.0-0.2"))
-    # slope: (0.3, 0.6, 0.9) / 0.6; step: (0.6, 0.8, 1.0) - 0.2) / 0.8
-    np.testing.assert_allclose(scores.matrix, [[0.5, 0.5], [1.0, 0.75], [1.5, 1.0]])
+    # slope: (0.3, 0.6, 0.9) / 0.6; step: (0.6, 0.8, 1.0) / 1.0
+    np.testing.assert_allclose(scores.matrix, [[0.5, 0.6], [1.0, 0.8], [1.5, 1.0]])
+
+
+def test_normalised_score_is_monotone_where_random_beats_the_reference() -> None:
+    # The Atari convention (p - random) / (reference - random) ranks a policy that succeeds more
+    # *lower* when random beats the reference; the ratio to the reference never does.
+    reference_rates = {("step", "0.0-0.2"): 0.5}
+    rates = []
+    for successes in (3, 5, 7, 9):
+        scores = normalised_scores(_episodes("p", "step", 0.1, successes), reference_rates)
+        rates.append(float(scores.matrix[0, 0]))
+    assert rates == pytest.approx([0.6, 1.0, 1.4, 1.8])
 
 
 def test_rows_scores_sorting_and_improvement(tmp_path: Path) -> None:
@@ -107,19 +117,19 @@ def test_rows_scores_sorting_and_improvement(tmp_path: Path) -> None:
     rows, used, excluded = compute_rows(load_results_dir(tmp_path), reps=4000)
     assert [r.policy for r in rows] == ["geometric", "ppo", "random", "fixed"]
     by = {r.policy: r for r in rows}
-    # IQM of [0.5, 0.5, 0.75, 1.0, 1.0, 1.5]: drop one at each end -> mean(0.5, 0.75, 1.0, 1.0)
-    assert by["ppo"].score.estimate == pytest.approx(0.8125)
+    # IQM of [0.5, 0.6, 0.8, 1.0, 1.0, 1.5]: drop one at each end -> mean(0.6, 0.8, 1.0, 1.0)
+    assert by["ppo"].score.estimate == pytest.approx(0.85)
     assert by["ppo"].score_method == "runs" and by["ppo"].seeds == 3
-    expected = stats.iqm_interval(np.array([[0.5, 0.5], [1.0, 0.75], [1.5, 1.0]]), np.random.default_rng(20240601), 4000)
+    expected = stats.iqm_interval(np.array([[0.5, 0.6], [1.0, 0.8], [1.5, 1.0]]), np.random.default_rng(20240601), 4000)
     assert (by["ppo"].score.low, by["ppo"].score.high) == pytest.approx((expected.low, expected.high))
     assert by["geometric"].score.estimate == pytest.approx(1.0) and by["geometric"].score_method == "levels"
     # One run: levels resampled. step 0.1 is 10 of 10 (always 1); slope 6 of 10 resamples to
     # Binomial(10, 0.6) / 6, whose 2.5 / 97.5 % quantiles are 3 / 6 and 9 / 6 -> IQM of 2 = mean.
     assert by["geometric"].score.low == pytest.approx((1.0 + 0.5) / 2.0)
     assert by["geometric"].score.high == pytest.approx((1.0 + 1.5) / 2.0)
-    assert by["random"].score.estimate == pytest.approx(0.0)
-    # fixed: step (0 - 0.2) / 0.8 = -0.25, slope 0 -> IQM of two values = their mean
-    assert by["fixed"].score.estimate == pytest.approx(-0.125)
+    # random: step 0.2 / 1.0, slope 0 / 0.6 -> IQM of two values = their mean
+    assert by["random"].score.estimate == pytest.approx(0.1)
+    assert by["fixed"].score.estimate == pytest.approx(0.0)
     # pooled success of ppo: (6 + 8 + 10) + 0 + (3 + 6 + 9) of 90
     assert by["ppo"].success.estimate == pytest.approx(42 / 90) and by["ppo"].episodes == 90
     assert by["ppo"].family_success["slope"].estimate == pytest.approx(18 / 30)
@@ -140,18 +150,18 @@ def test_render_leaderboard(tmp_path: Path) -> None:
     table = lines[lines.index(header) + 2 : lines.index(header) + 6]
     assert [line.split(" | ")[0].strip("| ") for line in table] == ["geometric", "ppo", "random", "fixed"]
     assert "| ppo | agent | 2 envs | 46.7 % [" in text
-    assert "0.81 [" in table[1] and "(levels)" in table[0]
+    assert "0.85 [" in table[1] and "(levels)" in table[0]
     assert "`crawler-gym eval --policy ppo`" in table[1] and "`abc1234`" in table[1]
     assert "1 left out" in text and "step 0.8-1.0" in text
     assert "### Success by family" in text and "| policy | step | slope |" in text
     assert render_leaderboard(tmp_path, reps=2000) == text  # deterministic
 
 
-def test_render_without_random_has_no_score(tmp_path: Path) -> None:
-    records = _policy_records("geometric", GEOMETRIC)
-    write_results(results_path(tmp_path, "geometric", "unit"), records, make_metadata("geometric", "reference", "unit", [0], "cmd", commit="x"))
+def test_render_without_the_reference_has_no_score(tmp_path: Path) -> None:
+    records = _policy_records("random", RANDOM)
+    write_results(results_path(tmp_path, "random", "unit"), records, make_metadata("random", "baseline", "unit", [0], "cmd", commit="x"))
     text = render_leaderboard(tmp_path)
-    assert "n/a" in text and "results for both `geometric` and `random`" in text
+    assert "n/a" in text and "results for `geometric` on this suite are needed" in text
 
 
 def test_render_empty_folder_and_missing_folder(tmp_path: Path) -> None:

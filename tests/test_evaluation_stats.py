@@ -231,22 +231,3 @@ def test_probability_of_improvement_rejects_mismatched_tasks() -> None:
 
 
 # --- Normalisation -------------------------------------------------------------------------------
-
-
-def test_normalised_score() -> None:
-    assert stats.normalised_score(0.1, random_value=0.1, reference_value=0.9) == pytest.approx(0.0)
-    assert stats.normalised_score(0.9, random_value=0.1, reference_value=0.9) == pytest.approx(1.0)
-    assert stats.normalised_score(0.5, random_value=0.1, reference_value=0.9) == pytest.approx(0.5)
-    # Above the reference and below random are allowed (scores are not clipped).
-    assert stats.normalised_score(1.0, random_value=0.2, reference_value=0.6) == pytest.approx(2.0)
-    values = stats.normalised_score(np.array([0.2, 0.6]), random_value=0.2, reference_value=0.6)
-    np.testing.assert_allclose(values, [0.0, 1.0])
-
-
-def test_normalised_score_guards_reference_equal_random() -> None:
-    assert not stats.normalisable(0.0, 0.0)
-    assert not stats.normalisable(float("nan"), 1.0)
-    assert stats.normalisable(0.0, 0.05)
-    with pytest.raises(ValueError, match="reference"):
-        stats.normalised_score(0.3, random_value=0.0, reference_value=0.0)
-

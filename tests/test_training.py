@@ -121,3 +121,21 @@ def test_rl_zoo_trains_a_crawler_env(tmp_path):
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
     assert list(tmp_path.rglob("CrawlerStep-v0.zip"))
+
+
+def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch):
+    # Model hashes key the evaluation cache and the leaderboard's commands: refreshing a card after
+    # new results must not re-save them.
+    import shutil
+
+    from crawler_gym.training.cards import main as cards_main
+
+    shutil.copytree(REPO / "baselines" / "ppo", tmp_path / "ppo")
+    before = {p.parent.name: p.read_bytes() for p in (tmp_path / "ppo").glob("seed*/model.zip")}
+    monkeypatch.chdir(tmp_path)  # no evaluate/results here: the card says how to evaluate
+    assert cards_main(["--name", "ppo", "--out", str(tmp_path), "--card-only"]) == 0
+    card = (tmp_path / "ppo" / "MODEL_CARD.md").read_text()
+    assert len(before) == 3 and {p.parent.name: p.read_bytes() for p in (tmp_path / "ppo").glob("seed*/model.zip")} == before
+    for seed in (0, 1, 2):
+        assert f"--seed {seed} --timesteps 100000" in card and f"runs/ppo-absolute-CrawlerMixed-v0-s{seed}" in card
+    assert "Not evaluated yet" in card and "tensorboard.png" in card

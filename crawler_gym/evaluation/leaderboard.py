@@ -22,10 +22,17 @@ Scoring (the leaderboard's columns)
 -----------------------------------
 * **success [CI]**: all episodes of the suite pooled, Wilson 95 % interval.
 * **normalised score IQM [CI]**: tasks are the suite's (family, difficulty bucket) cells. For each
-  run and task the success rate is rescaled so that the ``random`` policy's rate is 0 and the
-  reference's (``geometric``) is 1 (their rates averaged over their runs); tasks where the two
-  differ by less than ``min_gap`` (both fail or both succeed) cannot separate policies and are left
-  out. The IQM is taken over the (runs x tasks) matrix (rliable). The 95 % interval is rliable's
+  run and task the success rate is divided by the reference's (``geometric``, its rate averaged over
+  its runs): 1 = as often as the reference, 0 = never. Tasks where the reference succeeds on fewer
+  than ``min_reference`` of the levels are left out (the ratio would be noise). The IQM is taken
+  over the (runs x tasks) matrix (rliable).
+
+  Why not the Atari convention (random = 0, reference = 1): it needs the reference to beat random
+  on every task, and here random flipper motion beats the paper's controller on many (it frees a
+  robot resting on an edge). Where it does, (p - random) / (reference - random) has a negative
+  denominator and a policy that succeeds *more* scores *lower*: the first leaderboard ranked
+  ``fixed`` (59 % success) above the reference (69 %) that way. The ratio to the reference is
+  monotone in every task's success rate. The 95 % interval is rliable's
   stratified bootstrap over runs when a policy has >= 2 runs (training seeds); with one run it
   resamples the test levels within each (run, task) cell instead (marked "levels").
 * **progress**: mean course progress; **tip-overs**: share of episodes ended by tipping over;
@@ -52,7 +59,6 @@ from crawler_gym.evaluation.stats import (
     iqm,
     iqm_interval,
     iqm_of_stack,
-    normalisable,
     probability_of_improvement,
     wilson_interval,
 )
@@ -60,8 +66,7 @@ from crawler_gym.evaluation.stats import (
 RESULTS_FORMAT = "crawler_gym.results/1"
 KINDS: tuple[str, ...] = ("reference", "baseline", "agent")
 REFERENCE_POLICY = "geometric"
-RANDOM_POLICY = "random"
-DEFAULT_MIN_GAP = 0.05  # one level in twenty: a smaller reference-random gap is noise
+DEFAULT_MIN_REFERENCE = 0.05  # one level in twenty: a ratio to a smaller success rate is noise
 DEFAULT_REPS = 20_000
 BOOTSTRAP_SEED = 20240601  # fixed so that regenerating LEADERBOARD.md gives the same text
 _SAFE_RE = re.compile(r"[^A-Za-z0-9_.-]+")
@@ -235,31 +240,28 @@ class NormalisedScores:
     matrix: np.ndarray
     runs: tuple[int, ...]
     tasks: tuple[Task, ...]
-    excluded: tuple[Task, ...]  # tasks where reference and random are too close to normalise
+    excluded: tuple[Task, ...]  # tasks where the reference succeeds too rarely to divide by
     outcomes: dict[int, dict[Task, np.ndarray]]
-    random_rates: dict[Task, float]
     reference_rates: dict[Task, float]
 
 
 def normalised_scores(
     records: Sequence[EpisodeRecord],
-    random_rates: Mapping[Task, float],
     reference_rates: Mapping[Task, float],
     edges: Sequence[float] = DEFAULT_BUCKET_EDGES,
-    min_gap: float = DEFAULT_MIN_GAP,
+    min_reference: float = DEFAULT_MIN_REFERENCE,
 ) -> NormalisedScores:
-    """Normalised success rate per run and task (tasks every run, random and reference share)."""
+    """Success rate per run and task divided by the reference's (tasks every run and the reference share)."""
     outcomes = _task_outcomes(records, edges)
     runs = tuple(sorted(outcomes))
     shared = set.intersection(*(set(c) for c in outcomes.values())) if outcomes else set()
-    shared &= set(random_rates) & set(reference_rates)
-    tasks = tuple(t for t in sorted(shared) if normalisable(random_rates[t], reference_rates[t], min_gap))
+    shared &= set(reference_rates)
+    tasks = tuple(t for t in sorted(shared) if reference_rates[t] >= min_reference)
     excluded = tuple(t for t in sorted(shared) if t not in tasks)
     matrix = np.array(
-        [[(outcomes[run][t].mean() - random_rates[t]) / (reference_rates[t] - random_rates[t]) for t in tasks] for run in runs],
-        dtype=np.float64,
+        [[outcomes[run][t].mean() / reference_rates[t] for t in tasks] for run in runs], dtype=np.float64
     ).reshape(len(runs), len(tasks))
-    return NormalisedScores(matrix, runs, tasks, excluded, outcomes, dict(random_rates), dict(reference_rates))
+    return NormalisedScores(matrix, runs, tasks, excluded, outcomes, dict(reference_rates))
 
 
 def level_bootstrap_iqm_interval(
@@ -268,7 +270,7 @@ def level_bootstrap_iqm_interval(
     """IQM interval resampling the levels (episodes) within each (run, task) cell.
 
     For a policy with a single run: the uncertainty that comes from the finite set of test levels,
-    with the random and reference rates held at their full-sample values.
+    with the reference's rates held at their full-sample values.
     """
     if scores.matrix.size == 0:
         raise ValueError("no normalisable tasks to score")
@@ -278,8 +280,7 @@ def level_bootstrap_iqm_interval(
         for j, task in enumerate(scores.tasks):
             outcomes = scores.outcomes[run][task]
             draws = outcomes[rng.integers(0, outcomes.size, size=(reps, outcomes.size))].mean(axis=1)
-            low, high = scores.random_rates[task], scores.reference_rates[task]
-            stack[:, i, j] = (draws - low) / (high - low)
+            stack[:, i, j] = draws / scores.reference_rates[task]
     replicates = iqm_of_stack(stack)
     alpha = (1.0 - confidence) / 2.0
     lo, hi = np.percentile(replicates, [100 * alpha, 100 * (1 - alpha)])
@@ -311,8 +312,7 @@ def compute_rows(
     results: Sequence[Results],
     edges: Sequence[float] = DEFAULT_BUCKET_EDGES,
     reference_policy: str = REFERENCE_POLICY,
-    random_policy: str = RANDOM_POLICY,
-    min_gap: float = DEFAULT_MIN_GAP,
+    min_reference: float = DEFAULT_MIN_REFERENCE,
     reps: int = DEFAULT_REPS,
     seed: int = BOOTSTRAP_SEED,
 ) -> tuple[list[Row], tuple[Task, ...], tuple[Task, ...]]:
@@ -322,8 +322,6 @@ def compute_rows(
     """
     by_policy = {r.policy: r for r in results}
     reference = by_policy.get(reference_policy)
-    random_result = by_policy.get(random_policy)
-    random_rates = task_success_rates(random_result.records, edges) if random_result else {}
     reference_rates = task_success_rates(reference.records, edges) if reference else {}
     used: tuple[Task, ...] = ()
     excluded: tuple[Task, ...] = ()
@@ -337,8 +335,8 @@ def compute_rows(
         score: Interval | None = None
         method = ""
         improvement: float | None = None
-        if random_rates and reference_rates:
-            scores = normalised_scores(records, random_rates, reference_rates, edges, min_gap)
+        if reference_rates:
+            scores = normalised_scores(records, reference_rates, edges, min_reference)
             if scores.matrix.size:
                 rng = np.random.default_rng(seed)
                 if len(scores.runs) >= 2:
@@ -442,7 +440,6 @@ def render_leaderboard(
     results_dir: str | Path,
     suites: Sequence[str] | None = None,
     reference_policy: str = REFERENCE_POLICY,
-    random_policy: str = RANDOM_POLICY,
     reps: int = DEFAULT_REPS,
 ) -> str:
     """LEADERBOARD.md text from every results file in ``results_dir`` (one section a suite)."""
@@ -456,7 +453,7 @@ def render_leaderboard(
         "",
         "Generated by `crawler-gym leaderboard` from `evaluate/results/*.json`; do not edit by hand.",
         f"Success: Wilson 95 % interval over all episodes. Normalised score: success rate per (family, difficulty "
-        f"bucket) rescaled so that `{random_policy}` = 0 and `{reference_policy}` = 1, IQM over runs x tasks with a "
+        f"bucket) divided by `{reference_policy}`'s (1 = as often as the reference), IQM over runs x tasks with a "
         "stratified-bootstrap 95 % interval over training seeds (rliable); \"(levels)\": one seed, the interval "
         "resamples test levels instead. Tip-overs: share of episodes. Flipper collisions: flipper-wall contacts an episode.",
         "",
@@ -473,18 +470,18 @@ def render_leaderboard(
         if not results:
             continue
         edges = _suite_edges(suite, results)
-        rows, used, excluded = compute_rows(results, edges, reference_policy, random_policy, reps=reps)
+        rows, used, excluded = compute_rows(results, edges, reference_policy, reps=reps)
         lines += [f"## Suite `{suite}`", ""] + render_rows(rows) + [""]
         if used or excluded:
             lines.append(
-                f"Score over {len(used)} (family, difficulty) tasks; {len(excluded)} left out where `{reference_policy}` and "
-                f"`{random_policy}` differ by less than {DEFAULT_MIN_GAP:.2f} in success rate"
+                f"Score over {len(used)} (family, difficulty) tasks; {len(excluded)} left out where `{reference_policy}` "
+                f"succeeds on fewer than {DEFAULT_MIN_REFERENCE:.0%} of the levels"
                 + (": " + ", ".join(f"{f} {b}" for f, b in excluded) if excluded else "")
                 + "."
             )
             lines.append("")
-        elif not any(r.policy == reference_policy for r in results) or not any(r.policy == random_policy for r in results):
-            lines += [f"No normalised score: results for both `{reference_policy}` and `{random_policy}` on this suite are needed.", ""]
+        elif not any(r.policy == reference_policy for r in results):
+            lines += [f"No normalised score: results for `{reference_policy}` on this suite are needed.", ""]
         lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
         improvements = [(r.policy, r.improvement) for r in rows if r.improvement is not None and r.policy != reference_policy]
         if improvements:

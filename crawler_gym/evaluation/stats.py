@@ -189,31 +189,3 @@ def probability_of_improvement_interval(
         per_task = _task_improvement(x[x_index, task_index], y[y_index, task_index])
         replicates[start : start + count] = per_task.mean(axis=-1)
     return _percentile_interval(estimate, replicates, confidence)
-
-
-def normalised_score(
-    value: float | np.ndarray,
-    random_value: float,
-    reference_value: float,
-    min_gap: float = 1e-6,
-) -> float | np.ndarray:
-    """Score rescaled so that the random policy gives 0 and the reference controller 1.
-
-    Raises ``ValueError`` when ``|reference - random| < min_gap``: such a task cannot separate
-    policies (both fail, or both succeed) and must be left out of the aggregate rather than
-    blowing up the ratio. Use :func:`normalisable` to test first.
-    """
-    if not normalisable(random_value, reference_value, min_gap):
-        raise ValueError(
-            f"cannot normalise: reference ({reference_value!r}) and random ({random_value!r}) differ by "
-            f"less than min_gap={min_gap}; leave this task out of the normalised aggregate"
-        )
-    result = (np.asarray(value, dtype=np.float64) - random_value) / (reference_value - random_value)
-    return float(result) if result.ndim == 0 else result
-
-
-def normalisable(random_value: float, reference_value: float, min_gap: float = 1e-6) -> bool:
-    """Whether a task's reference and random scores are far enough apart to normalise."""
-    if not (math.isfinite(random_value) and math.isfinite(reference_value)):
-        return False
-    return abs(reference_value - random_value) >= min_gap

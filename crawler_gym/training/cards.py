@@ -1,6 +1,9 @@
 """Turn training run folders into a committed baseline: small model files, a training curve and a
 model card (``python -m crawler_gym.training.cards --name ppo --runs runs/ppo-...-s0 ...``).
 
+``--card-only`` rewrites just the card of a committed baseline from its own ``seed*/`` files (after
+new evaluation results, say), leaving the models, whose hashes key the evaluation cache, untouched.
+
 The models are re-saved with a fresh optimizer (Adam's moment estimates are two thirds of a zip
 and are not needed to evaluate or fine-tune), so each is about a third of the run's ``model.zip``.
 """
@@ -96,6 +99,7 @@ def plot_curves(runs: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]], title
 
 
 def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, results: dict[str, Any] | None) -> str:
+    """The card's text; ``runs`` are folders holding each seed's ``args.yml`` and ``summary.json``."""
     args = [yaml.safe_load((r / "args.yml").read_text()) for r in runs]
     summaries = [json.loads((r / "summary.json").read_text()) for r in runs]
     first = args[0]
@@ -110,7 +114,7 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
             f"--eval-episodes {a['eval_episodes']}"
             for a in args
         ),
-        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(f"runs/{r.name}" for r in runs),
+        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(f"runs/{run_name(a)}" for a in args),
         "```",
         f"Hyperparameters: `seed*/config.yml` (from `train/{first['algo']}.yml`); the files beside each model "
         "are what `crawler-gym eval` needs to load it (normalisation, action mode).",
@@ -128,6 +132,10 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         "",
         "## Training curves",
         f"![training curves]({curve.name})",
+        "",
+        "Every scalar of these runs, SB3's and the env's (success, tip-over and flipper-collision rates, "
+        "progress, each reward term), as TensorBoard shows them (`tensorboard --logdir runs`): "
+        "[../tensorboard.png](../tensorboard.png).",
         "",
         "## Evaluation",
     ]
@@ -151,6 +159,22 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results")) ->
     return {"lines": [f"Standard suite (test split), from `{path}`:", "", *render_rows(rows)]}
 
 
+def run_name(args: dict[str, Any]) -> str:
+    """The folder ``crawler-gym train`` gives a run (``runs/<algo>-<action mode>-<env>-s<seed>``)."""
+    return f"{args['algo']}-{args['action_mode']}-{args['env_id']}-s{args['seed']}"
+
+
+def refresh_card(name: str, out_root: Path = Path("baselines")) -> Path:
+    """Rewrite ``out_root/name/MODEL_CARD.md`` from the committed ``seed*/`` folders; models untouched."""
+    out = out_root / name
+    seeds = sorted(p for p in out.glob("seed*") if (p / "args.yml").exists() and (p / "model.zip").exists())
+    if not seeds:
+        raise FileNotFoundError(f"no seed*/ folders with args.yml and model.zip under {out}")
+    card = out / "MODEL_CARD.md"
+    card.write_text(_card(name, seeds, [s / "model.zip" for s in seeds], out / "curves.png", evaluation_lines(name)))
+    return card
+
+
 def build(name: str, runs: list[Path], out_root: Path = Path("baselines")) -> Path:
     out = out_root / name
     exported = [export_model(run, out / f"seed{yaml.safe_load((run / 'args.yml').read_text())['seed']}") for run in runs]
@@ -163,9 +187,15 @@ def build(name: str, runs: list[Path], out_root: Path = Path("baselines")) -> Pa
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--name", required=True, help="baseline name, e.g. ppo or residual-ppo")
-    parser.add_argument("--runs", nargs="+", required=True, type=Path, help="run folders, one per seed")
+    parser.add_argument("--runs", nargs="+", type=Path, help="run folders, one per seed")
     parser.add_argument("--out", type=Path, default=Path("baselines"))
+    parser.add_argument("--card-only", action="store_true", help="rewrite only the card of a committed baseline")
     args = parser.parse_args(argv)
+    if args.card_only:
+        print(refresh_card(args.name, args.out))
+        return 0
+    if not args.runs:
+        parser.error("--runs is required unless --card-only is given")
     print(build(args.name, args.runs, args.out))
     return 0
 
