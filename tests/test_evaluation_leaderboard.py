@@ -92,11 +92,12 @@ def test_normalised_scores_hand_computed() -> None:
     assert reference_rates == {("slope", "0.4-0.6"): 0.6, ("step", "0.0-0.2"): 1.0, ("step", "0.8-1.0"): 0.0}
     ppo = [r for run, c in enumerate(PPO_RUNS) for r in _policy_records("ppo", c, run)]
     scores = normalised_scores(ppo, reference_rates)
-    # step 0.9: the reference never succeeds, nothing to divide by: left out.
-    assert scores.excluded == (("step", "0.8-1.0"),)
-    assert scores.tasks == (("slope", "0.4-0.6"), ("step", "0.0-0.2"))
-    # slope: (0.3, 0.6, 0.9) / 0.6; step: (0.6, 0.8, 1.0) / 1.0
-    np.testing.assert_allclose(scores.matrix, [[0.5, 0.6], [1.0, 0.8], [1.5, 1.0]])
+    assert scores.tasks == (("slope", "0.4-0.6"), ("step", "0.0-0.2"), ("step", "0.8-1.0"))
+    # The reference's mean over the three tasks: (0.6 + 1.0 + 0) / 3; each run's rates divided by it.
+    assert scores.reference_mean == pytest.approx(1.6 / 3)
+    np.testing.assert_allclose(scores.matrix * 1.6 / 3, [[0.3, 0.6, 0.0], [0.6, 0.8, 0.0], [0.9, 1.0, 0.0]])
+    # The reference never succeeding: nothing to divide by, no score.
+    assert normalised_scores(ppo, {t: 0.0 for t in reference_rates}).matrix.size == 0
 
 
 def test_normalised_score_is_monotone_where_random_beats_the_reference() -> None:
@@ -106,7 +107,7 @@ def test_normalised_score_is_monotone_where_random_beats_the_reference() -> None
     rates = []
     for successes in (3, 5, 7, 9):
         scores = normalised_scores(_episodes("p", "step", 0.1, successes), reference_rates)
-        rates.append(float(scores.matrix[0, 0]))
+        rates.append(float(scores.matrix.mean()))
     assert rates == pytest.approx([0.6, 1.0, 1.4, 1.8])
 
 
@@ -114,21 +115,22 @@ def test_rows_scores_sorting_and_improvement(tmp_path: Path) -> None:
     _write_all(tmp_path)
     from crawler_gym.evaluation.leaderboard import load_results_dir
 
-    rows, used, excluded = compute_rows(load_results_dir(tmp_path), reps=4000)
+    rows, used = compute_rows(load_results_dir(tmp_path), reps=4000)
     assert [r.policy for r in rows] == ["geometric", "ppo", "random", "fixed"]
     by = {r.policy: r for r in rows}
-    # IQM of [0.5, 0.6, 0.8, 1.0, 1.0, 1.5]: drop one at each end -> mean(0.6, 0.8, 1.0, 1.0)
-    assert by["ppo"].score.estimate == pytest.approx(0.85)
+    # ppo's mean success over runs x tasks (0.3+0.6+0+0.6+0.8+0+0.9+1+0)/9 = 4.2/9, over the reference's 1.6/3
+    assert by["ppo"].score.estimate == pytest.approx((4.2 / 9) / (1.6 / 3))
     assert by["ppo"].score_method == "runs" and by["ppo"].seeds == 3
-    expected = stats.iqm_interval(np.array([[0.5, 0.6], [1.0, 0.8], [1.5, 1.0]]), np.random.default_rng(20240601), 4000)
+    matrix = np.array([[0.3, 0.6, 0.0], [0.6, 0.8, 0.0], [0.9, 1.0, 0.0]]) / (1.6 / 3)
+    expected = stats.mean_interval(matrix, np.random.default_rng(20240601), 4000)
     assert (by["ppo"].score.low, by["ppo"].score.high) == pytest.approx((expected.low, expected.high))
     assert by["geometric"].score.estimate == pytest.approx(1.0) and by["geometric"].score_method == "levels"
-    # One run: levels resampled. step 0.1 is 10 of 10 (always 1); slope 6 of 10 resamples to
-    # Binomial(10, 0.6) / 6, whose 2.5 / 97.5 % quantiles are 3 / 6 and 9 / 6 -> IQM of 2 = mean.
-    assert by["geometric"].score.low == pytest.approx((1.0 + 0.5) / 2.0)
-    assert by["geometric"].score.high == pytest.approx((1.0 + 1.5) / 2.0)
-    # random: step 0.2 / 1.0, slope 0 / 0.6 -> IQM of two values = their mean
-    assert by["random"].score.estimate == pytest.approx(0.1)
+    # One run: levels resampled. step 0.1 is 10 of 10 (always 1), step 0.9 0 of 10 (always 0); slope
+    # 6 of 10 resamples to Binomial(10, 0.6) / 10, whose 2.5 / 97.5 % quantiles are 0.3 and 0.9.
+    assert by["geometric"].score.low == pytest.approx((1.0 + 0.3) / 1.6)
+    assert by["geometric"].score.high == pytest.approx((1.0 + 0.9) / 1.6)
+    # random: (0.2 + 0 + 0) / 3 over 1.6 / 3
+    assert by["random"].score.estimate == pytest.approx(0.2 / 1.6)
     assert by["fixed"].score.estimate == pytest.approx(0.0)
     # pooled success of ppo: (6 + 8 + 10) + 0 + (3 + 6 + 9) of 90
     assert by["ppo"].success.estimate == pytest.approx(42 / 90) and by["ppo"].episodes == 90
@@ -138,7 +140,7 @@ def test_rows_scores_sorting_and_improvement(tmp_path: Path) -> None:
     assert by["geometric"].flipper_collisions == pytest.approx(3 / 30)
     # P(ppo > geometric): step01 runs (.6, .8, 1) vs 1 -> 1/6; step09 all tie -> 1/2; slope (.3, .6, .9) vs .6 -> 1/2
     assert by["ppo"].improvement == pytest.approx((1 / 6 + 0.5 + 0.5) / 3)
-    assert used == (("slope", "0.4-0.6"), ("step", "0.0-0.2")) and excluded == (("step", "0.8-1.0"),)
+    assert used == (("slope", "0.4-0.6"), ("step", "0.0-0.2"), ("step", "0.8-1.0"))
 
 
 def test_render_leaderboard(tmp_path: Path) -> None:
@@ -150,9 +152,9 @@ def test_render_leaderboard(tmp_path: Path) -> None:
     table = lines[lines.index(header) + 2 : lines.index(header) + 6]
     assert [line.split(" | ")[0].strip("| ") for line in table] == ["geometric", "ppo", "random", "fixed"]
     assert "| ppo | agent | 2 envs | 46.7 % [" in text
-    assert "0.85 [" in table[1] and "(levels)" in table[0]
+    assert "0.88 [" in table[1] and "(levels)" in table[0]
     assert "`crawler-gym eval --policy ppo`" in table[1] and "`abc1234`" in table[1]
-    assert "1 left out" in text and "step 0.8-1.0" in text
+    assert "Score over 3 (family, difficulty) tasks." in text
     assert "### Success by family" in text and "| policy | step | slope |" in text
     assert render_leaderboard(tmp_path, reps=2000) == text  # deterministic
 

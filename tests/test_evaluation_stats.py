@@ -231,3 +231,13 @@ def test_probability_of_improvement_rejects_mismatched_tasks() -> None:
 
 
 # --- Normalisation -------------------------------------------------------------------------------
+
+
+def test_mean_interval_resamples_runs_within_tasks() -> None:
+    scores = np.array([[0.2, 1.0], [0.4, 1.0], [0.9, 1.0]])
+    interval = stats.mean_interval(scores, np.random.default_rng(0), reps=4000)
+    assert interval.estimate == pytest.approx(scores.mean())
+    # The second task never varies; the first resamples 3 runs of (0.2, 0.4, 0.9): extremes 0.2 and 0.9.
+    assert (0.2 + 1.0) / 2 - 1e-12 <= interval.low < interval.estimate < interval.high <= (0.9 + 1.0) / 2 + 1e-12
+    single = stats.mean_interval(scores[:1], np.random.default_rng(0), reps=100)
+    assert single.low == single.high == pytest.approx(0.6)  # one seed: no seed uncertainty to estimate

@@ -4,8 +4,9 @@
 * :class:`SyncedPolicy`: the kind of rule the paper improves on: the front pair and the rear pair each
   driven together (left = right) from the terrain on the body's centre line only (the paper's
   pipeline on a laterally uniform copy of the centre line, looking straight ahead).
-* :class:`RandomPolicy`: uniform actions over the whole action space (the "random = 0" reference of
-  normalised scores); with ``control="full"`` that includes the drive unless ``random_drive=False``.
+* :class:`RandomPolicy`: uniform actions over the whole action space (the floor a learned policy
+  should clear; on this suite it beats the reference controller, see the leaderboard); with
+  ``control="full"`` that includes the drive unless ``random_drive=False``.
 
 All take the env's ``action_mode`` and ``control``; in ``residual`` mode the fixed and synced policies
 express their angles as a residual on the reference controller (clipped to what a residual of +-1

@@ -21,20 +21,22 @@ Results file: ``evaluate/results/<policy>__<suite>.json``::
 Scoring (the leaderboard's columns)
 -----------------------------------
 * **success [CI]**: all episodes of the suite pooled, Wilson 95 % interval.
-* **normalised score IQM [CI]**: tasks are the suite's (family, difficulty bucket) cells. For each
-  run and task the success rate is divided by the reference's (``geometric``, its rate averaged over
-  its runs): 1 = as often as the reference, 0 = never. Tasks where the reference succeeds on fewer
-  than ``min_reference`` of the levels are left out (the ratio would be noise). The IQM is taken
-  over the (runs x tasks) matrix (rliable).
+* **normalised score [CI]**: tasks are the suite's (family, difficulty bucket) cells. The score is
+  the policy's mean success rate over the (runs x tasks) matrix divided by the reference's
+  (``geometric``) mean over the same tasks: 1 = reaches the goal as often as the reference, 0 =
+  never. The 95 % interval is rliable's stratified bootstrap over runs when a policy has >= 2 runs
+  (training seeds); with one run it resamples the test levels within each (run, task) cell instead
+  (marked "levels"). The reference's rates are held fixed.
 
   Why not the Atari convention (random = 0, reference = 1): it needs the reference to beat random
   on every task, and here random flipper motion beats the paper's controller on many (it frees a
   robot resting on an edge). Where it does, (p - random) / (reference - random) has a negative
   denominator and a policy that succeeds *more* scores *lower*: the first leaderboard ranked
-  ``fixed`` (59 % success) above the reference (69 %) that way. The ratio to the reference is
-  monotone in every task's success rate. The 95 % interval is rliable's
-  stratified bootstrap over runs when a policy has >= 2 runs (training seeds); with one run it
-  resamples the test levels within each (run, task) cell instead (marked "levels").
+  ``fixed`` (59 % success) above the reference (69 %) that way. Why not the IQM of per-task
+  ratios: a third of the tasks (every slope, the easiest steps and stairs) sit at 100 % for every
+  policy, so the middle half of the ratios is 1.00 for most rows (measured: residual PPO 1.00
+  [1.00, 1.00]). Success rates share one scale, so their plain mean needs no per-task rescaling
+  and stays monotone and bounded.
 * **progress**: mean course progress; **tip-overs**: share of episodes ended by tipping over;
   **flipper collisions**: mean flipper-wall contacts an episode.
 """
@@ -56,9 +58,8 @@ import numpy as np
 from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, difficulty_bucket, jsonable
 from crawler_gym.evaluation.stats import (
     Interval,
-    iqm,
-    iqm_interval,
-    iqm_of_stack,
+    mean_interval,
+    mean_of_stack,
     probability_of_improvement,
     wilson_interval,
 )
@@ -66,7 +67,6 @@ from crawler_gym.evaluation.stats import (
 RESULTS_FORMAT = "crawler_gym.results/1"
 KINDS: tuple[str, ...] = ("reference", "baseline", "agent")
 REFERENCE_POLICY = "geometric"
-DEFAULT_MIN_REFERENCE = 0.05  # one level in twenty: a ratio to a smaller success rate is noise
 DEFAULT_REPS = 20_000
 BOOTSTRAP_SEED = 20240601  # fixed so that regenerating LEADERBOARD.md gives the same text
 _SAFE_RE = re.compile(r"[^A-Za-z0-9_.-]+")
@@ -240,48 +240,50 @@ class NormalisedScores:
     matrix: np.ndarray
     runs: tuple[int, ...]
     tasks: tuple[Task, ...]
-    excluded: tuple[Task, ...]  # tasks where the reference succeeds too rarely to divide by
     outcomes: dict[int, dict[Task, np.ndarray]]
-    reference_rates: dict[Task, float]
+    reference_mean: float  # the reference's mean success rate over ``tasks``
 
 
 def normalised_scores(
     records: Sequence[EpisodeRecord],
     reference_rates: Mapping[Task, float],
     edges: Sequence[float] = DEFAULT_BUCKET_EDGES,
-    min_reference: float = DEFAULT_MIN_REFERENCE,
 ) -> NormalisedScores:
-    """Success rate per run and task divided by the reference's (tasks every run and the reference share)."""
+    """Success rate per run and task divided by the reference's mean over the tasks both were run on.
+
+    The matrix's mean is the normalised score. Empty when the reference never succeeds there.
+    """
     outcomes = _task_outcomes(records, edges)
     runs = tuple(sorted(outcomes))
     shared = set.intersection(*(set(c) for c in outcomes.values())) if outcomes else set()
-    shared &= set(reference_rates)
-    tasks = tuple(t for t in sorted(shared) if reference_rates[t] >= min_reference)
-    excluded = tuple(t for t in sorted(shared) if t not in tasks)
+    tasks = tuple(sorted(shared & set(reference_rates)))
+    reference_mean = float(np.mean([reference_rates[t] for t in tasks])) if tasks else 0.0
+    if reference_mean <= 0.0:
+        return NormalisedScores(np.zeros((len(runs), 0)), runs, (), outcomes, reference_mean)
     matrix = np.array(
-        [[outcomes[run][t].mean() / reference_rates[t] for t in tasks] for run in runs], dtype=np.float64
+        [[outcomes[run][t].mean() / reference_mean for t in tasks] for run in runs], dtype=np.float64
     ).reshape(len(runs), len(tasks))
-    return NormalisedScores(matrix, runs, tasks, excluded, outcomes, dict(reference_rates))
+    return NormalisedScores(matrix, runs, tasks, outcomes, reference_mean)
 
 
-def level_bootstrap_iqm_interval(
+def level_bootstrap_interval(
     scores: NormalisedScores, rng: np.random.Generator, reps: int = DEFAULT_REPS, confidence: float = 0.95
 ) -> Interval:
-    """IQM interval resampling the levels (episodes) within each (run, task) cell.
+    """Score interval resampling the levels (episodes) within each (run, task) cell.
 
     For a policy with a single run: the uncertainty that comes from the finite set of test levels,
     with the reference's rates held at their full-sample values.
     """
     if scores.matrix.size == 0:
-        raise ValueError("no normalisable tasks to score")
-    estimate = iqm(scores.matrix)
+        raise ValueError("no tasks to score")
+    estimate = float(scores.matrix.mean())
     stack = np.empty((reps, len(scores.runs), len(scores.tasks)), dtype=np.float64)
     for i, run in enumerate(scores.runs):
         for j, task in enumerate(scores.tasks):
             outcomes = scores.outcomes[run][task]
             draws = outcomes[rng.integers(0, outcomes.size, size=(reps, outcomes.size))].mean(axis=1)
-            stack[:, i, j] = draws / scores.reference_rates[task]
-    replicates = iqm_of_stack(stack)
+            stack[:, i, j] = draws / scores.reference_mean
+    replicates = mean_of_stack(stack)
     alpha = (1.0 - confidence) / 2.0
     lo, hi = np.percentile(replicates, [100 * alpha, 100 * (1 - alpha)])
     return Interval(estimate, float(lo), float(hi))
@@ -312,19 +314,14 @@ def compute_rows(
     results: Sequence[Results],
     edges: Sequence[float] = DEFAULT_BUCKET_EDGES,
     reference_policy: str = REFERENCE_POLICY,
-    min_reference: float = DEFAULT_MIN_REFERENCE,
     reps: int = DEFAULT_REPS,
     seed: int = BOOTSTRAP_SEED,
-) -> tuple[list[Row], tuple[Task, ...], tuple[Task, ...]]:
-    """Rows for one suite's results, sorted by normalised score, then success.
-
-    Returns the rows, the tasks used for the score and the tasks left out.
-    """
+) -> tuple[list[Row], tuple[Task, ...]]:
+    """Rows for one suite's results, sorted by normalised score, then success; and the tasks scored."""
     by_policy = {r.policy: r for r in results}
     reference = by_policy.get(reference_policy)
     reference_rates = task_success_rates(reference.records, edges) if reference else {}
     used: tuple[Task, ...] = ()
-    excluded: tuple[Task, ...] = ()
     rows: list[Row] = []
     for result in results:
         records = result.records
@@ -336,15 +333,14 @@ def compute_rows(
         method = ""
         improvement: float | None = None
         if reference_rates:
-            scores = normalised_scores(records, reference_rates, edges, min_reference)
+            scores = normalised_scores(records, reference_rates, edges)
             if scores.matrix.size:
                 rng = np.random.default_rng(seed)
                 if len(scores.runs) >= 2:
-                    score, method = iqm_interval(scores.matrix, rng, reps), "runs"
+                    score, method = mean_interval(scores.matrix, rng, reps), "runs"
                 else:
-                    score, method = level_bootstrap_iqm_interval(scores, rng, reps), "levels"
+                    score, method = level_bootstrap_interval(scores, rng, reps), "levels"
                 used = used or scores.tasks
-                excluded = excluded or scores.excluded
         if reference is not None:
             improvement = _improvement_over(records, reference.records, edges)
         family_success: dict[str, Interval] = {}
@@ -372,7 +368,7 @@ def compute_rows(
             )
         )
     rows.sort(key=lambda r: (-(r.score.estimate if r.score else -math.inf), -r.success.estimate, r.policy))
-    return rows, used, excluded
+    return rows, used
 
 
 def _improvement_over(records: Sequence[EpisodeRecord], reference: Sequence[EpisodeRecord], edges: Sequence[float]) -> float | None:
@@ -394,7 +390,7 @@ def _env_label(records: Sequence[EpisodeRecord]) -> str:
 # --- rendering -------------------------------------------------------------------------------------
 
 COLUMNS: tuple[str, ...] = (
-    "policy", "kind", "env", "success [CI]", "normalised score IQM [CI]", "progress", "tip-overs",
+    "policy", "kind", "env", "success [CI]", "normalised score [CI]", "progress", "tip-overs",
     "flipper collisions", "seeds", "episodes", "commit", "command",
 )  # fmt: skip
 
@@ -453,7 +449,7 @@ def render_leaderboard(
         "",
         "Generated by `crawler-gym leaderboard` from `evaluate/results/*.json`; do not edit by hand.",
         f"Success: Wilson 95 % interval over all episodes. Normalised score: success rate per (family, difficulty "
-        f"bucket) divided by `{reference_policy}`'s (1 = as often as the reference), IQM over runs x tasks with a "
+        f"bucket), mean over runs x tasks, divided by `{reference_policy}`'s mean (1 = as often as the reference), with a "
         "stratified-bootstrap 95 % interval over training seeds (rliable); \"(levels)\": one seed, the interval "
         "resamples test levels instead. Tip-overs: share of episodes. Flipper collisions: flipper-wall contacts an episode.",
         "",
@@ -470,16 +466,10 @@ def render_leaderboard(
         if not results:
             continue
         edges = _suite_edges(suite, results)
-        rows, used, excluded = compute_rows(results, edges, reference_policy, reps=reps)
+        rows, used = compute_rows(results, edges, reference_policy, reps=reps)
         lines += [f"## Suite `{suite}`", ""] + render_rows(rows) + [""]
-        if used or excluded:
-            lines.append(
-                f"Score over {len(used)} (family, difficulty) tasks; {len(excluded)} left out where `{reference_policy}` "
-                f"succeeds on fewer than {DEFAULT_MIN_REFERENCE:.0%} of the levels"
-                + (": " + ", ".join(f"{f} {b}" for f, b in excluded) if excluded else "")
-                + "."
-            )
-            lines.append("")
+        if used:
+            lines += [f"Score over {len(used)} (family, difficulty) tasks.", ""]
         elif not any(r.policy == reference_policy for r in results):
             lines += [f"No normalised score: results for `{reference_policy}` on this suite are needed.", ""]
         lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
@@ -507,7 +497,7 @@ def readme_section(results_dir: str | Path, plots_dir: str = "evaluate/plots", s
     lines = [README_START, f"Generated by `crawler-gym leaderboard`; the full table with commits and commands is in "
              "[evaluate/LEADERBOARD.md](evaluate/LEADERBOARD.md).", ""]  # fmt: skip
     if results:
-        rows, _, _ = compute_rows(results, _suite_edges(suite, results))
+        rows, _ = compute_rows(results, _suite_edges(suite, results))
         keep = [0, 1, 3, 4, 5, 6, 7, 8, 9]
         header = [COLUMNS[i] for i in keep]
         lines += ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]

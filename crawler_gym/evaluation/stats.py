@@ -144,6 +144,23 @@ def iqm_interval(
     return _percentile_interval(iqm(scores), replicates, confidence)
 
 
+def mean_of_stack(samples: np.ndarray) -> np.ndarray:
+    """Mean of each matrix of a (reps, runs, tasks) stack."""
+    return np.asarray(samples, dtype=np.float64).reshape(samples.shape[0], -1).mean(axis=1)
+
+
+def mean_interval(
+    scores: np.ndarray,
+    rng: np.random.Generator,
+    reps: int = 50_000,
+    confidence: float = 0.95,
+) -> Interval:
+    """Mean over a (runs, tasks) matrix with the stratified-bootstrap percentile interval (as :func:`iqm_interval`)."""
+    _check_confidence(confidence)
+    replicates = stratified_bootstrap_replicates(scores, mean_of_stack, rng, reps)
+    return _percentile_interval(float(_as_score_matrix(scores).mean()), replicates, confidence)
+
+
 def _task_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """P(X > Y) + 0.5 P(X = Y) per task for stacks of samples.
 

@@ -154,7 +154,7 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results")) ->
     if not path.exists():
         return None
     standard = [r for r in load_results_dir(results_dir) if r.suite == "standard"]
-    rows, _, _ = compute_rows(standard)
+    rows, _ = compute_rows(standard)
     rows = [r for r in rows if r.policy == name]
     return {"lines": [f"Standard suite (test split), from `{path}`:", "", *render_rows(rows)]}
 
