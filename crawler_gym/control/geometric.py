@@ -120,17 +120,22 @@ Where the paper is ambiguous, and what we chose
 * The patch cell centres are those of :data:`crawler_gym.obs_layout.PATCH_GRID` (what the env
   observes), x_i = -1.18 + 0.04 i, y_j = -0.94 + 0.04 j.
 
-Cost (``python -m crawler_gym.control.bench``, this 2-core machine, other jobs running: noisy)
----------------------------------------------------------------------------------------------
-Per ``predict`` of one observation about 1.9 ms, of which the smoothed layer ~1.2 ms (its separable
-15-cell median alone ~0.8 ms), the expansion layer ~0.33 ms and the geometry here ~0.25 ms; a batch
-of 8 about 9 ms. An env step costs ~1.75 ms, so the controller is ~100 % of a step, not the 20 %
-aimed at; the geometry alone is ~15 %. Evaluating h_R only where needed does not help: the chain's
-support (median 7 + max 4 + box 11 / 7 cells + Gaussian 4 sigma = 20 cells) covers the whole patch,
-which was sized for it, and cropping it changed the target roll by up to 5 deg while saving < 30 %.
-The way to the budget is the layers: a faster median in gridmap, or layers computed once per
-level (the terrain is static; the paper's grid map is a global map too) and passed to
-``plan_from_layers``.
+Cost (``python -m crawler_gym.control.bench``, this 2-core machine, quiet, best of 7 x 50 calls)
+-------------------------------------------------------------------------------------------------
+Per ``predict`` of one observation 1.32 ms: smoothed layer 0.75 ms (its separable 15-cell median
+0.47 ms, the 9 x 9 max 0.07 ms, box + Gaussian as two matrix products 0.06 ms), expansion layer
+0.21 ms, geometry here 0.27 ms; a batch of 8, 5.4 ms (0.68 ms an observation). An env step costs
+1.3 ms, so the controller is ~100 % of a step for one env and ~50 % an env in a batch of 8, not the
+20 % aimed at. It was 1.9 ms: the median went from ``np.partition`` over copied windows to a
+selection network on shifted views, the box and Gaussian stages from four filter passes to
+K_x M K_y^T, and ``np.pad`` and the disc offsets (rebuilt every call) out of the hot path; all of
+it gives the same layers (tests compare with scipy's filters and ``np.median``). What is left is
+NumPy's per-call overhead (~2 us a ufunc: the median alone is 2 x 49 compare-exchanges of a
+64 x 48 array): the 20 % budget (~0.26 ms) needs compiled code (numba or C) for the median and the
+skeleton look-ups, or layers computed once per level (the terrain is static; the paper's grid map
+is a global map too) and passed to ``plan_from_layers``. Evaluating h_R only where needed does not
+help: the chain's support (median 7 + max 4 + box 11 / 7 cells + Gaussian 4 sigma = 20 cells)
+covers the whole patch, which was sized for it.
 
 Not thread-safe: one controller reuses its work arrays between calls.
 """

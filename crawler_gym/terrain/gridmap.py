@@ -128,15 +128,22 @@ class GridMapParams:
 
 
 # Layers -------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=32)
 def _disc_offsets(resolution_m: float, radius_m: float, margin_cells: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Cell offsets within ``radius_m`` of a cell's square of half-width ``margin_cells``, and their lift."""
+    """Cell offsets within ``radius_m`` of a cell's square of half-width ``margin_cells``, and their lift.
+
+    Cached: building them costs more than the expansion itself (~90 us against ~60 us).
+    """
     m = int(math.floor(radius_m / resolution_m + margin_cells + 1e-9))
     di, dj = np.meshgrid(np.arange(-m, m + 1), np.arange(-m, m + 1), indexing="ij")
     gap_i = np.maximum(np.abs(di) - margin_cells, 0.0)
     gap_j = np.maximum(np.abs(dj) - margin_cells, 0.0)
     d2 = (gap_i**2 + gap_j**2) * resolution_m**2
     keep = d2 <= radius_m**2 + 1e-12
-    return np.stack([di[keep], dj[keep]], axis=1), np.sqrt(np.maximum(radius_m**2 - d2[keep], 0.0))
+    offsets, lift = np.stack([di[keep], dj[keep]], axis=1), np.sqrt(np.maximum(radius_m**2 - d2[keep], 0.0))
+    offsets.setflags(write=False)
+    lift.setflags(write=False)
+    return offsets, lift
 
 
 def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: float, margin_cells: float = 0.0) -> np.ndarray:
@@ -155,12 +162,13 @@ def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: f
     h = h.astype(dtype, copy=False)
     offsets, lift = _disc_offsets(resolution_m, pulley_radius_m, margin_cells)
     m = int(np.abs(offsets).max()) if len(offsets) else 0
-    pad = [(0, 0)] * (h.ndim - 2) + [(m, m), (m, m)]
-    hp = np.pad(h, pad, mode="edge")
+    hp = _pad_axis(_pad_axis(h, m, -2, "edge"), m, -1, "edge")
     ni, nj = h.shape[-2:]
     out = np.full(h.shape, -np.inf, dtype=dtype)
+    shifted = np.empty_like(out)  # one buffer for every offset: no allocation in the loop
     for (di, dj), z in zip(offsets, lift.astype(dtype)):
-        np.maximum(out, hp[..., m + di : m + di + ni, m + dj : m + dj + nj] + z, out=out)
+        np.add(hp[..., m + di : m + di + ni, m + dj : m + dj + nj], z, out=shifted)
+        np.maximum(out, shifted, out=out)
     return out
 
 
@@ -220,9 +228,7 @@ def separable_median(heights: np.ndarray, half_width: int, pad_mode: str = "edge
         return out.copy()
     network = _median_network(k) if 2 * k + 1 <= 31 else None
     for axis in (-2, -1):
-        pad = [(0, 0)] * out.ndim
-        pad[axis] = (k, k)
-        padded = np.pad(out, pad, mode=pad_mode)
+        padded = _pad_axis(out, k, axis, pad_mode)
         if network is None:
             windows = np.ascontiguousarray(sliding_window_view(padded, 2 * k + 1, axis=axis))
             out = np.partition(windows, k, axis=-1)[..., k]
@@ -237,6 +243,28 @@ def separable_median(heights: np.ndarray, half_width: int, pad_mode: str = "edge
                 wires[i], wires[j] = np.minimum(a, b), np.maximum(a, b)
         out = wires[k]
     return out
+
+
+def _pad_axis(a: np.ndarray, width: int, axis: int, mode: str) -> np.ndarray:
+    """``np.pad`` of one axis by ``width`` on both sides in mode "edge" or "symmetric", ~10x cheaper.
+
+    Why: ``np.pad`` costs ~60 us on a 64 x 48 patch, a tenth of a whole median pass.
+    """
+    if width == 0:
+        return a
+    n = a.shape[axis]
+    if mode == "edge":
+        first = np.take(a, [0], axis=axis)
+        last = np.take(a, [n - 1], axis=axis)
+        parts = [np.repeat(first, width, axis=axis), a, np.repeat(last, width, axis=axis)]
+    elif mode == "symmetric" and width <= n:
+        idx = np.arange(width)
+        parts = [np.take(a, idx[::-1], axis=axis), a, np.take(a, n - 1 - idx, axis=axis)]
+    else:
+        pad = [(0, 0)] * a.ndim
+        pad[axis] = (width, width)
+        return np.pad(a, pad, mode=mode)
+    return np.concatenate(parts, axis=axis)
 
 
 @functools.lru_cache(maxsize=8)
