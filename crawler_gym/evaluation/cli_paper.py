@@ -7,7 +7,7 @@ Examples:
 
 Writes RESULTS.md (ours beside the paper, the failure boundary, diagnoses), results.json and the
 figures (fig5_step45.png, fig_step_sweep.png, fig_step_failure*.png). Finished episodes are cached in
---cache-dir: clear it (or pass --no-cache) after changing the physics or the controller.
+--cache-dir, keyed by a hash of the crawler_gym sources (a changed physics or controller runs them again).
 """
 
 from __future__ import annotations
