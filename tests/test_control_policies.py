@@ -244,3 +244,17 @@ def test_make_policy_on_an_sb3_vec_env_and_batched_predict():
         np.testing.assert_allclose(actions[1], pol.predict(single)[0], atol=1e-6)
     finally:
         venv.close()
+
+
+def test_variant_factory_is_the_controller_with_its_margin():
+    from crawler_gym.control.variants import geometric_margin_1
+
+    env = gym.make("CrawlerStep-v0")
+    try:
+        policy = geometric_margin_1(env)
+        assert isinstance(policy, GeometricController) and policy.expansion_margin_cells == 1.0
+        obs, _ = env.reset(seed=0)
+        action, _ = policy.predict(obs, deterministic=True)
+        assert env.action_space.contains(action)
+    finally:
+        env.close()
