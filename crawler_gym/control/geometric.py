@@ -112,7 +112,10 @@ Where the paper is ambiguous, and what we chose
   (0.96 -> 0.42 an episode: walls expand by a cell more), but both climb fewer of the biggest single
   steps (difficulty 0.8-1.0: 10/20 -> 6/20 and 5/20, tip-overs 6 -> 11: the front flippers rise
   earlier and the pitch grows). Not a clear gain overall, so the default stays the paper's layer;
-  the residual baselines are trained on it.
+  the residual baselines are trained on it. On the test suite m = 1 (leaderboard row
+  ``geometric-margin1``, :mod:`crawler_gym.control.variants`) confirms it: 71.4 % against 69.0 %,
+  stairs 81 % against 69 %, wall contacts 0.45 against 0.90 an episode, steps of difficulty
+  0.8-1.0 3/20 against 7/20.
 * All checked points lie inside the patch for any pose (checked at construction; commands faster
   than the patch's look-ahead are predicted at 0.2 m), so the skeleton look-ups need no clamping.
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
