@@ -155,8 +155,12 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results")) ->
         return None
     standard = [r for r in load_results_dir(results_dir) if r.suite == "standard"]
     rows, _ = compute_rows(standard)
-    rows = [r for r in rows if r.policy == name]
-    return {"lines": [f"Standard suite (test split), from `{path}`:", "", *render_rows(rows)]}
+    mine = [r for r in rows if r.policy == name]
+    reference = [r for r in rows if r.kind == "reference"]
+    lines = [f"Standard suite (test split), from `{path}`, with the reference controller's row:", "", *render_rows(mine + reference)]
+    if mine and mine[0].improvement is not None and reference:
+        lines += ["", f"Probability of improvement over `{reference[0].policy}` per task (rliable): {mine[0].improvement:.2f}."]
+    return {"lines": lines}
 
 
 def run_name(args: dict[str, Any]) -> str:
