@@ -1,4 +1,4 @@
-"""The controller's skeleton model matches the simulated robot's flipper collision shapes.
+"""The controller's contact model (skeleton and expansion layer) matches the simulated robot.
 
 The paper's skeleton model (a line per flipper that must touch h_F, the terrain dilated by a ball of
 radius r) stands for a capsule of radius r around that line; the URDF's flippers are such capsules.
@@ -71,7 +71,7 @@ def test_expansion_margin_frees_the_stairs_dead_point():
     import crawler_gym  # noqa: F401
     from crawler_gym.control import make_policy
 
-    outcomes = {}
+    outcomes, front_normals_z = {}, {}
     for margin in (0.0, 1.0):
         env = gym.make("CrawlerStairs-v0", split="validation", difficulty=0.3)
         policy = make_policy("geometric", env, expansion_margin_cells=margin)
@@ -81,6 +81,12 @@ def test_expansion_margin_frees_the_stairs_dead_point():
             obs, _, terminated, truncated, info = env.step(policy.predict(obs, deterministic=True)[0])
             done = terminated or truncated
         outcomes[margin] = (info["termination_reason"], round(info["progress"], 2))
+        sim = env.unwrapped._simulation()
+        front = set(sim.flipper_joint_indices[:2])  # FL, FR (a joint's child link has the joint's index)
+        contacts = sim.client.getContactPoints(bodyA=sim.robot_id)
+        front_normals_z[margin] = [c[7][2] for c in contacts if c[3] in front and c[9] > 1.0]
         env.close()
     assert outcomes[0.0][0] == "stuck" and outcomes[0.0][1] < 0.5
+    # Where it stalls, both front flipper tips press a riser face: loaded contacts, normals horizontal.
+    assert len(front_normals_z[0.0]) >= 2 and all(abs(z) < 0.5 for z in front_normals_z[0.0])
     assert outcomes[1.0] == ("goal", 1.0)

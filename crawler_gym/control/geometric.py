@@ -99,15 +99,17 @@ Where the paper is ambiguous, and what we chose
 * **Where h_F puts an edge** (``expansion_margin_cells``, default 0: the paper's layer). The patch is
   sampled at cell centres, so it places a riser only to within a cell, and h_F expanded from the
   centres reaches a riser's height up to a cell (4 cm) late; right in front of the riser that is a
-  height error of up to r. On stairs this is a dead point: at validation level
-  ``stairs-d0.30-s1073771927`` the front flipper tips, at full reach, pressed the next riser 1 cm
-  below its nosing (contact normal horizontal, 25 N each) while h_F, 3.7 cm short there, said they
-  touched nothing above the tread; the robot stalled with its belts running. A margin of m cells
+  height error of up to r (``tests/test_gridmap.py`` bounds it). On stairs this is a dead point: at
+  validation level ``stairs-d0.30-s1073771927`` the front flipper tips, at full reach, press the next
+  riser just below its nosing (loaded contacts with horizontal normals) while h_F, short of the riser
+  there, says they touch nothing above the tread; the robot stalls with its belts running
+  (``tests/test_control_env_skeleton.py`` reproduces it, and the margin freeing it). A margin of m cells
   expands each cell's height from the square of half-width m around its centre
   (:func:`crawler_gym.terrain.gridmap.expansion_layer`): m = 0.5 reads a cell as a column, m = 1 never
   under-expands. Measured on the validation suite (``evaluate/suites/validation.yaml``, 500 levels,
-  ``crawler-gym eval --suite validation``, success [95 % CI]): m = 0 70.4 % [66.3, 74.2], m = 0.5
-  71.6 % [67.5, 75.4], m = 1 72.4 % [68.3, 76.1]. Both margins climb every stair of 0.13-0.17 m
+  ``crawler-gym eval --suite validation --policy geometric`` and ``--policy
+  crawler_gym.control.variants:geometric_margin_half`` / ``geometric_margin_1``, success [95 % CI]):
+  m = 0 70.4 % [66.3, 74.2], m = 0.5 71.6 % [67.5, 75.4], m = 1 72.4 % [68.3, 76.1]. Both margins climb every stair of 0.13-0.17 m
   (difficulty 0.2-0.6: 26/40 -> 36/40 and 40/40), and m = 1 halves the flipper-wall contacts
   (0.96 -> 0.42 an episode: walls expand by a cell more), but both climb fewer of the biggest single
   steps (difficulty 0.8-1.0: 10/20 -> 6/20 and 5/20, tip-overs 6 -> 11: the front flippers rise

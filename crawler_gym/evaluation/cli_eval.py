@@ -21,18 +21,24 @@ from pathlib import Path
 from typing import Any
 
 
+def add_episode_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """How episodes run (workers, cache, progress): shared by ``crawler-gym eval`` and ``paper``."""
+    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores; 1 = in process)")
+    parser.add_argument("--cache-dir", default="evaluate/cache",
+                        help="per-episode cache keyed by the code, so a re-run resumes (default evaluate/cache)")
+    parser.add_argument("--no-cache", action="store_true", help="run every episode again, keep no cache")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")  # fmt: skip
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``crawler-gym eval`` options."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("--policy", action="append", default=None, metavar="P",
                         help="policy spec (default geometric); repeat for several runs (training seeds) of one policy")
-    parser.add_argument("--suite", default="smoke", help="smoke | standard | paper | path to a suite .yaml (default smoke)")
-    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores; 1 = in process)")
+    parser.add_argument("--suite", default="smoke", help="smoke | standard | paper | validation | path to a suite .yaml (default smoke)")
     parser.add_argument("--out", default="evaluate/results", help="folder for <policy>__<suite>.json (default evaluate/results)")
     parser.add_argument("--plots-dir", default="evaluate/plots", help="folder for the PNG plots (default evaluate/plots)")
     parser.add_argument("--no-plots", action="store_true", help="do not draw plots")
-    parser.add_argument("--cache-dir", default="evaluate/cache", help="per-episode cache, so a re-run resumes (default evaluate/cache)")
-    parser.add_argument("--no-cache", action="store_true", help="run every episode again, keep no cache")
     parser.add_argument("--name", default=None, help="the policy's name in results and leaderboard (default from the spec)")
     parser.add_argument("--kind", choices=["reference", "baseline", "agent"], default=None,
                         help="leaderboard kind (default: reference for geometric, baseline for fixed/synced/random, else agent)")
@@ -40,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", dest="env_id", default=None, help="evaluate only the suite's entries of this env id")
     parser.add_argument("--env-label", default=None, help="the leaderboard's env column (default: the agent's training env or the suite's envs)")
     parser.add_argument("--env-kwargs", default=None, help='JSON of extra gym.make kwargs, e.g. \'{"action_mode": "residual"}\'')
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")  # fmt: skip
+    add_episode_run_arguments(parser)
 
 
 def _command_line(args: argparse.Namespace, specs: list[str]) -> str:

@@ -20,14 +20,13 @@ import sys
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``crawler-gym paper`` options."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    from crawler_gym.evaluation.cli_eval import add_episode_run_arguments
+
     parser.add_argument("--out", default="evaluate/paper", help="output folder (default evaluate/paper)")
-    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores; 1 = in process)")
-    parser.add_argument("--cache-dir", default="evaluate/cache", help="per-episode cache (default evaluate/cache)")
-    parser.add_argument("--no-cache", action="store_true", help="run every episode again, keep no cache")
+    add_episode_run_arguments(parser)
     parser.add_argument("--quick", action="store_true", help="one level per case and no diagnostics (a smoke run)")
     parser.add_argument("--no-diagnostics", action="store_true", help="only the reference controller and the synced baseline")
     parser.add_argument("--write-suite", action="store_true", help="write evaluate/suites/paper.yaml and exit")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def run(args: argparse.Namespace) -> int:

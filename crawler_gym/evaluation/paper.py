@@ -36,6 +36,7 @@ import numpy as np
 
 from crawler_gym.control.geometric import GeometricController
 from crawler_gym.evaluation.metrics import EpisodeRecord, jsonable
+from crawler_gym.evaluation.plots import save_figure
 from crawler_gym.evaluation.stats import Interval, wilson_interval
 from crawler_gym.evaluation.suites import Suite, SuiteEntry
 
@@ -683,13 +684,6 @@ def figure_step_sweep(summaries: Mapping[str, Sequence[CaseSummary]], labels: Ma
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     ax.set_title("Task (a): 0.30 m step, success against approach angle (error bars: 95 % Wilson)", fontsize=10)
     return fig
-
-
-def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    return out
 
 
 # --- the whole reproduction --------------------------------------------------------------------------------

@@ -139,9 +139,7 @@ def iqm_interval(
     With a single run every resample is the original matrix and the interval is a point: the
     uncertainty over training seeds cannot be estimated from one seed.
     """
-    _check_confidence(confidence)
-    replicates = stratified_bootstrap_replicates(scores, iqm_of_stack, rng, reps)
-    return _percentile_interval(iqm(scores), replicates, confidence)
+    return _stratified_interval(scores, iqm(scores), iqm_of_stack, rng, reps, confidence)
 
 
 def mean_of_stack(samples: np.ndarray) -> np.ndarray:
@@ -156,9 +154,20 @@ def mean_interval(
     confidence: float = 0.95,
 ) -> Interval:
     """Mean over a (runs, tasks) matrix with the stratified-bootstrap percentile interval (as :func:`iqm_interval`)."""
+    return _stratified_interval(scores, float(_as_score_matrix(scores).mean()), mean_of_stack, rng, reps, confidence)
+
+
+def _stratified_interval(
+    scores: np.ndarray,
+    estimate: float,
+    statistic: Callable[[np.ndarray], np.ndarray],
+    rng: np.random.Generator,
+    reps: int,
+    confidence: float,
+) -> Interval:
     _check_confidence(confidence)
-    replicates = stratified_bootstrap_replicates(scores, mean_of_stack, rng, reps)
-    return _percentile_interval(float(_as_score_matrix(scores).mean()), replicates, confidence)
+    replicates = stratified_bootstrap_replicates(scores, statistic, rng, reps)
+    return _percentile_interval(estimate, replicates, confidence)
 
 
 def _task_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
