@@ -109,9 +109,10 @@ Where the paper is ambiguous, and what we chose
   under-expands. Measured on the validation suite (``evaluate/suites/validation.yaml``, 500 levels,
   ``crawler-gym eval --suite validation --policy geometric`` and ``--policy
   crawler_gym.control.variants:geometric_margin_half`` / ``geometric_margin_1``, success [95 % CI]):
-  m = 0 70.4 % [66.3, 74.2], m = 0.5 71.6 % [67.5, 75.4], m = 1 72.4 % [68.3, 76.1]. Both margins climb every stair of 0.13-0.17 m
-  (difficulty 0.2-0.6: 26/40 -> 36/40 and 40/40), and m = 1 halves the flipper-wall contacts
-  (0.96 -> 0.42 an episode: walls expand by a cell more), but both climb fewer of the biggest single
+  m = 0 70.0 % [65.8, 73.9], m = 0.5 71.6 % [67.5, 75.4], m = 1 72.4 % [68.3, 76.1] (at 3e3767c).
+  Both margins climb every stair of 0.13-0.17 m (difficulty 0.2-0.6: 26/40 -> 36/40 and 40/40),
+  and m = 1 halves the flipper-wall contacts
+  (0.91 -> 0.42 an episode: walls expand by a cell more), but both climb fewer of the biggest single
   steps (difficulty 0.8-1.0: 10/20 -> 6/20 and 5/20, tip-overs 6 -> 11: the front flippers rise
   earlier and the pitch grows). Not a clear gain overall, so the default stays the paper's layer;
   the residual baselines are trained on it. On the test suite m = 1 (leaderboard row
