@@ -40,6 +40,7 @@ from crawler_gym.envs.termination import (
     physics_broken,
     tilt_rad,
 )
+from crawler_gym.robot.drive import YawRateLoop, heading_rate_radps
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 
 SETTLE_TIME_S = 0.25  # let the robot come to rest on its tracks before the first observation
@@ -61,6 +62,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         render_mode: str | None = None,
         *,
         speed_range_mps: tuple[float, float] = (0.2, 0.4),
+        yaw_rate_loop: bool | None = None,
         residual_scale: float = DEFAULT_RESIDUAL_SCALE,
         heightmap_noise_m: float = 0.0,
         proprio_noise_std: float = 0.0,
@@ -88,7 +90,7 @@ class CrawlerEnv(gym.Env, EzPickle):
             raise TypeError(f"unknown argument(s) {sorted(unknown)} for {type(self).__name__}; allowed: {allowed}")
         EzPickle.__init__(
             self, difficulty, split, terrain, action_mode, control, render_mode,
-            speed_range_mps=speed_range_mps, residual_scale=residual_scale,
+            speed_range_mps=speed_range_mps, yaw_rate_loop=yaw_rate_loop, residual_scale=residual_scale,
             heightmap_noise_m=heightmap_noise_m, proprio_noise_std=proprio_noise_std,
             progress_weight=progress_weight, tilt_weight=tilt_weight,
             roll_threshold_deg=roll_threshold_deg, pitch_threshold_deg=pitch_threshold_deg,
@@ -125,7 +127,13 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._patch_xs, self._patch_ys = cells[:, 0, 0], cells[0, :, 1]
         self.observation_space = observation_space(self.grid)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.actions.size,), dtype=np.float32)
-        self._follower = PathFollower(max_yaw_rate_radps=robot_spec.max_yaw_rate_radps)
+        self._follower = PathFollower()
+        # The drive's inner loop on the measured yaw rate: on for the task's command; an agent that
+        # drives itself (control='full') commands the belts' no-slip rate unless it asks for the loop.
+        use_loop = check.optional_bool("yaw_rate_loop", yaw_rate_loop)
+        if use_loop is None:
+            use_loop = self.control == "flippers"
+        self._yaw_loop = YawRateLoop(robot_spec, CONTROL_DT_S) if use_loop else None
         self._stuck = StuckDetector(self.termination)
         self._sim: Any = None
         self._reference: Any = None  # reference_controller(robot_spec), built on first use in residual mode
@@ -174,6 +182,9 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._substeps = max(1, round(CONTROL_DT_S / sim.physics_dt_s))
         self._speed_mps = float(self.np_random.uniform(*self.speed_range_mps))
         self._command = (self._speed_mps, 0.0)
+        if self._yaw_loop is not None:
+            self._yaw_loop.reset()
+        self._measured_yaw_rate = 0.0
         self._delta_targets = np.zeros(4)
         self._wall_contacts = 0
         self._touching_walls = 0
@@ -199,9 +210,13 @@ class CrawlerEnv(gym.Env, EzPickle):
 
         sim = self._sim
         sim.set_flipper_targets(targets)
+        if self._yaw_loop is not None:
+            tilt = tilt_rad(self._state.roll_rad, self._state.pitch_rad)
+            omega = self._yaw_loop.belt_yaw_rate(omega, self._measured_yaw_rate, tilt)
         sim.set_drive(v, omega)
         sim.step(self._substeps)
         state = sim.robot_state()
+        self._measured_yaw_rate = heading_rate_radps(self._state.yaw_rad, state.yaw_rad, CONTROL_DT_S)
 
         if physics_broken(state.position_m, state.linear_velocity_mps, self.termination):
             # Keep the last valid observation so the returned obs stays finite and inside the space.

@@ -53,6 +53,13 @@ def choice(name: str, value: Any, allowed: Sequence[Any]) -> Any:
     return value
 
 
+def optional_bool(name: str, value: Any) -> bool | None:
+    """None (the default decides) or a bool (numpy's too)."""
+    if value is None or isinstance(value, (bool, np.bool_)):
+        return None if value is None else bool(value)
+    raise TypeError(f"{name}={value!r} ({type(value).__name__}) must be True, False or None")
+
+
 def difficulty(name: str, value: Any) -> float | None:
     """None (drawn uniformly at every reset) or a number in [0, 1]."""
     return None if value is None else real(name, value, 0.0, 1.0)
