@@ -151,6 +151,8 @@ BAD_ARGUMENTS = [
     ("render_size", (160, 120.0), TypeError, r"render_size\[1\] \(height\)=120\.0 \(float\) must be an int"),
     ("render_size", 160, TypeError, r"render_size=160 must be two positive ints"),
     ("domain_randomization", "wild", ValueError, r"domain_randomization='wild' is no named range set"),
+    ("yaw_rate_loop", "on", TypeError, r"yaw_rate_loop='on' \(str\) must be True, False or None"),
+    ("yaw_rate_loop", 1, TypeError, r"yaw_rate_loop=1 \(int\) must be True, False or None"),
     ("domain_randomization", {"gravity": (0.9, 1.1)}, ValueError, r"unknown domain_randomization parameter\(s\) \['gravity'\]"),
     ("domain_randomization", {"friction_scale": 1.0}, ValueError, r"domain_randomization\['friction_scale'\] must be a pair"),
 ]

@@ -18,15 +18,25 @@ def test_standard_suite_shape() -> None:
     suite = load_suite("standard")
     assert suite.split == "test"
     per_family = Counter(e.family for e in suite.entries)
-    assert set(per_family) == {"step", "random_steps", "slope", "stairs", "corridor"}
-    assert all(count >= 100 for count in per_family.values()), per_family
-    for family in per_family:
+    assert set(per_family) == {"step", "random_steps", "slope", "stairs", "corridor", "corridor_turns"}
+    for family in per_family.keys() - {"corridor_turns"}:
         entries = [e for e in suite.entries if e.family == family]
         by_difficulty = Counter(e.difficulty for e in entries)
         assert by_difficulty == {0.1: 20, 0.3: 20, 0.5: 20, 0.7: 20, 0.9: 20}
-        assert len({e.level_seed for e in entries}) == len(entries)  # no level repeated
+        assert all(not e.terrain for e in entries)
+    assert len({e.level_seed for e in suite.entries}) == len(suite.entries)  # no level repeated
     assert all(TEST_RANGE[0] <= e.level_seed < TEST_RANGE[1] for e in suite.entries)
-    assert all(not e.terrain for e in suite.entries)
+
+
+def test_standard_suite_runs_task_b_as_a_grid_of_corridors_without_a_step() -> None:
+    turns = [e for e in load_suite("standard").entries if e.family == "corridor_turns"]
+    cells = Counter((e.terrain["width_m"], e.terrain["turn_deg"], e.terrain["num_turns"]) for e in turns)
+    widths, angles, counts = ({c[i] for c in cells} for i in range(3))
+    assert (len(widths), len(angles), len(counts)) == (4, 2, 2)
+    assert set(cells) == {(w, a, n) for w in widths for a in angles for n in counts}  # every combination
+    assert set(cells.values()) == {4}
+    assert min(widths) <= 0.7 and max(widths) >= 1.2 and angles == {45.0, 90.0}
+    assert all(e.terrain["step_height_m"] == 0.0 and "corridor_wall" in e.tags for e in turns)
 
 
 def test_smoke_suite_is_small() -> None:
@@ -54,23 +64,19 @@ def test_paper_suite_scenarios() -> None:
 
 
 def test_suite_terrain_overrides_are_valid_generator_parameters() -> None:
-    """Every override in the built-in suites is accepted by its family's parameter table."""
-    terrain = pytest.importorskip("crawler_gym.terrain")
+    """Every override in the built-in suites is accepted by its env's terrain family's parameter table
+    (an entry's ``family`` is its reporting label, e.g. ``corridor_turns``; the env id names the generator)."""
+    from crawler_gym.evaluation.metrics import ENV_FAMILIES
+    from crawler_gym.terrain import PARAMETER_TABLES
     from crawler_gym.terrain.params import resolve_params
 
-    tables = getattr(terrain, "PARAMETER_TABLES", {})
-    missing: set[str] = set()
     checked = 0
     for name in ("paper", "smoke", "standard"):
         for entry in load_suite(name).entries:
-            if entry.family not in tables:
-                missing.add(entry.family)
-                continue
-            resolve_params(entry.family, tables[entry.family], np.random.default_rng(entry.level_seed), entry.difficulty, entry.terrain)
+            family = ENV_FAMILIES[entry.env_id]
+            resolve_params(family, PARAMETER_TABLES[family], np.random.default_rng(entry.level_seed), entry.difficulty, entry.terrain)
             checked += 1
-    assert checked > 0 or missing
-    if missing:
-        pytest.skip(f"{checked} entries valid; terrain families {sorted(missing)} are not registered yet")
+    assert checked == sum(len(load_suite(name)) for name in ("paper", "smoke", "standard"))
 
 
 def _suite(**overrides: Any) -> dict[str, Any]:

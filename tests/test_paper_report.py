@@ -154,3 +154,26 @@ def test_rewording_the_report_keeps_cached_episodes_but_changing_the_controller_
         assert source_fingerprint(copy) != original, episode_code
         (copy / episode_code).write_text(text)
     assert source_fingerprint(copy) == original
+
+
+def test_corridor_widths_name_the_narrowest_contact_free_width_and_the_geometry():
+    """Contacts only in the two narrowest 90 deg cells: the text names the width from which none
+    touches, as a multiple of the robot's full width, and the corner widths of both footprints."""
+    suite = parse_suite(paper_suite_data({t: 3 for t in TASKS}))
+    records = []
+    for e in suite.entries:
+        touches = task_of(e.tags) == "corridor_wall" and e.terrain["turn_deg"] == 90.0 and e.terrain["width_m"] < 0.9
+        records.append(_record(e, not touches, None if not touches else "stuck", contacts=3 if touches else 0))
+    results = {
+        "meta": {"command": "crawler-gym paper", "commit": "abc1234", "date_utc": "2025-01-01 00:00",
+                 "wall_s": 1.0, "quick": False, "seeds_per_case": {t: 3 for t in TASKS}},
+        "variants": {"geometric": {"label": "geometric controller (ours)", "group": "main", "records": []}},
+        "boundary": {"geometric": failure_boundary(summarize(records)["step_approach"])},
+        "traces": {"fig5": _trace(True).summary(), "failure": _trace(False).summary()},
+        "yaw_tracking": [{"flipper_deg": 0.0, "command_v_mps": 0.3, "command_omega_radps": -0.9, "yaw_rate_radps": -0.86,
+                          "fraction": 0.95, "fraction_open": 0.38}],
+    }  # fmt: skip
+    text = render_report(results, {"geometric": summarize(records)})
+    assert "0.70 m: 0/6 reached, contacts 3/3/3/3/3/3" in text
+    assert "It touches no wall from 1.00 m (1.7 x its full width) up." in text
+    assert "0.84 m (1.42 x) on the best path" in text and "1.33 m (2.26 x) turning in place" in text

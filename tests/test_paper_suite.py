@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 
 from crawler_gym.paper.suite import (
+    CORRIDOR_TURNS,
+    CORRIDOR_WIDTHS_M,
     REPRODUCTION_SEEDS,
     STEP_ANGLES_DEG,
     SUITE_SEEDS,
@@ -51,7 +53,8 @@ def test_seeds_are_distinct_test_levels_and_counts_follow_the_request():
     assert sorted({e.terrain["approach_deg"] for e in steps}) == list(STEP_ANGLES_DEG)
     assert level_seed("slope_side", 4, 0) == next(e.level_seed for e in suite.entries if e.entry_id == "slope_i30_a80_s0")
     built_in = load_suite("paper")
-    assert len(built_in.entries) == sum(SUITE_SEEDS[t] * n for t, n in zip(TASKS, (13, 5, 6, 5)))
+    corridor_cells = len(CORRIDOR_WIDTHS_M) * len(CORRIDOR_TURNS)
+    assert len(built_in.entries) == sum(SUITE_SEEDS[t] * n for t, n in zip(TASKS, (13, corridor_cells, 6, 5)))
 
 
 @pytest.mark.parametrize("seeds, match", [({"step": 2}, "unknown task"), ({"slope_side": 0}, "slope_side"), ({"corridor_wall": 2.5}, "corridor_wall")])

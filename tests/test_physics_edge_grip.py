@@ -22,27 +22,28 @@ from crawler_gym.sim.scenarios import CONTROL_DT_S, StairClimbSchedule, StepClim
 PAPER_STEP_SEED_BASE = 2**31 + 900_000  # crawler_gym.paper.suite: test split, task (a)
 
 
-def _paper_step(approach_deg: float, seed_index: int) -> tuple[str, int, dict[str, object], dict[str, object]]:
+def _paper_step(approach_deg: float, seed_index: int, **env_kwargs) -> tuple[str, int, dict[str, object], dict[str, object]]:
     level = PAPER_STEP_SEED_BASE + 100 * seed_index + round(approach_deg / 5)
     terrain = {"height_m": 0.30, "approach_deg": approach_deg, "side": "right"}
-    return "CrawlerStep-v0", level, {"split": "test"}, {"difficulty": 0.5, "terrain": terrain}
+    return "CrawlerStep-v0", level, {"split": "test", **env_kwargs}, {"difficulty": 0.5, "terrain": terrain}
 
 
-# The stalls of the smooth belt (issue 12), each on the robot it was recorded with; all three stall
-# there with the smooth belt of the first model. The two step stalls rest the hull on the edge: the 8 cm belly of the
-# hull of issue 12 item 5 clears that edge, so they are reproduced on the first hull.
+# The stalls of the smooth belt (issue 12), each on the robot and drive it was recorded with; both
+# stall there with the smooth belt of the first model. The step stall rests the hull on the edge: the
+# 8 cm belly of the hull of issue 12 item 5 clears that edge, so it is reproduced on the first hull,
+# and with the open-loop drive it was found with: with the yaw-rate loop (issue 13) the smooth belt
+# of the first model climbs it, and the 55 deg level that stalled beside it (docs/traction.md).
 STALLS = {
     # validation stairs, 0.14 m rise: with the paper's h_F the front flipper tips press the riser
     "stairs_dead_point": ("CrawlerStairs-v0", 1073771927, {"split": "validation", "difficulty": 0.3}, {}, DEFAULT_SPEC),
-    # the paper's task (a): 0.30 m step at 50 and 55 deg, hull and one track on the step's edge
-    "step_50deg": (*_paper_step(50.0, 3), FIRST_HULL_SPEC),
-    "step_55deg": (*_paper_step(55.0, 4), FIRST_HULL_SPEC),
+    # the paper's task (a): 0.30 m step at 50 deg, hull and one track on the step's edge
+    "step_50deg": (*_paper_step(50.0, 3, yaw_rate_loop=False), FIRST_HULL_SPEC),
 }
 
 
-def _reference_episode(case: str, spec) -> str | None:
+def _reference_episode(case: str, spec, drive: dict | None = None) -> str | None:
     env_id, level, make_kwargs, options, _ = STALLS[case]
-    env = gym.make(env_id, robot_spec=spec, **make_kwargs)
+    env = gym.make(env_id, robot_spec=spec, **{**make_kwargs, **(drive or {})})
     try:
         policy = make_policy("geometric", env)  # the reference: the paper's h_F
         obs, info = env.reset(seed=level, options={"level_seed": level, **options})
@@ -55,7 +56,7 @@ def _reference_episode(case: str, spec) -> str | None:
         env.close()
 
 
-@pytest.mark.slow  # eight episodes of 10-40 s
+@pytest.mark.slow  # five episodes of 10-40 s
 @pytest.mark.parametrize("case", list(STALLS))
 def test_reference_climbs_where_the_smooth_belt_stalls(case: str) -> None:
     robot = STALLS[case][-1]
@@ -65,7 +66,7 @@ def test_reference_climbs_where_the_smooth_belt_stalls(case: str) -> None:
     assert _reference_episode(case, smooth) != "goal"  # it still reproduces
     assert _reference_episode(case, robot) == "goal"
     if robot != DEFAULT_SPEC:
-        assert _reference_episode(case, DEFAULT_SPEC) == "goal"
+        assert _reference_episode(case, DEFAULT_SPEC, drive={"yaw_rate_loop": None}) == "goal"  # the env's defaults
 
 
 @pytest.mark.slow  # twenty flights of 6-14 s

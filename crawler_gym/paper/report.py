@@ -201,6 +201,7 @@ def _per_case_section(results: Mapping[str, Any], summaries: Summaries) -> str:
         "per_case",
         step_table=_case_table("step_approach", summaries, keys, labels, "approach", "{:.0f} deg"),
         corridor_table=_case_table("corridor_wall", summaries, keys + ["fixed_level", "fixed_raised"], labels, "corridor", "{}"),
+        corridor_widths=_corridor_widths_text(summaries.get("geometric", {}).get("corridor_wall", [])),
         slope_table=_case_table("slope_side", summaries, keys[:2], labels, "incline", "{:.0f} deg"),
         irregular_table=_case_table("irregular_side_steps", summaries, keys[:2], labels, "tallest block", "{:.2f} m"),
     )
@@ -320,10 +321,40 @@ def _corridor_lines(results: Mapping[str, Any], variants: Mapping[str, Any], sum
     lines = [_text("corridor", rows="\n".join(rows))]
     yaw = results.get("yaw_tracking") or []
     if yaw:
-        reached = ", ".join(_text("corridor_yaw_reached", rate=f"{y['yaw_rate_radps']:.2f}", percent=f"{100 * y['fraction']:.0f}",
-                                  flipper=f"{y['flipper_deg']:.0f}") for y in yaw)  # fmt: skip
+        reached = ", ".join(_text("corridor_yaw_reached", percent=f"{100 * y['fraction']:.0f}", flipper=f"{y['flipper_deg']:.0f}",
+                                  open=f"{100 * y.get('fraction_open', float('nan')):.0f}") for y in yaw)  # fmt: skip
         lines += ["", _text("corridor_yaw", v=yaw[0]["command_v_mps"], omega=yaw[0]["command_omega_radps"], reached=reached)]
-    raised = _variant_cases(summaries, "fixed_raised", "corridor_wall")
-    if raised and any(x > 0 for c in raised for x in c.contacts):
-        lines += ["", _text("corridor_raised")]
     return lines + [""]
+
+
+def _corridor_widths_text(reference: Sequence[CaseSummary], turn_deg: float = 90.0) -> str:
+    """The reference's contacts at ``turn_deg`` turns by width, the width from which it touches no
+    wall, and the geometry that explains the narrower ones."""
+    from crawler_gym.paper.suite import cases
+    from crawler_gym.robot.spec import DEFAULT_SPEC
+    from crawler_gym.terrain.limits import corner_min_width_m, footprint_m, turn_in_place_width_m
+
+    if not reference:
+        return ""
+    turns = {stem: terrain["turn_deg"] for stem, _, terrain in cases()["corridor_wall"]}
+    by_width: dict[float, list[CaseSummary]] = {}
+    for c in reference:
+        if math.isclose(turns[c.case], turn_deg):
+            by_width.setdefault(c.value, []).append(c)
+    widths = sorted(by_width)
+    parts = []
+    for w in widths:
+        contacts = [x for c in by_width[w] for x in c.contacts]
+        ok, n = sum(c.successes for c in by_width[w]), sum(c.n for c in by_width[w])
+        parts.append(f"{w:.2f} m: {ok}/{n} reached, contacts {'/'.join(map(str, contacts))}")
+    clean = [w for i, w in enumerate(widths) if all(x == 0 for v in widths[i:] for c in by_width[v] for x in c.contacts)]
+    full = DEFAULT_SPEC.full_width_m
+    free = (f"It touches no wall from {clean[0]:.2f} m ({clean[0] / full:.1f} x its full width) up." if clean
+            else f"It touches a wall at every width up to {widths[-1]:.2f} m.")  # fmt: skip
+    ratio = lambda w: f"{w:.2f} m ({w / full:.2f} x)"  # noqa: E731
+    return _text(
+        "corridor_widths", turn=f"{turn_deg:.0f}", full_width=f"{full:.2f}", by_width="; ".join(parts), free=free,
+        level_length=f"{footprint_m(DEFAULT_SPEC)[0]:.2f}", level_corner=ratio(corner_min_width_m(DEFAULT_SPEC, turn_deg, "level")),
+        level_in_place=ratio(turn_in_place_width_m(DEFAULT_SPEC, "level")),
+        raised_corner=ratio(corner_min_width_m(DEFAULT_SPEC, turn_deg)), raised_in_place=ratio(turn_in_place_width_m(DEFAULT_SPEC)),
+    )  # fmt: skip

@@ -10,7 +10,10 @@ from typing import Any
 SEED_BASE = 2**31 + 900_000  # test split; level_seed = SEED_BASE + 1000 * task_index + 100 * seed + case
 STEP_HEIGHT_M = 0.30
 STEP_ANGLES_DEG: tuple[float, ...] = tuple(float(a) for a in range(0, 65, 5))
-CORRIDORS: tuple[tuple[float, int, float], ...] = ((0.7, 1, 90.0), (0.8, 1, 90.0), (1.0, 1, 90.0), (0.8, 2, 60.0), (0.8, 3, 45.0))
+# Task (b)'s cells: width (m; the robot is 0.59 m wide) x number of turns x turn angle, no step.
+CORRIDOR_WIDTHS_M: tuple[float, ...] = (0.7, 0.8, 1.0, 1.2)
+CORRIDOR_TURNS: tuple[tuple[int, float], ...] = ((1, 45.0), (2, 45.0), (1, 90.0), (2, 90.0))
+CORRIDORS: tuple[tuple[float, int, float], ...] = tuple((w, n, t) for w in CORRIDOR_WIDTHS_M for n, t in CORRIDOR_TURNS)
 SLOPE_INCLINES_DEG: tuple[float, ...] = (10.0, 15.0, 20.0, 25.0, 30.0, 35.0)
 SLOPE_SIDE_APPROACH_DEG = 80.0  # the slope family's maximum approach_deg
 IRREGULAR_HEIGHTS_M: tuple[float, ...] = (0.10, 0.15, 0.20, 0.25, 0.30)

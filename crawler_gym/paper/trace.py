@@ -145,24 +145,37 @@ def trace_step_episode(
 def yaw_tracking(
     command: tuple[float, float] = (0.3, -0.9), flipper_deg: Sequence[float] = (0.0, 90.0), duration_s: float = 2.0
 ) -> list[dict[str, float]]:
-    """Yaw rate the simulated robot reaches on flat ground for a (v, omega) command, per flipper angle."""
+    """Yaw rate the simulated robot reaches on flat ground for a (v, omega) command, per flipper
+    angle, with the belts driven open-loop (``fraction_open``) and through the env's yaw-rate loop
+    (``fraction``, :mod:`crawler_gym.robot.drive`)."""
+    from crawler_gym.contract import CONTROL_DT_S
+    from crawler_gym.robot.drive import YawRateLoop, heading_rate_radps
     from crawler_gym.sim import Simulation
 
     out = []
     with Simulation() as sim:
         sim.load_terrain(np.zeros((0, 10)), np.zeros(0, dtype=bool))
-        substeps = max(1, round(duration_s / sim.physics_dt_s))
+        substeps = max(1, round(CONTROL_DT_S / sim.physics_dt_s))
         for angle in flipper_deg:
-            targets = [math.radians(angle)] * 4
-            sim.reset_robot((0.0, 0.0, None), 0.0, targets)
-            sim.set_flipper_targets(targets)
-            sim.step(max(1, round(0.5 / sim.physics_dt_s)))  # settle
-            sim.set_drive(*command)
-            sim.step(max(1, round(1.0 / sim.physics_dt_s)))  # reach the steady turn
-            yaw0 = sim.robot_state().yaw_rad
-            sim.step(substeps)
-            turned = (sim.robot_state().yaw_rad - yaw0 + math.pi) % (2 * math.pi) - math.pi
-            rate = turned / (substeps * sim.physics_dt_s)
+            fractions = {}
+            for closed in (False, True):
+                targets = [math.radians(angle)] * 4
+                sim.reset_robot((0.0, 0.0, None), 0.0, targets)
+                sim.set_flipper_targets(targets)
+                sim.step(max(1, round(0.5 / sim.physics_dt_s)))  # settle
+                loop = YawRateLoop(sim.spec, CONTROL_DT_S)
+                measured, previous, turned = 0.0, sim.robot_state().yaw_rad, 0.0
+                settle_steps = round(1.0 / CONTROL_DT_S)  # reach the steady turn
+                for k in range(settle_steps + round(duration_s / CONTROL_DT_S)):
+                    omega = loop.belt_yaw_rate(command[1], measured) if closed else command[1]
+                    sim.set_drive(command[0], omega)
+                    sim.step(substeps)
+                    yaw = sim.robot_state().yaw_rad
+                    measured, previous = heading_rate_radps(previous, yaw, CONTROL_DT_S), yaw
+                    if k >= settle_steps:
+                        turned += measured * CONTROL_DT_S
+                fractions[closed] = turned / duration_s / command[1]
             out.append({"flipper_deg": float(angle), "command_v_mps": command[0], "command_omega_radps": command[1],
-                        "yaw_rate_radps": rate, "fraction": rate / command[1]})  # fmt: skip
+                        "yaw_rate_radps": fractions[True] * command[1], "fraction": fractions[True],
+                        "fraction_open": fractions[False]})  # fmt: skip
     return out

@@ -34,8 +34,9 @@ def raised_footprint_m(spec: RobotSpec) -> tuple[float, float]:
     return spec.track_length_m, spec.full_width_m
 
 
-def corner_min_width_m(spec: RobotSpec, turn_deg: float) -> float:
-    """Narrowest corridor (equal widths) around a corner of ``turn_deg`` for the raised footprint.
+def corner_min_width_m(spec: RobotSpec, turn_deg: float, flippers: str = "raised") -> float:
+    """Narrowest corridor (equal widths) around a corner of ``turn_deg`` for the footprint with the
+    flippers ``"raised"`` (vertical, the generators' bound) or ``"level"`` (the full length).
 
     A rectangle L x W passes a corner between two strips of width w when, in the symmetric pose
     (heading half-way through the turn t, inner long side touching the inner corner), its outer
@@ -43,9 +44,19 @@ def corner_min_width_m(spec: RobotSpec, turn_deg: float) -> float:
     corner, on the normal to that heading, which gives L / 2 <= (w / cos(t/2) - W) / tan(t/2)
     (for a right angle the classical L / 2 <= sqrt(2) w - W).
     """
-    length, width = raised_footprint_m(spec)
+    if flippers not in ("raised", "level"):
+        raise ValueError(f"flippers={flippers!r} must be 'raised' or 'level'")
+    length, width = raised_footprint_m(spec) if flippers == "raised" else footprint_m(spec)
     half = math.radians(turn_deg) / 2
     if half <= 1e-9:
         return width
     # Solve L/2 <= (w / cos(half) - W) / tan(half) for w.
     return max(width, (length / 2 * math.tan(half) + width) * math.cos(half))
+
+
+def turn_in_place_width_m(spec: RobotSpec, flippers: str = "raised") -> float:
+    """Narrowest corridor the footprint turns in place in: the diameter its corners sweep."""
+    if flippers not in ("raised", "level"):
+        raise ValueError(f"flippers={flippers!r} must be 'raised' or 'level'")
+    length, width = raised_footprint_m(spec) if flippers == "raised" else footprint_m(spec)
+    return math.hypot(length, width)

@@ -32,16 +32,38 @@ entries:
   - {id: step_h0.30_a50_s0, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: 2148383658, terrain: {height_m: 0.3, approach_deg: 50.0, side: right}, tags: [step_approach]}
   - {id: step_h0.30_a55_s0, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: 2148383659, terrain: {height_m: 0.3, approach_deg: 55.0, side: right}, tags: [step_approach]}
   - {id: step_h0.30_a60_s0, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: 2148383660, terrain: {height_m: 0.3, approach_deg: 60.0, side: right}, tags: [step_approach]}
-  - {id: corridor_w0.70_t1x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384648, terrain: {width_m: 0.7, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w0.70_t1x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384748, terrain: {width_m: 0.7, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w0.80_t1x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384649, terrain: {width_m: 0.8, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w0.80_t1x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384749, terrain: {width_m: 0.8, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w1.00_t1x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384650, terrain: {width_m: 1.0, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w1.00_t1x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384750, terrain: {width_m: 1.0, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w0.80_t2x60_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384651, terrain: {width_m: 0.8, num_turns: 2, turn_deg: 60.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w0.80_t2x60_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384751, terrain: {width_m: 0.8, num_turns: 2, turn_deg: 60.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w0.80_t3x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384652, terrain: {width_m: 0.8, num_turns: 3, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
-  - {id: corridor_w0.80_t3x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384752, terrain: {width_m: 0.8, num_turns: 3, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.70_t1x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384648, terrain: {width_m: 0.7, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.70_t1x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384748, terrain: {width_m: 0.7, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.70_t2x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384649, terrain: {width_m: 0.7, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.70_t2x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384749, terrain: {width_m: 0.7, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.70_t1x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384650, terrain: {width_m: 0.7, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.70_t1x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384750, terrain: {width_m: 0.7, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.70_t2x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384651, terrain: {width_m: 0.7, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.70_t2x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384751, terrain: {width_m: 0.7, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.80_t1x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384652, terrain: {width_m: 0.8, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.80_t1x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384752, terrain: {width_m: 0.8, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.80_t2x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384653, terrain: {width_m: 0.8, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.80_t2x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384753, terrain: {width_m: 0.8, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.80_t1x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384654, terrain: {width_m: 0.8, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.80_t1x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384754, terrain: {width_m: 0.8, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.80_t2x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384655, terrain: {width_m: 0.8, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w0.80_t2x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384755, terrain: {width_m: 0.8, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.00_t1x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384656, terrain: {width_m: 1.0, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.00_t1x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384756, terrain: {width_m: 1.0, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.00_t2x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384657, terrain: {width_m: 1.0, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.00_t2x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384757, terrain: {width_m: 1.0, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.00_t1x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384658, terrain: {width_m: 1.0, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.00_t1x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384758, terrain: {width_m: 1.0, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.00_t2x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384659, terrain: {width_m: 1.0, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.00_t2x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384759, terrain: {width_m: 1.0, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.20_t1x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384660, terrain: {width_m: 1.2, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.20_t1x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384760, terrain: {width_m: 1.2, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.20_t2x45_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384661, terrain: {width_m: 1.2, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.20_t2x45_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384761, terrain: {width_m: 1.2, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.20_t1x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384662, terrain: {width_m: 1.2, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.20_t1x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384762, terrain: {width_m: 1.2, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.20_t2x90_s0, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384663, terrain: {width_m: 1.2, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
+  - {id: corridor_w1.20_t2x90_s1, env_id: CrawlerCorridor-v0, difficulty: 0.5, level_seed: 2148384763, terrain: {width_m: 1.2, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}, tags: [corridor_wall]}
   - {id: slope_i10_a80_s0, env_id: CrawlerSlope-v0, difficulty: 0.5, level_seed: 2148385648, terrain: {incline_deg: 10.0, approach_deg: 80.0}, tags: [slope_side]}
   - {id: slope_i15_a80_s0, env_id: CrawlerSlope-v0, difficulty: 0.5, level_seed: 2148385649, terrain: {incline_deg: 15.0, approach_deg: 80.0}, tags: [slope_side]}
   - {id: slope_i20_a80_s0, env_id: CrawlerSlope-v0, difficulty: 0.5, level_seed: 2148385650, terrain: {incline_deg: 20.0, approach_deg: 80.0}, tags: [slope_side]}

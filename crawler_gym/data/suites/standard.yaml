@@ -1,12 +1,13 @@
 # The standard held-out suite: the test split (level seeds in [2**31, 2**32)), five families,
 # five difficulty buckets (one level difficulty at each bucket's centre) x 20 fixed level seeds
-# = 100 levels a family, 500 episodes in all.
+# = 100 levels a family, 500 episodes; then task (b) without a step, 16 corridor cells x 4 seeds
+# (family corridor_turns, 64 episodes; its seed rule is written above its groups).
 # Seed rule (fixed once, written out below so it can never drift):
 #   level_seed = 2**31 + 10_000 * family_index + 100 * bucket_index + k,  k = 0..19,
 #   family_index: step 0, random_steps 1, slope 2, stairs 3, corridor 4.
 # The terrain generator draws every other parameter from default_rng(level_seed) at that difficulty.
 name: standard
-description: "Test split: step, random_steps, slope, stairs, corridor; 5 difficulties x 20 level seeds each (500 episodes)."
+description: "Test split: step, random_steps, slope, stairs, corridor; 5 difficulties x 20 level seeds each (500 episodes); task (b) corridors without a step, 4 widths x 2 turn angles x 1-2 turns x 4 seeds (64 episodes)."
 split: test
 bucket_edges: [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
 groups:
@@ -75,3 +76,119 @@ groups:
         level_seeds: [2147523948, 2147523949, 2147523950, 2147523951, 2147523952, 2147523953, 2147523954, 2147523955, 2147523956, 2147523957, 2147523958, 2147523959, 2147523960, 2147523961, 2147523962, 2147523963, 2147523964, 2147523965, 2147523966, 2147523967]
       - difficulty: 0.9
         level_seeds: [2147524048, 2147524049, 2147524050, 2147524051, 2147524052, 2147524053, 2147524054, 2147524055, 2147524056, 2147524057, 2147524058, 2147524059, 2147524060, 2147524061, 2147524062, 2147524063, 2147524064, 2147524065, 2147524066, 2147524067]
+  # Task (b) as the paper ran it: corridors without a step, one group a cell of width x turn angle x
+  # number of turns, 4 level seeds a cell; family corridor_turns (apart from the corridor family's
+  # difficulty diagonal). Seeds: 2**31 + 10_000 * 5 + 100 * cell_index + k, k = 0..3, cells in the
+  # order width, angle, turns.
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 0.7, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}
+    tags: [corridor_wall, w0.70_t1x45]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147533648, 2147533649, 2147533650, 2147533651]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 0.7, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}
+    tags: [corridor_wall, w0.70_t2x45]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147533748, 2147533749, 2147533750, 2147533751]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 0.7, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}
+    tags: [corridor_wall, w0.70_t1x90]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147533848, 2147533849, 2147533850, 2147533851]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 0.7, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}
+    tags: [corridor_wall, w0.70_t2x90]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147533948, 2147533949, 2147533950, 2147533951]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 0.8, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}
+    tags: [corridor_wall, w0.80_t1x45]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534048, 2147534049, 2147534050, 2147534051]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 0.8, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}
+    tags: [corridor_wall, w0.80_t2x45]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534148, 2147534149, 2147534150, 2147534151]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 0.8, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}
+    tags: [corridor_wall, w0.80_t1x90]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534248, 2147534249, 2147534250, 2147534251]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 0.8, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}
+    tags: [corridor_wall, w0.80_t2x90]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534348, 2147534349, 2147534350, 2147534351]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 1.0, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}
+    tags: [corridor_wall, w1.00_t1x45]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534448, 2147534449, 2147534450, 2147534451]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 1.0, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}
+    tags: [corridor_wall, w1.00_t2x45]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534548, 2147534549, 2147534550, 2147534551]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 1.0, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}
+    tags: [corridor_wall, w1.00_t1x90]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534648, 2147534649, 2147534650, 2147534651]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 1.0, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}
+    tags: [corridor_wall, w1.00_t2x90]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534748, 2147534749, 2147534750, 2147534751]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 1.2, num_turns: 1, turn_deg: 45.0, step_height_m: 0.0}
+    tags: [corridor_wall, w1.20_t1x45]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534848, 2147534849, 2147534850, 2147534851]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 1.2, num_turns: 2, turn_deg: 45.0, step_height_m: 0.0}
+    tags: [corridor_wall, w1.20_t2x45]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147534948, 2147534949, 2147534950, 2147534951]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 1.2, num_turns: 1, turn_deg: 90.0, step_height_m: 0.0}
+    tags: [corridor_wall, w1.20_t1x90]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147535048, 2147535049, 2147535050, 2147535051]
+  - env_id: CrawlerCorridor-v0
+    family: corridor_turns
+    terrain: {width_m: 1.2, num_turns: 2, turn_deg: 90.0, step_height_m: 0.0}
+    tags: [corridor_wall, w1.20_t2x90]
+    levels:
+      - difficulty: 0.5
+        level_seeds: [2147535148, 2147535149, 2147535150, 2147535151]
