@@ -57,12 +57,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
-    """Per suite: success by family for every policy, and the traversability maps of the step levels."""
+    """Per suite: success by family for every ranked policy, and the traversability maps of the step levels."""
     from crawler_gym.evaluation import plots
-    from crawler_gym.evaluation.leaderboard import safe_name
+    from crawler_gym.evaluation.leaderboard import ranked_results, safe_name
 
     by_suite: dict[str, dict[str, list]] = {}
-    for result in results:
+    for result in ranked_results(results):  # a partial file is not drawn beside complete ones
         if result.records:
             by_suite.setdefault(result.suite, {})[result.policy] = result.records
     written: list[Path] = []

@@ -1,22 +1,7 @@
-"""Results files and the leaderboard generated from them.
+"""The leaderboard generated from results files (their format and checks: :mod:`crawler_gym.evaluation.results`).
 
-Results file: ``evaluate/results/<policy>__<suite>.json``::
-
-    {
-      "format": "crawler_gym.results/1",
-      "metadata": {
-        "policy": "geometric",            # the row's name
-        "policy_specs": ["geometric"],    # what was evaluated, one spec per run (training seed)
-        "kind": "reference",              # reference | baseline | agent
-        "suite": "standard", "suite_source": "...", "split": "test",
-        "bucket_edges": [0.0, 0.2, 0.4, 0.6, 0.8, 1.0],
-        "env": "5 envs",                  # the env(s) the policy was trained for / evaluated on
-        "seeds": [0],                     # run ids (training seeds) in the records' "run" field
-        "git_commit": "abc1234", "command": "crawler-gym eval ...",
-        "crawler_gym_version": "0.1.0", "created": "2025-01-01T00:00:00+00:00"
-      },
-      "records": [ {EpisodeRecord.to_dict()}, ... ]
-    }
+Only complete results files are ranked: a *partial* one (it misses entries of its suite for one of
+its seeds) is listed under the table with what it lacks, and is never the reference.
 
 Scoring (the leaderboard's columns)
 -----------------------------------
@@ -43,19 +28,30 @@ Scoring (the leaderboard's columns)
 
 from __future__ import annotations
 
-import datetime as _dt
-import json
 import math
-import re
-import subprocess
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, difficulty_bucket, jsonable
+from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, difficulty_bucket
+# The results file's API, kept importable from here where it lived first.
+from crawler_gym.evaluation.results import (  # noqa: F401
+    KINDS,
+    RESULTS_FORMAT,
+    Coverage,
+    Results,
+    ResultsError,
+    git_commit,
+    load_results_dir,
+    make_metadata,
+    read_results,
+    results_path,
+    safe_name,
+    write_results,
+)
 from crawler_gym.evaluation.stats import (
     Interval,
     mean_interval,
@@ -64,30 +60,9 @@ from crawler_gym.evaluation.stats import (
     wilson_interval,
 )
 
-RESULTS_FORMAT = "crawler_gym.results/1"
-KINDS: tuple[str, ...] = ("reference", "baseline", "agent")
 REFERENCE_POLICY = "geometric"
 DEFAULT_REPS = 20_000
 BOOTSTRAP_SEED = 20240601  # fixed so that regenerating LEADERBOARD.md gives the same text
-_SAFE_RE = re.compile(r"[^A-Za-z0-9_.-]+")
-_REQUIRED_METADATA = ("policy", "kind", "suite", "seeds", "command")
-
-
-class ResultsError(ValueError):
-    """A results file that cannot be read or does not follow the format."""
-
-
-def safe_name(text: str) -> str:
-    """``text`` reduced to characters safe in a file name."""
-    cleaned = _SAFE_RE.sub("_", text).strip("._")
-    if not cleaned:
-        raise ValueError(f"cannot make a file name from {text!r}")
-    return cleaned
-
-
-def results_path(results_dir: str | Path, policy: str, suite: str) -> Path:
-    """``<results_dir>/<policy>__<suite>.json``."""
-    return Path(results_dir) / f"{safe_name(policy)}__{safe_name(suite)}.json"
 
 
 def default_kind(policy_spec: str) -> str:
@@ -97,119 +72,6 @@ def default_kind(policy_spec: str) -> str:
     if policy_spec in ("fixed", "synced", "random"):
         return "baseline"
     return "agent"
-
-
-def git_commit(repo_dir: str | Path | None = None) -> str:
-    """Short hash of HEAD of the repository holding ``repo_dir`` (``"unknown"`` outside git)."""
-    cwd = Path(repo_dir) if repo_dir is not None else Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=cwd, capture_output=True, text=True, timeout=10, check=True)
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return out.stdout.strip() or "unknown"
-
-
-def make_metadata(
-    policy: str,
-    kind: str,
-    suite: str,
-    seeds: Sequence[int],
-    command: str,
-    policy_specs: Sequence[str] = (),
-    env: str = "",
-    split: str = "test",
-    suite_source: str = "",
-    commit: str | None = None,
-    bucket_edges: Sequence[float] = DEFAULT_BUCKET_EDGES,
-) -> dict[str, Any]:
-    """The metadata block of a results file."""
-    from crawler_gym import __version__
-
-    if kind not in KINDS:
-        raise ValueError(f"kind={kind!r} is not one of {list(KINDS)}")
-    return {
-        "policy": policy,
-        "policy_specs": list(policy_specs) or [policy],
-        "kind": kind,
-        "suite": suite,
-        "suite_source": suite_source,
-        "split": split,
-        "bucket_edges": [float(e) for e in bucket_edges],
-        "env": env,
-        "seeds": [int(s) for s in seeds],
-        "git_commit": commit if commit is not None else git_commit(),
-        "command": command,
-        "crawler_gym_version": __version__,
-        "created": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
-    }
-
-
-@dataclass
-class Results:
-    """One results file: metadata and episode records."""
-
-    metadata: dict[str, Any]
-    records: list[EpisodeRecord] = field(default_factory=list)
-
-    @property
-    def policy(self) -> str:
-        return str(self.metadata["policy"])
-
-    @property
-    def suite(self) -> str:
-        return str(self.metadata["suite"])
-
-    @property
-    def kind(self) -> str:
-        return str(self.metadata["kind"])
-
-
-def write_results(path: str | Path, records: Sequence[EpisodeRecord], metadata: Mapping[str, Any]) -> Path:
-    """Write a results file (atomically: a reader never sees half a file)."""
-    missing = [k for k in _REQUIRED_METADATA if k not in metadata]
-    if missing:
-        raise ValueError(f"results metadata lacks {missing}; build it with make_metadata()")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    data = {"format": RESULTS_FORMAT, "metadata": jsonable(dict(metadata)), "records": [r.to_dict() for r in records]}
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, sort_keys=False) + "\n")
-    tmp.replace(path)
-    return path
-
-
-def read_results(path: str | Path) -> Results:
-    """Read and check a results file."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ResultsError(f"results file {str(path)!r} does not exist") from None
-    except json.JSONDecodeError as error:
-        raise ResultsError(f"{path}: not valid JSON ({error})") from None
-    if not isinstance(data, dict) or data.get("format") != RESULTS_FORMAT:
-        raise ResultsError(f"{path}: not a crawler_gym results file (expected format {RESULTS_FORMAT!r})")
-    metadata = data.get("metadata")
-    if not isinstance(metadata, dict):
-        raise ResultsError(f"{path}: 'metadata' must be a mapping")
-    missing = [k for k in _REQUIRED_METADATA if k not in metadata]
-    if missing:
-        raise ResultsError(f"{path}: metadata lacks {missing}")
-    if metadata["kind"] not in KINDS:
-        raise ResultsError(f"{path}: kind={metadata['kind']!r} is not one of {list(KINDS)}")
-    try:
-        records = [EpisodeRecord.from_dict(r) for r in data.get("records", [])]
-    except (TypeError, ValueError) as error:
-        raise ResultsError(f"{path}: bad episode record: {error}") from None
-    return Results(metadata=metadata, records=records)
-
-
-def load_results_dir(results_dir: str | Path) -> list[Results]:
-    """Every ``*.json`` results file of a folder, in name order."""
-    folder = Path(results_dir)
-    if not folder.is_dir():
-        raise ResultsError(f"results folder {str(folder)!r} does not exist")
-    return [read_results(p) for p in sorted(folder.glob("*.json"))]
 
 
 # --- scoring ---------------------------------------------------------------------------------------
@@ -466,12 +328,20 @@ def render_leaderboard(
         if not results:
             continue
         edges = _suite_edges(suite, results)
-        rows, used = compute_rows(results, edges, reference_policy, reps=reps)
+        ranked = ranked_results(results)
+        rows, used = compute_rows(ranked, edges, reference_policy, reps=reps)
         lines += [f"## Suite `{suite}`", ""] + render_rows(rows) + [""]
         if used:
             lines += [f"Score over {len(used)} (family, difficulty) tasks.", ""]
-        elif not any(r.policy == reference_policy for r in results):
-            lines += [f"No normalised score: results for `{reference_policy}` on this suite are needed.", ""]
+        elif not any(r.policy == reference_policy for r in ranked):
+            partial_reference = any(r.policy == reference_policy for r in results)
+            lines += [f"No normalised score: results for `{reference_policy}` on this suite are needed"
+                      + (" (its file is partial, see below)." if partial_reference else "."), ""]  # fmt: skip
+        unchecked = [r.policy for r in ranked if not r.coverage.checked]
+        if unchecked:
+            lines += ["Coverage not checked (the suite is not built in and the file lists no `suite_entries`): "
+                      + ", ".join(f"`{p}`" for p in unchecked) + ".", ""]  # fmt: skip
+        lines += render_partial(results, suite)
         lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
         improvements = [(r.policy, r.improvement) for r in rows if r.improvement is not None and r.policy != reference_policy]
         if improvements:
@@ -487,13 +357,40 @@ def render_leaderboard(
     return "\n".join(lines).rstrip() + "\n"
 
 
+def ranked_results(results: Sequence[Results]) -> list[Results]:
+    """The results the leaderboard ranks: all but the partial ones (unchecked files are ranked)."""
+    return [r for r in results if not r.coverage.partial]
+
+
+def render_partial(results: Sequence[Results], suite: str, shown: int = 5) -> list[str]:
+    """The partial results of a suite, with the entries each lacks, as Markdown lines (none: no lines)."""
+    partial = [r for r in results if r.coverage.partial]
+    if not partial:
+        return []
+    lines = [f"### Partial results, not ranked (`{suite}`)", "",
+             "A results file must hold every entry of its suite for each of its seeds; these do not.", "",
+             "| policy | file | coverage | missing |", "|---|---|---|---|"]  # fmt: skip
+    for result in partial:
+        coverage = result.coverage
+        total = coverage.expected or 0
+        seeds = result.metadata["seeds"]
+        counts = [(run, total - len(coverage.missing.get(run, ()))) for run in seeds]
+        text = f"{counts[0][1]} of {total} entries" if len(seeds) == 1 else "; ".join(f"run {run}: {n} of {total} entries" for run, n in counts)
+        lacking = [e for run in seeds for e in coverage.missing.get(run, ())]
+        lacking = list(dict.fromkeys(lacking))
+        listed = ", ".join(lacking[:shown]) + (f" and {len(lacking) - shown} more" if len(lacking) > shown else "")
+        name = result.path.name if result.path is not None else ""
+        lines.append(f"| {_cell(result.policy)} | `{name}` | {text} | {_cell(listed)} |")
+    return lines + [""]
+
+
 README_START = "<!-- leaderboard:start -->"
 README_END = "<!-- leaderboard:end -->"
 
 
 def readme_section(results_dir: str | Path, plots_dir: str = "evaluate/plots", suite: str = "standard") -> str:
     """The README's leaderboard: the main columns of ``suite``'s table and its two plots."""
-    results = [r for r in load_results_dir(results_dir) if r.suite == suite]
+    results = ranked_results([r for r in load_results_dir(results_dir) if r.suite == suite])
     lines = [README_START, f"Generated by `crawler-gym leaderboard`; the full table with commits and commands is in "
              "[evaluate/LEADERBOARD.md](evaluate/LEADERBOARD.md).", ""]  # fmt: skip
     if results:

@@ -49,8 +49,8 @@ from typing import Any
 import numpy as np
 
 from crawler_gym.contract import POLICY_NAMES
-from crawler_gym.evaluation.leaderboard import safe_name
 from crawler_gym.evaluation.metrics import EpisodeRecord, EpisodeRecorder, family_of
+from crawler_gym.evaluation.results import atomic_write_text, safe_name
 from crawler_gym.evaluation.suites import Suite, SuiteEntry, load_suite
 from crawler_gym.usage import import_extra
 
@@ -435,10 +435,8 @@ def _read_cache(path: Path) -> EpisodeRecord | None:
 
 
 def _write_cache(path: Path, record: EpisodeRecord, task: EpisodeTask) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"policy_spec": task.policy_spec, "entry": task.entry.entry_id, "record": record.to_dict()}))
-    tmp.replace(path)
+    # atomic, under a temporary name of its own: two evaluations may share a cache folder
+    atomic_write_text(path, json.dumps({"policy_spec": task.policy_spec, "entry": task.entry.entry_id, "record": record.to_dict()}))
 
 
 def default_workers() -> int:

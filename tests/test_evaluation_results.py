@@ -1,0 +1,174 @@
+"""Results files are checked on load (field types, duplicates, coverage of the suite, one file a name)
+and written atomically by any number of concurrent writers."""
+
+from __future__ import annotations
+
+import json
+import threading
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from crawler_gym.evaluation import protocol
+from crawler_gym.evaluation.leaderboard import (
+    ResultsError,
+    load_results_dir,
+    make_metadata,
+    read_results,
+    readme_section,
+    render_leaderboard,
+    results_path,
+    write_results,
+)
+from crawler_gym.evaluation.metrics import EpisodeRecord
+from crawler_gym.evaluation.suites import load_suite
+
+SMOKE = load_suite("smoke")  # 24 entries, built in: the authority a results file is checked against
+
+
+def _records(policy: str, entries: Any = None, run: int = 0, succeed_every: int = 2) -> list[EpisodeRecord]:
+    out = []
+    for i, entry in enumerate(SMOKE.entries if entries is None else entries):
+        ok = i % succeed_every == 0
+        out.append(
+            EpisodeRecord(
+                policy=policy, env_id=entry.env_id, family=entry.family if entry.family != "mixed" else "step",
+                difficulty=entry.difficulty, level_seed=entry.level_seed, terrain={}, success=ok,
+                termination_reason="goal" if ok else "stuck", truncated=False, progress=1.0 if ok else 0.5,
+                time_to_goal_s=10.0 if ok else None, max_abs_roll_rad=0.1, max_abs_pitch_rad=0.2, flipper_collisions=0,
+                energy_j=None, energy_source=None, episode_return=0.0, steps=100, duration_s=5.0,
+                suite="smoke", entry_id=entry.entry_id, run=run,
+            )
+        )  # fmt: skip
+    return out
+
+
+def _write(folder: Path, policy: str, records: list[EpisodeRecord], kind: str = "agent", seeds: tuple[int, ...] = (0,), file_stem: str | None = None) -> Path:
+    meta = make_metadata(policy, kind, "smoke", list(seeds), f"crawler-gym eval --policy {policy}", commit="abc1234")
+    path = folder / f"{file_stem}.json" if file_stem else results_path(folder, policy, "smoke")
+    return write_results(path, records, meta)
+
+
+def _tampered(tmp_path: Path, change: Any) -> Path:
+    path = _write(tmp_path, "agent", _records("agent"))
+    data = json.loads(path.read_text())
+    change(data)
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda d: d["records"][3].update(success="yes"), r"record 3 \(entry '[^']+', run 0\): 'success' is 'yes' \(str\); expected bool"),
+        (lambda d: d["records"][0].update(steps=10.5), r"record 0 .*'steps' is 10.5 \(float\); expected int"),
+        (lambda d: d["records"][0].update(steps=True), r"'steps' is True \(bool\); expected int"),
+        (lambda d: d["records"][1].update(difficulty="hard"), r"'difficulty' is 'hard' \(str\); expected float \| None"),
+        (lambda d: d["records"][1].update(terrain=[1, 2]), r"'terrain' is \[1, 2\] \(list\); expected dict"),
+        (lambda d: d["records"][2].pop("progress"), r"record 2 \(entry '[^']+', run 0\) lacks \['progress'\]"),
+        (lambda d: d["records"][2].update(speed=3), r"unknown episode record keys \['speed'\]"),
+        (lambda d: d["records"][4].update(run=2), r"record 4 .*run 2, which is not one of the file's seeds \[0\]"),
+        (lambda d: d["records"][4].update(policy="other"), r"record 4 .*policy 'other'.*metadata says 'agent'"),
+        (lambda d: d["metadata"].update(seeds=["0"]), r"metadata 'seeds' is \['0'\] \(list\); expected a list of distinct int"),
+        (lambda d: d["metadata"].update(policy=""), r"metadata 'policy' is '' \(str\); expected a non-empty str"),
+        (lambda d: d["metadata"].update(bucket_edges=[0.5, 0.1]), r"metadata 'bucket_edges' is \[0.5, 0.1\].*increasing"),
+        (lambda d: d["metadata"].update(command=None), r"metadata 'command' is None \(NoneType\); expected str"),
+        (lambda d: d.update(records={}), r"'records' must be a list"),
+    ],
+)
+def test_every_field_is_type_checked_on_load(tmp_path: Path, change: Any, message: str) -> None:
+    path = _tampered(tmp_path, change)
+    with pytest.raises(ResultsError, match=message) as error:
+        read_results(path)
+    assert str(path) in str(error.value)
+
+
+def test_an_episode_run_twice_is_an_error(tmp_path: Path) -> None:
+    records = _records("agent")
+    path = _write(tmp_path, "agent", records + [records[5]])
+    with pytest.raises(ResultsError, match=rf"record 24 \(entry '{records[5].entry_id}', run 0\): the same episode as record 5"):
+        read_results(path)
+
+
+def test_records_must_be_of_the_suite_they_claim(tmp_path: Path) -> None:
+    records = _records("agent")
+    records[0].entry_id = "no-such-entry"
+    with pytest.raises(ResultsError, match=r"record 0 \(entry 'no-such-entry', run 0\): not an entry of the built-in suite 'smoke'"):
+        read_results(_write(tmp_path, "agent", records))
+    records = _records("agent")
+    records[1].level_seed += 1
+    with pytest.raises(ResultsError, match=rf"record 1 \(entry '{records[1].entry_id}', run 0\): level_seed {records[1].level_seed}, the suite's entry has {records[1].level_seed - 1}"):
+        read_results(_write(tmp_path, "agent", records))
+
+
+def test_partial_results_are_reported_and_left_out_of_the_ranking(tmp_path: Path) -> None:
+    _write(tmp_path, "geometric", _records("geometric"), kind="reference")
+    _write(tmp_path, "complete", _records("complete", succeed_every=1))
+    _write(tmp_path, "partial", _records("partial", SMOKE.entries[:20], succeed_every=1))
+    # every entry for run 0, none for run 1 of the two seeds the file claims
+    _write(tmp_path, "one-seed-short", _records("one-seed-short", succeed_every=1), seeds=(0, 1))
+    by_name = {r.policy: r for r in load_results_dir(tmp_path)}
+    assert by_name["complete"].coverage.complete and by_name["geometric"].coverage.complete
+    partial = by_name["partial"].coverage
+    assert not partial.complete and partial.expected == 24
+    assert partial.missing == {0: tuple(e.entry_id for e in SMOKE.entries[20:])}
+    assert by_name["one-seed-short"].coverage.missing == {1: tuple(e.entry_id for e in SMOKE.entries)}
+
+    text = render_leaderboard(tmp_path, reps=200)
+    ranked = [line.split(" | ")[0].strip("| ") for line in text.splitlines() if " | agent | " in line or " | reference | " in line]
+    assert ranked == ["complete", "geometric"]  # the 100 % and 50 % rows; neither partial one
+    assert "### Partial results, not ranked (`smoke`)" in text
+    assert f"| partial | `partial__smoke.json` | 20 of 24 entries | {SMOKE.entries[20].entry_id}, " in text
+    assert "| one-seed-short | `one-seed-short__smoke.json` | run 0: 24 of 24 entries; run 1: 0 of 24 entries | " in text
+    section = readme_section(tmp_path, suite="smoke")
+    assert "| complete | agent |" in section and "partial" not in section
+
+
+def test_a_partial_reference_gives_no_scores(tmp_path: Path) -> None:
+    _write(tmp_path, "geometric", _records("geometric", SMOKE.entries[:-1]), kind="reference")
+    _write(tmp_path, "complete", _records("complete"))
+    text = render_leaderboard(tmp_path, reps=200)
+    assert "| complete | agent |" in text and "n/a" in text
+    assert "No normalised score: results for `geometric` on this suite are needed" in text
+
+
+def test_a_second_file_claiming_a_loaded_name_is_an_error_naming_both(tmp_path: Path) -> None:
+    first = _write(tmp_path, "geometric", _records("geometric"), kind="reference")
+    second = _write(tmp_path, "geometric", _records("geometric", succeed_every=1), kind="reference", file_stem="zz-better-geometric")
+    with pytest.raises(ResultsError, match="policy 'geometric' on suite 'smoke'") as error:
+        load_results_dir(tmp_path)
+    assert str(first) in str(error.value) and str(second) in str(error.value)
+    with pytest.raises(ResultsError, match="geometric"):
+        render_leaderboard(tmp_path)
+
+
+def test_concurrent_writers_never_share_a_temporary_file(tmp_path: Path) -> None:
+    # Two evaluations writing the same results file or cached episode at once (two shells, two CI
+    # jobs on one cache): a shared temporary name made one writer's rename fail.
+    records = _records("agent")[:2]
+    meta = make_metadata("agent", "agent", "smoke", [0], "cmd", commit="x")
+    target = tmp_path / "agent__smoke.json"
+    cached = tmp_path / "cache" / "episode.json"
+    task = protocol.EpisodeTask("geometric", "geometric", "smoke", "test", SMOKE.entries[0])
+    errors: list[str] = []
+
+    def write_many(index: int) -> None:
+        for _ in range(150):
+            try:
+                if index % 2:
+                    write_results(target, records, meta)
+                else:
+                    protocol._write_cache(cached, records[0], task)
+            except Exception as error:  # noqa: BLE001 - the test counts every failure
+                errors.append(repr(error))
+
+    threads = [threading.Thread(target=write_many, args=(i,)) for i in range(6)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert errors == []
+    assert read_results(target).records == records
+    assert json.loads(cached.read_text())["record"] == records[0].to_dict()
+    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == ["agent__smoke.json", "episode.json"]  # no temporary left
