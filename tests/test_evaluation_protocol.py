@@ -78,7 +78,9 @@ def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.Monke
     monkeypatch.setattr(protocol, "run_episode", counting)
     first = evaluate(LEVEL, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
     assert calls == ["low", "high", "short"]
-    folder = tmp_path / "crawler_gym.evaluation.testing_level_policy" / f"code-{protocol.code_fingerprint()}" / "fake"
+    # one folder a policy (the factory's name and a hash of its source file), then the code's fingerprint and the suite
+    folder = tmp_path / protocol.policy_cache_id(LEVEL) / f"code-{protocol.code_fingerprint()}" / "fake"
+    assert protocol.policy_cache_id(LEVEL).startswith("crawler_gym.evaluation.testing_level_policy-")
     files = sorted(folder.glob("*.json"))
     assert len(files) == 3
     next(f for f in files if f.name.startswith("high__")).unlink()

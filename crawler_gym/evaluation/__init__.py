@@ -17,8 +17,8 @@ from typing import Any
 
 _EXPORTS: dict[str, str] = {
     "evaluate": "protocol",
-    "load_policy": "protocol",
-    "PolicyError": "protocol",
+    "load_policy": "policies",
+    "PolicyError": "policies",
     "EvaluationError": "protocol",
     "load_suite": "suites",
     "parse_suite": "suites",
@@ -30,8 +30,8 @@ _EXPORTS: dict[str, str] = {
     "GroupSummary": "metrics",
     "aggregate": "metrics",
     "render_leaderboard": "leaderboard",
-    "read_results": "leaderboard",
-    "write_results": "leaderboard",
+    "read_results": "results",
+    "write_results": "results",
     "Interval": "stats",
     "wilson_interval": "stats",
     "iqm": "stats",

@@ -7,8 +7,11 @@ Examples:
   crawler-gym eval --policy my_pkg.agents:make_policy --suite path/to/suite.yaml
 
 --policy takes geometric, fixed, synced, random, a Stable-Baselines3 .zip (the algorithm is read
-from it; repeat --policy for several training seeds of one agent) or package.module:factory.
+from it; a crawler-gym train or rl-zoo run's normalisation and env settings beside it are used;
+repeat --policy for several training seeds of one agent) or package.module:factory.
 Loading an SB3 zip unpickles code stored in it: only evaluate model files you trust.
+Without --name, a model is named by its run folder (runs/ppo-s0/model.zip -> ppo-s0; seeds ppo-s0,
+ppo-s1 -> ppo), so two runs never share a results file.
 """
 
 from __future__ import annotations
@@ -39,7 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="folder for <policy>__<suite>.json (the leaderboard's is evaluate/results)")
     parser.add_argument("--plots-dir", default="runs/eval/plots", help="folder for the PNG plots")
     parser.add_argument("--no-plots", action="store_true", help="do not draw plots")
-    parser.add_argument("--name", default=None, help="the policy's name in results and leaderboard (default from the spec)")
+    parser.add_argument("--name", default=None,
+                        help="the policy's name in results and leaderboard (default: a model's run folder, e.g. "
+                             "ppo-residual-CrawlerMixed-v0-s0 for its model.zip; with several --policy their common part)")
     parser.add_argument("--kind", choices=["reference", "baseline", "agent"], default=None,
                         help="leaderboard kind (default: reference for geometric, baseline for fixed/synced/random, else agent)")
     parser.add_argument("--runs", type=int, nargs="+", default=None, help="run ids (training seeds) of the --policy flags, default 0 1 ...")
@@ -68,17 +73,13 @@ def _command_line(args: argparse.Namespace, specs: list[str]) -> str:
 def _env_label(args: argparse.Namespace, specs: list[str], records: list[Any]) -> str:
     if args.env_label:
         return str(args.env_label)
-    import yaml
-
-    from crawler_gym.evaluation.protocol import policy_kind
+    from crawler_gym.evaluation.policies import model_setup, policy_kind
 
     for spec in specs:
-        if policy_kind(spec) == "sb3":
-            run_args = Path(spec).parent / "args.yml"
-            if run_args.is_file():
-                data = yaml.safe_load(run_args.read_text()) or {}
-                if isinstance(data, dict) and data.get("env_id"):
-                    return f"trained on {data['env_id']}"
+        # the settings were read (and checked) before the episodes: this cannot fail after them
+        trained = model_setup(spec).trained_env_id if policy_kind(spec) == "sb3" else None
+        if trained:
+            return f"trained on {trained.rpartition(':')[2]}"
     envs = list(dict.fromkeys(r.env_id for r in records))
     return envs[0] if len(envs) == 1 else f"{len(envs)} envs"
 
@@ -104,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the evaluation; a bad policy, suite or output raises before any episode runs."""
     from crawler_gym.evaluation.leaderboard import default_kind, make_metadata, results_path, write_results
     from crawler_gym.evaluation.metrics import aggregate
-    from crawler_gym.evaluation.protocol import EvaluationError, evaluate, policy_label
+    from crawler_gym.evaluation.protocol import EvaluationError, default_policy_name, evaluate
     from crawler_gym.evaluation.suites import load_suite
 
     specs = list(args.policy or ["geometric"])
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
         output_dir(args.plots_dir, "--plots-dir")
         import_extra("matplotlib", "plotting (or pass --no-plots)")
     suite = load_suite(args.suite)
-    name = args.name or policy_label(specs[0])
+    name = args.name or default_policy_name(specs)
     kind = args.kind or default_kind(specs[0])
     try:
         records = evaluate(
@@ -134,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
     meta = make_metadata(
         name, kind, suite.name, runs, _command_line(args, specs), policy_specs=specs,
         env=_env_label(args, specs, records), split=suite.split, suite_source=suite.source, bucket_edges=suite.bucket_edges,
+        suite_entries=[e.entry_id for e in suite.entries],
     )  # fmt: skip
     path = write_results(results_path(args.out, name, suite.name), records, meta)
     print(f"\nresults: {path}")

@@ -8,25 +8,22 @@ For each :class:`~crawler_gym.evaluation.suites.SuiteEntry`::
         action, state = policy.predict(obs, state=state, episode_start=..., deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
 
-Episodes run in worker processes (``spawn``), so a policy travels as a *spec* string:
-
-* ``geometric``, ``fixed``, ``synced``, ``random``: built in the worker by
-  ``crawler_gym.control.make_policy(name, env)`` (``random`` seeded with the level seed);
-* a path to a Stable-Baselines3 ``.zip``: the algorithm is read from the zip's ``data``; a
-  ``vecnormalize.pkl`` beside it (``<stem>_vecnormalize.pkl`` first) normalises observations as
-  in training; an ``args.yml`` beside it (a ``crawler-gym train`` run folder) gives the
-  ``action_mode`` and ``control`` the env must use;
-* ``package.module:factory``: ``factory(env)`` returns an object with the SB3 ``predict`` call; the
-  module is imported with the current folder on ``sys.path``, as ``python -m`` does.
+Episodes run in worker processes (``spawn``), so a policy travels as a *spec* string: a built-in
+name, a Stable-Baselines3 ``.zip`` (plain, a ``crawler-gym train`` run or an rl-zoo run, with the
+normalisation and env settings beside it) or ``package.module:factory``; see
+:mod:`crawler_gym.evaluation.policies` for what each takes and refuses.
 
 .. warning:: Loading an SB3 zip unpickles Python objects stored in it, which can run arbitrary code.
    Only evaluate model files you trust (your own, or ones from a source you trust).
 
 Results are cached as one JSON per (policy, suite, entry, run) under ``cache_dir``; a re-run skips
-episodes already there. The cache key holds the policy (model files by content hash), every field
-of the entry and :func:`code_fingerprint`, a hash of the code an episode runs (physics, terrain,
-envs, control, this runner; see ``EPISODE_CODE``): a changed env or controller never reuses old
-episodes, while editing a report, a plot or the leaderboard keeps them.
+episodes already there. The cache key holds everything that decides an episode: the policy
+(:func:`~crawler_gym.evaluation.policies.policy_cache_id`: a model by the content of its zip and of
+every file used beside it, a factory by its source files), every field of the suite entry, the
+split and the env kwargs the episode is made with, the run, and :func:`code_fingerprint`, a hash
+of the code an episode runs (physics, terrain, envs, control, this runner and the policy loader;
+see ``EPISODE_CODE``): a changed env or controller never reuses old episodes, while editing a
+report, a plot or the leaderboard keeps them.
 """
 
 from __future__ import annotations
@@ -38,9 +35,7 @@ import importlib
 import json
 import multiprocessing
 import os
-import re
 import sys
-import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,235 +43,27 @@ from typing import Any
 
 import numpy as np
 
-from crawler_gym.contract import POLICY_NAMES
 from crawler_gym.evaluation.metrics import EpisodeRecord, EpisodeRecorder, family_of
+
+# The policy specs' API, kept importable from here where it lived first.
+from crawler_gym.evaluation.policies import (  # noqa: F401
+    PolicyError,
+    SB3Policy,
+    default_policy_name,
+    load_policy,
+    model_env_kwargs,
+    policy_cache_id,
+    policy_env_kwargs,
+    policy_kind,
+    policy_label,
+    sb3_algorithm,
+)
 from crawler_gym.evaluation.results import atomic_write_text, safe_name
 from crawler_gym.evaluation.suites import Suite, SuiteEntry, load_suite
-from crawler_gym.usage import import_extra
-
-_FACTORY_RE = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
-# Zip-data module of the policy class -> (package, class) of the algorithm that saved it.
-_POLICY_MODULE_ALGOS: dict[str, tuple[str, str]] = {
-    "stable_baselines3.sac.policies": ("stable_baselines3", "SAC"),
-    "stable_baselines3.td3.policies": ("stable_baselines3", "TD3"),
-    "stable_baselines3.dqn.policies": ("stable_baselines3", "DQN"),
-    "sb3_contrib.tqc.policies": ("sb3_contrib", "TQC"),
-    "sb3_contrib.common.recurrent.policies": ("sb3_contrib", "RecurrentPPO"),
-    "sb3_contrib.qrdqn.policies": ("sb3_contrib", "QRDQN"),
-    "sb3_contrib.crossq.policies": ("sb3_contrib", "CrossQ"),
-    "sb3_contrib.trpo.policies": ("sb3_contrib", "TRPO"),
-}
-# The env settings a model is tied to (read from a training run's args.yml / config.yml).
-_MODEL_ENV_KEYS = ("action_mode", "control", "residual_scale")
-
-
-class PolicyError(ValueError):
-    """A policy spec that cannot be resolved or loaded (the message says which and why)."""
 
 
 class EvaluationError(RuntimeError):
     """An episode that could not be run (names the suite entry)."""
-
-
-# --- policy specs ---------------------------------------------------------------------------------
-
-
-def policy_kind(spec: str) -> str:
-    """``"name"``, ``"sb3"`` or ``"factory"``; raises :class:`PolicyError` for anything else."""
-    if not isinstance(spec, str) or not spec:
-        raise PolicyError(f"a policy spec must be a non-empty string, got {spec!r}")
-    if spec in POLICY_NAMES:
-        return "name"
-    if spec.lower().endswith(".zip") or os.sep in spec or "/" in spec or Path(spec).is_file():
-        return "sb3"
-    if _FACTORY_RE.match(spec):
-        return "factory"
-    raise PolicyError(
-        f"unknown policy {spec!r}; give one of {list(POLICY_NAMES)}, a path to a Stable-Baselines3 .zip, "
-        "or 'package.module:factory' (a callable taking the env)"
-    )
-
-
-def policy_label(spec: str) -> str:
-    """Short display name: the name, the zip's stem, or the factory's name."""
-    kind = policy_kind(spec)
-    if kind == "name":
-        return spec
-    if kind == "sb3":
-        return Path(spec).stem
-    return spec.rsplit(":", 1)[1]
-
-
-def policy_cache_id(spec: str) -> str:
-    """Identity of a policy for the cache: a model file by its content, not its path."""
-    kind = policy_kind(spec)
-    if kind == "sb3":
-        path = _existing_zip(spec)
-        digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-        return safe_name(f"{path.stem}-{digest}")
-    return safe_name(spec)
-
-
-def _existing_zip(spec: str) -> Path:
-    path = Path(spec).expanduser()
-    if path.is_dir():
-        found = sorted(p.name for p in path.glob("*.zip"))
-        raise PolicyError(f"{spec!r} is a folder; give the model .zip inside it ({found or 'none there'})")
-    if not path.is_file():
-        raise PolicyError(f"model file {spec!r} does not exist (an SB3 policy must be a saved .zip)")
-    return path
-
-
-def sb3_algorithm(path: str | Path) -> tuple[str, str]:
-    """(package, class name) of the algorithm that saved an SB3 zip, read from its ``data`` entry."""
-    path = _existing_zip(str(path))
-    if not zipfile.is_zipfile(path):
-        raise PolicyError(f"model file {str(path)!r} is not a zip archive (corrupt, or not saved by Stable-Baselines3)")
-    try:
-        with zipfile.ZipFile(path) as archive:
-            if "data" not in archive.namelist():
-                raise PolicyError(f"model file {str(path)!r} has no 'data' entry: not a Stable-Baselines3 model")
-            data = json.loads(archive.read("data").decode("utf-8"))
-    except (zipfile.BadZipFile, OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise PolicyError(f"model file {str(path)!r} is corrupt: {error}") from None
-    policy_class = data.get("policy_class")
-    module = policy_class.get("__module__") if isinstance(policy_class, dict) else None
-    if module in _POLICY_MODULE_ALGOS:
-        return _POLICY_MODULE_ALGOS[module]
-    if module in ("stable_baselines3.common.policies", "stable_baselines3.ppo.policies", "stable_baselines3.a2c.policies"):
-        # PPO and A2C share ActorCriticPolicy; only PPO stores a clip range.
-        return ("stable_baselines3", "PPO" if "clip_range" in data else "A2C")
-    raise PolicyError(
-        f"cannot tell which algorithm saved {str(path)!r} (policy class module {module!r}); "
-        f"known: PPO, A2C and {sorted(c for _, c in _POLICY_MODULE_ALGOS.values())}"
-    )
-
-
-def model_env_kwargs(path: str | Path) -> dict[str, Any]:
-    """Env settings a model needs (action mode, control), from a training run folder beside it."""
-    import yaml
-
-    folder = Path(path).parent
-    out: dict[str, Any] = {}
-    for name, section in (("config.yml", "env_kwargs"), ("args.yml", None)):
-        file = folder / name
-        if not file.is_file():
-            continue
-        try:
-            data = yaml.safe_load(file.read_text()) or {}
-        except yaml.YAMLError:
-            continue
-        block = data.get(section, {}) if section else data
-        if isinstance(block, dict):
-            out.update({k: block[k] for k in _MODEL_ENV_KEYS if block.get(k) is not None})
-    return out
-
-
-def _vecnormalize_file(path: Path) -> Path | None:
-    candidates = [path.with_name(f"{path.stem}_vecnormalize.pkl"), path.parent / "vecnormalize.pkl"]
-    if path.stem.startswith("model_") and path.stem.endswith("_steps"):
-        candidates.insert(0, path.parent / f"model_vecnormalize_{path.stem[6:-6]}_steps.pkl")
-    return next((c for c in candidates if c.is_file()), None)
-
-
-@functools.lru_cache(maxsize=4)
-def _load_sb3_cached(path: str, mtime_ns: int, size: int) -> tuple[Any, Any]:
-    """(model, VecNormalize or None); cached per worker so a model loads once, not per episode."""
-    del mtime_ns, size  # part of the cache key only
-    package, class_name = sb3_algorithm(path)
-    if package == "stable_baselines3":  # the train extra; sb3_contrib is the user's to install
-        import_extra(package, f"loading the model {path!r}")
-    try:
-        module = importlib.import_module(package)
-        algorithm = getattr(module, class_name)
-    except (ImportError, AttributeError) as error:
-        raise PolicyError(f"{path!r} was saved by {package}.{class_name}, which cannot be imported: {error}") from None
-    try:
-        model = algorithm.load(path, device="cpu")
-        if os.environ.get("OMP_NUM_THREADS") == "1":
-            sys.modules["torch"].set_num_threads(1)
-    except Exception as error:  # noqa: BLE001 - SB3 raises many kinds on a damaged file
-        raise PolicyError(f"cannot load {path!r} with {class_name}.load (corrupt or incompatible file): {error}") from None
-    normalizer = None
-    stats_file = _vecnormalize_file(Path(path))
-    if stats_file is not None:
-        import pickle
-
-        with open(stats_file, "rb") as handle:
-            normalizer = pickle.load(handle)  # noqa: S301 - same trust as the model zip (see module doc)
-        normalizer.training = False
-    return model, normalizer
-
-
-class SB3Policy:
-    """An SB3 model with its observation normalisation, behind the common ``predict`` call."""
-
-    def __init__(self, model: Any, normalizer: Any = None) -> None:
-        self.model, self.normalizer = model, normalizer
-
-    def predict(self, obs: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True):
-        if self.normalizer is not None:
-            obs = self.normalizer.normalize_obs(obs)
-        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-
-
-def _check_spaces(model: Any, env: Any, path: str) -> None:
-    for name in ("observation_space", "action_space"):
-        ours, theirs = getattr(model, name, None), getattr(env, name)
-        if ours is not None and ours != theirs:
-            raise PolicyError(
-                f"{path!r} was trained with {name} {ours}, but the env has {theirs}; "
-                "evaluate it on the env (and action mode / control) it was trained for"
-            )
-
-
-def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
-    """Resolve a policy spec for ``env`` (see the module docstring). ``seed`` seeds ``random``.
-
-    Raises :class:`PolicyError` for an unknown name, a missing or corrupt model file, or a
-    factory that cannot be imported or does not return a policy.
-    """
-    kind = policy_kind(spec)
-    if kind == "name":
-        from crawler_gym.control import make_policy
-
-        return make_policy(spec, env, seed=seed) if spec == "random" else make_policy(spec, env)
-    if kind == "sb3":
-        path = _existing_zip(spec)
-        stat = path.stat()
-        model, normalizer = _load_sb3_cached(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
-        _check_spaces(model, env, spec)
-        return SB3Policy(model, normalizer)
-    module_name, attr = spec.split(":", 1)
-    _current_folder_on_path()
-    try:
-        factory = getattr(importlib.import_module(module_name), attr)
-    except ImportError as error:
-        raise PolicyError(f"cannot import module {module_name!r} of policy {spec!r}: {error}") from None
-    except AttributeError:
-        raise PolicyError(f"module {module_name!r} has no attribute {attr!r} (policy {spec!r})") from None
-    if not callable(factory):
-        raise PolicyError(f"{spec!r} is not callable; a factory takes the env and returns a policy")
-    try:
-        policy = factory(env)
-    except Exception as error:  # noqa: BLE001 - user code
-        raise PolicyError(f"policy factory {spec!r} failed when called with the env: {type(error).__name__}: {error}") from error
-    if not callable(getattr(policy, "predict", None)):
-        raise PolicyError(f"{spec!r} returned {type(policy).__name__}, which has no predict(obs, state, episode_start, deterministic)")
-    return policy
-
-
-def _current_folder_on_path() -> None:
-    """Find a factory's module in the current folder, as ``python -m`` would (a console script's
-    ``sys.path`` starts with its own bin folder instead)."""
-    cwd = os.getcwd()
-    if cwd not in sys.path and "" not in sys.path:
-        sys.path.insert(0, cwd)
-
-
-def policy_env_kwargs(spec: str) -> dict[str, Any]:
-    """Env kwargs a policy needs (from a training run beside an SB3 zip; empty otherwise)."""
-    return model_env_kwargs(_existing_zip(spec)) if policy_kind(spec) == "sb3" else {}
 
 
 # --- one episode ------------------------------------------------------------------------------------
@@ -387,7 +174,8 @@ def _run_episode_dict(task: EpisodeTask) -> dict[str, Any]:
 # leaderboard and the command lines are left out: rewording the paper's report reuses cached episodes.
 EPISODE_CODE: tuple[str, ...] = (
     "robot", "sim", "terrain", "envs", "control", "*.py",
-    "evaluation/protocol.py", "evaluation/metrics.py", "evaluation/suites.py", "evaluation/testing.py",
+    "evaluation/protocol.py", "evaluation/policies.py", "evaluation/metrics.py", "evaluation/suites.py",
+    "evaluation/testing.py",
     "paper/variants.py",
 )  # fmt: skip
 
@@ -422,7 +210,9 @@ def source_fingerprint(package_root: str | Path) -> str:
 
 
 def _cache_file(cache_dir: Path, cache_id: str, suite: str, task: EpisodeTask) -> Path:
-    env_part = hashlib.sha256(json.dumps(task.env_kwargs, sort_keys=True).encode()).hexdigest()[:8]
+    # what gym.make gets besides the entry's own fields: the env kwargs (the policy's and the caller's) and the split
+    made_with = {"env_kwargs": task.env_kwargs, "split": task.split}
+    env_part = hashlib.sha256(json.dumps(made_with, sort_keys=True).encode()).hexdigest()[:8]
     name = f"{safe_name(task.entry.entry_id)}__{task.entry.content_hash()}__e{env_part}__r{task.run}.json"
     return cache_dir / cache_id / f"code-{code_fingerprint()}" / safe_name(suite) / name
 
@@ -465,11 +255,11 @@ def evaluate(
         n_workers: worker processes (``spawn``); 1 runs in this process. Default: the cores.
         cache_dir: where finished episodes are kept (one JSON each); ``None`` disables the cache.
         progress: show a tqdm progress bar.
-        name: the policy's name in the records (default: the first spec's label).
+        name: the policy's name in the records (default: :func:`~crawler_gym.evaluation.policies.default_policy_name`).
         runs: run ids (training seeds) for the specs, default 0, 1, ...
         env_kwargs: extra ``gym.make`` kwargs for every entry (e.g. ``{"action_mode": "residual"}``);
-            for an SB3 zip from a ``crawler-gym train`` run folder the run's action mode and control
-            are used unless given here.
+            for an SB3 zip of a ``crawler-gym train`` or rl-zoo run the model's action mode and
+            control (from the files beside it) are used unless given here.
         env_id: evaluate only the suite's entries of this env id.
         entries: optional filter on the suite's entries.
 
@@ -482,7 +272,7 @@ def evaluate(
     if len(run_ids) != len(specs) or len(set(run_ids)) != len(run_ids):
         raise ValueError(f"runs must give one distinct id per policy spec; got {run_ids} for {len(specs)} specs")
     the_suite = suite if isinstance(suite, Suite) else load_suite(suite)
-    label = name or policy_label(specs[0])
+    label = name or default_policy_name(specs)
     workers = default_workers() if n_workers is None else int(n_workers)
     if workers < 1:
         raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
