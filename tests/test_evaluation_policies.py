@@ -185,6 +185,11 @@ def test_rl_zoo_settings_are_read(tmp_path: Path) -> None:
     checkpoint = _fake_zip(tmp_path / "logs" / "ppo" / "FakeCrawler-v0_1" / "rl_model_5000_steps.zip")
     (checkpoint.parent / "rl_model_vecnormalize_5000_steps.pkl").write_bytes(b"statistics at 5000 steps")
     assert model_setup(str(checkpoint)).normalizer == checkpoint.parent / "rl_model_vecnormalize_5000_steps.pkl"
+    # a plain zip beside a crawler-gym train run folder is not an rl-zoo model
+    plain = _fake_zip(tmp_path / "c" / "agent.zip")
+    (plain.parent / "ppo-s0").mkdir()
+    (plain.parent / "ppo-s0" / "args.yml").write_text(yaml.safe_dump({"algo": "ppo", "env_id": "FakeCrawler-v0"}))
+    assert model_setup(str(plain)).layout == "zip" and policy_label(str(plain)) == "agent"
 
 
 @pytest.mark.parametrize(

@@ -50,7 +50,7 @@ def zoo_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
         "-n", "64", "--log-folder", str(root / "logs"), "--eval-freq", "-1", "--seed", "3",
         "--hyperparams", "n_steps:64", "batch_size:32", "n_envs:1", "--env-kwargs", "control:'full'",
     ]  # fmt: skip
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=root, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    result = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=600, cwd=root, env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert result.returncode == 0, result.stderr[-3000:]
     model = root / "logs" / "ppo" / "FakeCrawler-v0_1" / "FakeCrawler-v0.zip"
     assert (model.parent / "FakeCrawler-v0" / "vecnormalize.pkl").is_file()

@@ -169,13 +169,14 @@ def _run_episode_dict(task: EpisodeTask) -> dict[str, Any]:
 
 # The code that decides what an episode does, relative to the package: the robot, physics, terrain,
 # envs and controllers; the top-level modules (the contract and the env registration; all of them, so
-# that a new one is never missed); the runner and its records; and the ``module:factory`` policies
-# cached by their name (the paper's variants, the protocol tests' stand-in env). Reports, figures, the
-# leaderboard and the command lines are left out: rewording the paper's report reuses cached episodes.
+# that a new one is never missed); the runner, its records and the policy loaders; and the
+# ``module:factory`` policies of crawler_gym (the paper's variants, the protocol tests' stand-in env).
+# Reports, figures, the leaderboard and the command lines are left out: rewording the paper's report
+# reuses cached episodes.
 EPISODE_CODE: tuple[str, ...] = (
     "robot", "sim", "terrain", "envs", "control", "*.py",
-    "evaluation/protocol.py", "evaluation/policies.py", "evaluation/metrics.py", "evaluation/suites.py",
-    "evaluation/testing.py",
+    "evaluation/protocol.py", "evaluation/policies.py", "evaluation/models.py", "evaluation/metrics.py",
+    "evaluation/suites.py", "evaluation/testing.py",
     "paper/variants.py",
 )  # fmt: skip
 

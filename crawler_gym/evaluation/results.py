@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import functools
+import itertools
 import json
 import os
 import re
@@ -275,7 +276,7 @@ def _check_metadata(meta: Mapping[str, Any]) -> None:
         if key in meta and not _list_of(meta[key], str):
             raise ResultsError(f"metadata {key!r} is {_describe(meta[key])}; expected a list of str")
     edges = meta.get("bucket_edges", list(DEFAULT_BUCKET_EDGES))
-    if not _list_of(edges, float) or len(edges) < 2 or any(b <= a for a, b in zip(edges, edges[1:])):
+    if not _list_of(edges, float) or len(edges) < 2 or any(b <= a for a, b in itertools.pairwise(edges)):
         raise ResultsError(f"metadata 'bucket_edges' is {_describe(edges)}; expected at least two increasing numbers")
 
 
