@@ -12,6 +12,7 @@ import pytest
 
 from crawler_gym.evaluation import cli_eval, cli_leaderboard
 from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+from crawler_gym.usage import UsageError
 
 SUITE_YAML = f"""
 name: fakecli
@@ -81,3 +82,16 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 0
     board.write_text(text + "edited\n")
     assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 1
+
+
+def test_eval_keeps_another_policys_results_file(tmp_path: Path) -> None:
+    suite = tmp_path / "fakecli.yaml"
+    suite.write_text(SUITE_YAML)
+    common = ["--suite", str(suite), "--workers", "1", "--out", str(tmp_path / "results"), "--no-plots", "--no-cache", "--no-progress", "--name", "mine"]
+    assert cli_eval.run(_parse(cli_eval, ["--policy", LEVEL, *common])) == 0
+    results = tmp_path / "results" / "mine__fakecli.json"
+    first = results.read_text()
+    with pytest.raises(UsageError, match=r"mine__fakecli.json holds the results of \['crawler_gym.evaluation.testing:level_policy'\], not of \['crawler_gym.evaluation.testing:raise_front_policy'\]: give --name"):
+        cli_eval.run(_parse(cli_eval, ["--policy", RAISE, *common]))
+    assert results.read_text() == first
+    assert cli_eval.run(_parse(cli_eval, ["--policy", LEVEL, *common])) == 0  # the same policy again: replaced

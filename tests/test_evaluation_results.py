@@ -125,12 +125,20 @@ def test_partial_results_are_reported_and_left_out_of_the_ranking(tmp_path: Path
     assert "| complete | agent |" in section and "partial" not in section
 
 
+def test_a_suite_of_partial_results_only_has_no_table(tmp_path: Path) -> None:
+    _write(tmp_path, "partial", _records("partial", SMOKE.entries[:6]))
+    text = render_leaderboard(tmp_path, reps=200)
+    assert "No complete results on this suite: the files below are partial." in text
+    assert "| partial | `partial__smoke.json` | 6 of 24 entries |" in text
+    assert "| policy | kind |" not in text and "### Success by family" not in text
+
+
 def test_a_partial_reference_gives_no_scores(tmp_path: Path) -> None:
     _write(tmp_path, "geometric", _records("geometric", SMOKE.entries[:-1]), kind="reference")
     _write(tmp_path, "complete", _records("complete"))
     text = render_leaderboard(tmp_path, reps=200)
     assert "| complete | agent |" in text and "n/a" in text
-    assert "No normalised score: results for `geometric` on this suite are needed" in text
+    assert "No normalised score: results for `geometric` on this suite are needed (its file is partial, see below)." in text
 
 
 def test_a_second_file_claiming_a_loaded_name_is_an_error_naming_both(tmp_path: Path) -> None:

@@ -84,6 +84,21 @@ def _env_label(args: argparse.Namespace, specs: list[str], records: list[Any]) -
     return envs[0] if len(envs) == 1 else f"{len(envs)} envs"
 
 
+def _refuse_to_replace_another_policy(path: Path, specs: list[str]) -> None:
+    """A results file of the same name made from other specs is another policy's: keep it (before any episode)."""
+    import os
+
+    try:
+        previous = json.loads(path.read_text()).get("metadata", {}).get("policy_specs")
+    except (OSError, ValueError, AttributeError):
+        return  # no file, or a broken one: nothing to keep
+    if isinstance(previous, list) and [os.path.normpath(str(s)) for s in previous] != [os.path.normpath(s) for s in specs]:
+        raise UsageError(
+            f"{path} holds the results of {previous}, not of {specs}: give --name to keep both, "
+            "or delete the file to replace it"
+        )
+
+
 def format_table(summaries: list[Any]) -> str:
     """Plain-text table of family x difficulty summaries."""
     header = ("family", "difficulty", "episodes", "success [95 % CI]", "progress", "tip-overs", "collisions/ep", "ends")
@@ -118,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
     suite = load_suite(args.suite)
     name = args.name or default_policy_name(specs)
     kind = args.kind or default_kind(specs[0])
+    _refuse_to_replace_another_policy(results_path(args.out, name, suite.name), specs)
     try:
         records = evaluate(
             specs, suite, n_workers=args.workers, cache_dir=None if args.no_cache else args.cache_dir,

@@ -330,7 +330,8 @@ def render_leaderboard(
         edges = _suite_edges(suite, results)
         ranked = ranked_results(results)
         rows, used = compute_rows(ranked, edges, reference_policy, reps=reps)
-        lines += [f"## Suite `{suite}`", ""] + render_rows(rows) + [""]
+        table = render_rows(rows) if rows else ["No complete results on this suite: the files below are partial."]
+        lines += [f"## Suite `{suite}`", ""] + table + [""]
         if used:
             lines += [f"Score over {len(used)} (family, difficulty) tasks.", ""]
         elif not any(r.policy == reference_policy for r in ranked):
@@ -342,7 +343,8 @@ def render_leaderboard(
             lines += ["Coverage not checked (the suite is not built in and the file lists no `suite_entries`): "
                       + ", ".join(f"`{p}`" for p in unchecked) + ".", ""]  # fmt: skip
         lines += render_partial(results, suite)
-        lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
+        if rows:
+            lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
         improvements = [(r.policy, r.improvement) for r in rows if r.improvement is not None and r.policy != reference_policy]
         if improvements:
             lines += [
