@@ -148,12 +148,12 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
 
 def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results")) -> dict[str, Any] | None:
     """The card's evaluation section, from this baseline's row of the leaderboard."""
-    from crawler_gym.evaluation.leaderboard import compute_rows, load_results_dir, render_rows
+    from crawler_gym.evaluation.leaderboard import compute_rows, load_results_dir, ranked_results, render_rows
 
     path = results_dir / f"{name}__standard.json"
     if not path.exists():
         return None
-    standard = [r for r in load_results_dir(results_dir) if r.suite == "standard"]
+    standard = [r for r in ranked_results(load_results_dir(results_dir)) if r.suite == "standard"]
     rows, _ = compute_rows(standard)
     mine = [r for r in rows if r.policy == name]
     reference = [r for r in rows if r.kind == "reference"]
