@@ -24,6 +24,7 @@ EXTRA_OF_MODULE: dict[str, str] = {
     "tensorboard": "train",
     "tqdm": "train",
     "rich": "train",
+    "ray": "ray",
 }
 
 

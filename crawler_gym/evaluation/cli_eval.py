@@ -5,6 +5,7 @@ Examples:
   crawler-gym eval --policy fixed --suite standard --workers 2
   crawler-gym eval --policy runs/ppo-s0/model.zip --policy runs/ppo-s1/model.zip --name ppo
   crawler-gym eval --policy my_pkg.agents:make_policy --suite path/to/suite.yaml
+  RAY_ADDRESS=10.0.0.5:6379 crawler-gym eval --suite standard --backend ray   # on a Ray cluster
 
 --policy takes geometric, fixed, synced, random, a Stable-Baselines3 .zip (the algorithm is read
 from it; repeat --policy for several training seeds of one agent) or package.module:factory.
@@ -47,6 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env-label", default=None, help="the leaderboard's env column (default: the agent's training env or the suite's envs)")
     parser.add_argument("--env-kwargs", type=json_object, default=None,
                         help='JSON of extra gym.make kwargs, e.g. \'{"action_mode": "residual"}\'')
+    parser.add_argument("--backend", choices=["local", "ray"], default="local",
+                        help="where episodes run: local worker processes, or a Ray cluster (RAY_ADDRESS; unset: a local "
+                             "Ray instance; --workers then caps the episodes in flight; see docs/cluster.md)")
     add_episode_run_arguments(parser)  # fmt: skip
 
 
@@ -102,6 +106,7 @@ def format_table(summaries: list[Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the evaluation; a bad policy, suite or output raises before any episode runs."""
+    from crawler_gym.evaluation.backends import BackendError
     from crawler_gym.evaluation.leaderboard import default_kind, make_metadata, results_path, write_results
     from crawler_gym.evaluation.metrics import aggregate
     from crawler_gym.evaluation.protocol import EvaluationError, evaluate, policy_label
@@ -121,8 +126,9 @@ def run(args: argparse.Namespace) -> int:
         records = evaluate(
             specs, suite, n_workers=args.workers, cache_dir=None if args.no_cache else args.cache_dir,
             progress=not args.no_progress, name=name, runs=args.runs, env_kwargs=args.env_kwargs, env_id=args.env_id,
+            backend=args.backend,
         )  # fmt: skip
-    except EvaluationError as error:  # an env the suite or --env-kwargs cannot make, a failing user policy
+    except (EvaluationError, BackendError) as error:  # an env the suite cannot make, a failing user policy, no cluster
         raise UsageError(str(error)) from error
 
     by_bucket = aggregate(records, by=("family", "bucket"), bucket_edges=suite.bucket_edges)

@@ -8,7 +8,8 @@ For each :class:`~crawler_gym.evaluation.suites.SuiteEntry`::
         action, state = policy.predict(obs, state=state, episode_start=..., deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
 
-Episodes run in worker processes (``spawn``), so a policy travels as a *spec* string:
+Episodes run in worker processes (``spawn``) or on a Ray cluster (``backend="ray"``, see
+:mod:`crawler_gym.evaluation.backends`), so a policy travels as a *spec* string:
 
 * ``geometric``, ``fixed``, ``synced``, ``random``: built in the worker by
   ``crawler_gym.control.make_policy(name, env)`` (``random`` seeded with the level seed);
@@ -31,14 +32,13 @@ episodes, while editing a report, a plot or the leaderboard keeps them.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import functools
 import hashlib
 import importlib
 import json
-import multiprocessing
 import os
 import re
+import socket
 import sys
 import zipfile
 from collections.abc import Callable, Sequence
@@ -49,6 +49,7 @@ from typing import Any
 import numpy as np
 
 from crawler_gym.contract import POLICY_NAMES
+from crawler_gym.evaluation.backends import EpisodeBackend, make_backend
 from crawler_gym.evaluation.leaderboard import safe_name
 from crawler_gym.evaluation.metrics import EpisodeRecord, EpisodeRecorder, family_of
 from crawler_gym.evaluation.suites import Suite, SuiteEntry, load_suite
@@ -377,6 +378,22 @@ def _run_episode_dict(task: EpisodeTask) -> dict[str, Any]:
     return run_episode(task).to_dict()
 
 
+def _run_episode_elsewhere(task: EpisodeTask, driver_code: str, driver_policy_ids: dict[str, str]) -> dict[str, Any]:
+    """:func:`_run_episode_dict` on a cluster's machine, refused where its code or model file is not the
+    driver's: the driver caches the record under its own code fingerprint and policy id."""
+    here, host = code_fingerprint(), socket.gethostname()
+    if here != driver_code:
+        raise EvaluationError(f"crawler_gym on {host} (code {here}) is not the driver's (code {driver_code}): install the same version on every node")
+    try:
+        policy_id = policy_cache_id(task.policy_spec)
+    except PolicyError as error:
+        raise PolicyError(f"on {host}: {error}; every node must see the driver's model files at the same path") from None
+    if policy_id != driver_policy_ids[task.policy_spec]:
+        raise PolicyError(f"policy {task.policy_spec!r} on {host} ({policy_id}) is not the driver's ({driver_policy_ids[task.policy_spec]}): "
+                          "every node must see the same model files at the same path")  # fmt: skip
+    return _run_episode_dict(task)
+
+
 # --- the suite --------------------------------------------------------------------------------------
 
 
@@ -441,11 +458,6 @@ def _write_cache(path: Path, record: EpisodeRecord, task: EpisodeTask) -> None:
     tmp.replace(path)
 
 
-def default_workers() -> int:
-    """All cores but none to spare on small machines: ``os.cpu_count()`` (at least 1)."""
-    return max(1, os.cpu_count() or 1)
-
-
 def evaluate(
     policy: str | Sequence[str],
     suite: str | Path | Suite,
@@ -458,13 +470,15 @@ def evaluate(
     env_kwargs: dict[str, Any] | None = None,
     env_id: str | None = None,
     entries: Callable[[SuiteEntry], bool] | None = None,
+    backend: str | EpisodeBackend = "local",
 ) -> list[EpisodeRecord]:
     """Evaluate a policy (or several runs of one) on every entry of a suite.
 
     Args:
         policy: a policy spec, or one spec per run (e.g. one SB3 zip per training seed).
         suite: a built-in suite name, a YAML path, or a :class:`Suite`.
-        n_workers: worker processes (``spawn``); 1 runs in this process. Default: the cores.
+        n_workers: worker processes (``spawn``); 1 runs in this process. Default: the cores. With
+            ``backend="ray"``: the episodes in flight at once (default: no cap).
         cache_dir: where finished episodes are kept (one JSON each); ``None`` disables the cache.
         progress: show a tqdm progress bar.
         name: the policy's name in the records (default: the first spec's label).
@@ -474,6 +488,9 @@ def evaluate(
             are used unless given here.
         env_id: evaluate only the suite's entries of this env id.
         entries: optional filter on the suite's entries.
+        backend: where episodes run: ``"local"`` (this machine's processes), ``"ray"`` (a Ray cluster:
+            ``RAY_ADDRESS``, else a local Ray instance) or an :class:`EpisodeBackend`. This process
+            reads and writes the cache either way, and the records are the same.
 
     Returns the records in suite order (runs after one another).
     """
@@ -485,9 +502,9 @@ def evaluate(
         raise ValueError(f"runs must give one distinct id per policy spec; got {run_ids} for {len(specs)} specs")
     the_suite = suite if isinstance(suite, Suite) else load_suite(suite)
     label = name or policy_label(specs[0])
-    workers = default_workers() if n_workers is None else int(n_workers)
-    if workers < 1:
+    if n_workers is not None and int(n_workers) < 1:
         raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
+    runner = make_backend(backend, None if n_workers is None else int(n_workers), announce=progress)
     selected = [e for e in the_suite.entries if (entries is None or entries(e)) and (env_id is None or e.env_id == env_id)]
     if not selected:
         raise ValueError(f"no entries of suite {the_suite.name!r} selected (env_id={env_id!r}); its env ids: {the_suite.env_ids}")
@@ -502,7 +519,7 @@ def evaluate(
         cache_id = policy_cache_id(spec)
         for entry in selected:
             tasks.append(
-                EpisodeTask(spec, label, the_suite.name, the_suite.split, entry, merged, run, len(tasks), single_thread=workers > 1)
+                EpisodeTask(spec, label, the_suite.name, the_suite.split, entry, merged, run, len(tasks), single_thread=runner.parallel)
             )
             cache_ids.append(cache_id)
 
@@ -517,27 +534,25 @@ def evaluate(
         else:
             todo.append((task, path))
 
+    paths = {task.index: path for task, path in todo}
+    episode: Callable[[EpisodeTask], dict[str, Any]] = _run_episode_dict
+    if runner.remote:
+        policy_ids = {task.policy_spec: cache_id for task, cache_id in zip(tasks, cache_ids)}
+        episode = functools.partial(_run_episode_elsewhere, driver_code=code_fingerprint(), driver_policy_ids=policy_ids)
     bar = _progress_bar(len(tasks), len(results), f"{label} on {the_suite.name}", progress)
+    finished = runner.run(episode, [task for task, _ in todo], describe=_describe_task)
     try:
-        if workers == 1 or len(todo) <= 1:
-            for task, path in todo:
-                _finish(results, task, path, run_episode(task), bar)
-        else:
-            context = multiprocessing.get_context("spawn")
-            with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context) as pool:
-                futures = {pool.submit(_run_episode_dict, task): (task, path) for task, path in todo}
-                try:
-                    for future in cf.as_completed(futures):
-                        task, path = futures[future]
-                        _finish(results, task, path, EpisodeRecord.from_dict(future.result()), bar)
-                except BaseException:
-                    for pending in futures:
-                        pending.cancel()
-                    raise
+        for task, data in finished:  # as they finish: this process writes the cache and moves the bar
+            _finish(results, task, paths[task.index], EpisodeRecord.from_dict(data), bar)
     finally:
+        finished.close()  # on an error: cancels the episodes not yet finished
         if bar is not None:
             bar.close()
     return [results[i] for i in sorted(results)]
+
+
+def _describe_task(task: EpisodeTask) -> str:
+    return f"suite {task.suite!r} entry {task.entry.entry_id!r} (run {task.run}) with policy {task.policy_spec!r}"
 
 
 def _relabel(record: EpisodeRecord, name: str) -> EpisodeRecord:
