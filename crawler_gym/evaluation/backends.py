@@ -141,10 +141,22 @@ class RayBackend:
                 for next_job in itertools.islice(queue, 1):
                     pending[remote_call.remote(function_ref, next_job)] = next_job
         finally:
-            for ref in pending:  # an error, Ctrl-C or an early close: no orphaned episodes on the cluster
-                ray.cancel(ref)
+            if pending:  # an error, Ctrl-C or an early close: no orphaned episodes on the cluster
+                self._cancel(list(pending))
             if connected_here:
                 ray.shutdown()
+
+    def _cancel(self, refs: list[Any]) -> None:
+        ray = self._ray
+        for ref in refs:
+            ray.cancel(ref)
+        # Collect the ones that already ended (the same failure, often): Ray logs an error never fetched.
+        ended, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
+        for ref in ended:
+            try:
+                ray.get(ref, timeout=0)
+            except ray.exceptions.RayError:
+                pass
 
     def _result(self, ref: Any, job: Job, describe: Callable[[Job], str]) -> Any:
         ray = self._ray
