@@ -161,6 +161,20 @@ def test_workers_refuse_episodes_where_their_code_or_model_is_not_the_drivers(
     assert _cache_contents(tmp_path) == {}  # nothing cached under a key the episodes do not belong to
 
 
+def test_a_job_that_the_workers_cannot_load_names_the_entry_and_the_remedy(
+    cluster: SimpleNamespace, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # As where a node runs an older crawler_gym: the job refers to code the worker does not have.
+    (tmp_path / "driver_only_module.py").write_text("class Setting:\n    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import driver_only_module
+
+    message = r"entry 'low' \(run 0\).*: a Ray worker could not load it \(RaySystemError: .*driver_only_module.*\); its node runs other code"
+    with pytest.raises(BackendError, match=message):
+        evaluate(RAISE, _suite(), progress=False, env_kwargs={"setting": driver_only_module.Setting()}, backend="ray",
+                 entries=lambda e: e.entry_id == "low")  # fmt: skip
+
+
 def test_the_command_line_joins_the_cluster_that_ray_address_names(cluster: SimpleNamespace, tmp_path: Path) -> None:
     suite_file = tmp_path / "fake.yaml"
     suite_file.write_text(json.dumps({"name": "fake", "split": "test", "entries": ENTRIES}))  # JSON is YAML

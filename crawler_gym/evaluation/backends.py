@@ -163,13 +163,17 @@ class RayBackend:
         try:
             return ray.get(ref)
         except ray.exceptions.RayTaskError as error:
-            # The job's own exception, as the local pool raises it: the same type and one-line message.
             cause = error.cause
-            raise (cause if isinstance(cause, Exception) else BackendError(str(error))) from None
+            if isinstance(cause, ray.exceptions.RayError):  # the worker could not even unpickle the job
+                raise BackendError(
+                    f"{describe(job)}: a Ray worker could not load it ({type(cause).__name__}: {_first_line(cause)}); "
+                    "its node runs other code than the driver: install the same crawler_gym, Ray and Python on every node"
+                ) from None
+            # The job's own exception, as the local pool raises it: the same type and one-line message.
+            raise (cause if isinstance(cause, Exception) else BackendError(_first_line(error))) from None
         except ray.exceptions.RayError as error:  # a dead worker or node, lost object, no resources
-            first_line = str(error).strip().splitlines()[0] if str(error).strip() else ""
             raise BackendError(
-                f"{describe(job)}: Ray could not run it ({type(error).__name__}: {first_line}); it was tried "
+                f"{describe(job)}: Ray could not run it ({type(error).__name__}: {_first_line(error)}); it was tried "
                 f"{RAY_TASK_RETRIES + 1} times. The episodes finished before are cached: run again to resume"
             ) from error
 
@@ -182,8 +186,7 @@ class RayBackend:
             ray.init(address=address, logging_level="WARNING")
         except Exception as error:  # noqa: BLE001 - a version mismatch, a refused token, a bad address: say which
             where = f"the Ray cluster at {address!r} (from {source})" if address else "a Ray instance"
-            message = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-            raise BackendError(f"cannot connect to {where}: {type(error).__name__}: {message}") from error
+            raise BackendError(f"cannot connect to {where}: {type(error).__name__}: {_first_line(error)}") from error
         if self.announce is not None:
             self.announce(self.describe_cluster(address, source))
 
@@ -194,6 +197,12 @@ class RayBackend:
         nodes = sum(1 for node in ray.nodes() if node.get("Alive"))
         where = f"at {address} (from {source})" if address else "on this machine (no RAY_ADDRESS set)"
         return f"ray: {cpus} CPUs on {nodes} node{'s' if nodes != 1 else ''} {where}"
+
+
+def _first_line(error: BaseException) -> str:
+    """Ray's messages run to a traceback or a page of advice; a one-line error keeps their first line."""
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
 
 
 def _call(function: Callable[[Any], Any], job: Any) -> Any:
