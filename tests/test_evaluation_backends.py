@@ -16,7 +16,7 @@ import pytest
 
 from crawler_gym.cli import main
 from crawler_gym.evaluation import protocol
-from crawler_gym.evaluation.backends import BACKEND_NAMES, LocalPoolBackend, make_backend
+from crawler_gym.evaluation.backends import LocalPoolBackend, make_backend
 from crawler_gym.evaluation.protocol import evaluate
 from crawler_gym.evaluation.suites import parse_suite
 from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
@@ -53,7 +53,6 @@ def _one_line_error(stderr: str) -> str:
 def test_the_local_backend_is_the_default_and_unknown_names_are_refused(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], counted_episodes: list[str]
 ) -> None:
-    assert BACKEND_NAMES == ("local", "ray")
     backend = make_backend("local", None)
     assert isinstance(backend, LocalPoolBackend) and backend.n_workers == max(1, os.cpu_count() or 1)
     assert evaluate(RAISE, parse_suite(SUITE), n_workers=1, progress=False, backend="local")[0].success

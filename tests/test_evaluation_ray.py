@@ -77,8 +77,8 @@ class WatchedRayBackend(RayBackend):
     """The Ray backend, noting how many jobs each evaluation sends it, and whether each result it
     hands over is in the cache before the next one arrives."""
 
-    def __init__(self, cache_dir: Path | None = None) -> None:
-        super().__init__()
+    def __init__(self, cache_dir: Path | None = None, max_in_flight: int | None = None) -> None:
+        super().__init__(max_in_flight=max_in_flight)
         self.cache_dir = cache_dir
         self.job_counts: list[int] = []
         self.cached_on_arrival: list[bool] = []
@@ -135,15 +135,15 @@ def test_a_worker_that_dies_is_retried_and_gives_the_same_record(cluster: Simple
 
 
 def test_a_worker_that_keeps_dying_stops_the_evaluation_and_keeps_what_finished(cluster: SimpleNamespace, tmp_path: Path) -> None:
-    on_ray = WatchedRayBackend(tmp_path)
+    on_ray = WatchedRayBackend(tmp_path, max_in_flight=1)  # one at a time: the healthy episode first
     high = lambda e: e.entry_id == "high"  # noqa: E731
-    message = rf"suite 'fake' entry 'high' \(run 1\) with policy 'dying_policies:always_die': Ray could not run it \(WorkerCrashedError: .*\); it was tried {RAY_TASK_RETRIES + 1} times.*run again to resume"
+    message = rf"suite 'fake' entry 'high' \(run 1\) with policy 'dying_policies:always_die': Ray could not run it \(WorkerCrashedError: .*\), a lost worker retried {RAY_TASK_RETRIES} times.*run again to resume"
     with pytest.raises(BackendError, match=message):
         evaluate([RAISE, "dying_policies:always_die"], _suite(), progress=False, cache_dir=tmp_path, entries=high, backend=on_ray)
-    cached = _cache_contents(tmp_path)
-    # What arrived before the failure is cached, whole, and nothing else is there.
-    assert len(cached) == len(on_ray.cached_on_arrival) and all(on_ray.cached_on_arrival)
-    assert all(name.endswith("__r0.json") and data["policy_spec"] == RAISE for name, data in cached.items())
+    # What finished before the failure is cached, whole, and nothing else is there.
+    ((name, data),) = _cache_contents(tmp_path).items()
+    assert name.endswith("__r0.json") and data["policy_spec"] == RAISE and data["record"]["success"]
+    assert on_ray.job_counts == [2] and on_ray.cached_on_arrival == [True]
 
 
 def test_workers_refuse_episodes_where_their_code_or_model_is_not_the_drivers(

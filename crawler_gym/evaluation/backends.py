@@ -21,7 +21,7 @@ import multiprocessing
 import os
 import socket
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from typing import Any, Protocol, TypeVar
 
 from crawler_gym.usage import import_extra
@@ -37,17 +37,16 @@ CONNECT_TIMEOUT_S = 5.0
 
 
 class BackendError(RuntimeError):
-    """A backend that cannot run the episodes (unknown name, unreachable cluster, lost workers)."""
+    """Episodes a backend cannot run: an unreachable cluster, workers lost or running other code."""
 
 
 class EpisodeBackend(Protocol):
     """Runs jobs somewhere and yields each with its result as it finishes."""
 
-    name: str
     parallel: bool  # jobs run beside one another: each keeps to one BLAS / torch thread
     remote: bool  # jobs may run on other machines, with their own copy of the code and files
 
-    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Iterator[tuple[Job, Any]]:
+    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Generator[tuple[Job, Any], None, None]:
         """``(job, function(job))`` for every job, in the order they finish; ``describe`` names a job in errors.
 
         An exception raised by ``function`` reaches the caller as it was raised; closing the
@@ -59,7 +58,6 @@ class EpisodeBackend(Protocol):
 class LocalPoolBackend:
     """``n_workers`` spawned processes on this machine (``spawn``: no state leaks from the driver)."""
 
-    name = "local"
     remote = False
 
     def __init__(self, n_workers: int) -> None:
@@ -68,7 +66,7 @@ class LocalPoolBackend:
         self.n_workers = n_workers
         self.parallel = n_workers > 1
 
-    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Iterator[tuple[Job, Any]]:
+    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Generator[tuple[Job, Any], None, None]:
         del describe  # a local worker's error carries the job in its own message
         if self.n_workers == 1 or len(jobs) <= 1:
             for job in jobs:  # in this process: no worker start-up, and a debugger sees the episode
@@ -100,7 +98,6 @@ class RayBackend:
     cluster's CPUs). ``announce`` receives one line naming the cluster once connected.
     """
 
-    name = "ray"
     parallel = True
     remote = True
 
@@ -119,7 +116,7 @@ class RayBackend:
             return from_env, "RAY_ADDRESS"
         return self.address, "address"
 
-    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Iterator[tuple[Job, Any]]:
+    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Generator[tuple[Job, Any], None, None]:
         if not jobs:
             return
         ray = self._ray
@@ -173,8 +170,8 @@ class RayBackend:
             raise (cause if isinstance(cause, Exception) else BackendError(_first_line(error))) from None
         except ray.exceptions.RayError as error:  # a dead worker or node, lost object, no resources
             raise BackendError(
-                f"{describe(job)}: Ray could not run it ({type(error).__name__}: {_first_line(error)}); it was tried "
-                f"{RAY_TASK_RETRIES + 1} times. The episodes finished before are cached: run again to resume"
+                f"{describe(job)}: Ray could not run it ({type(error).__name__}: {_first_line(error)}), a lost worker "
+                f"retried {RAY_TASK_RETRIES} times. The episodes finished before are cached: run again to resume"
             ) from error
 
     def _connect(self) -> None:
@@ -185,6 +182,8 @@ class RayBackend:
         try:
             ray.init(address=address, logging_level="WARNING")
         except Exception as error:  # noqa: BLE001 - a version mismatch, a refused token, a bad address: say which
+            if ray.is_initialized():  # half connected: leave no Ray behind
+                ray.shutdown()
             where = f"the Ray cluster at {address!r} (from {source})" if address else "a Ray instance"
             raise BackendError(f"cannot connect to {where}: {type(error).__name__}: {_first_line(error)}") from error
         if self.announce is not None:

@@ -20,6 +20,7 @@ import shlex
 from pathlib import Path
 from typing import Any
 
+from crawler_gym.evaluation.backends import BACKEND_NAMES
 from crawler_gym.usage import UsageError, import_extra, json_object, output_dir
 
 
@@ -48,7 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env-label", default=None, help="the leaderboard's env column (default: the agent's training env or the suite's envs)")
     parser.add_argument("--env-kwargs", type=json_object, default=None,
                         help='JSON of extra gym.make kwargs, e.g. \'{"action_mode": "residual"}\'')
-    parser.add_argument("--backend", choices=["local", "ray"], default="local",
+    parser.add_argument("--backend", choices=BACKEND_NAMES, default="local",
                         help="where episodes run: local worker processes, or a Ray cluster (RAY_ADDRESS; unset: a local "
                              "Ray instance; --workers then caps the episodes in flight; see docs/cluster.md)")
     add_episode_run_arguments(parser)  # fmt: skip
