@@ -23,7 +23,7 @@ from crawler_gym.evaluation.suites import load_suite, parse_suite
 from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
 
 ray = pytest.importorskip("ray")
-pytestmark = pytest.mark.slow  # starts Ray (~6 s) and Ray workers (~1.5 s each); ~35 s in all on 2 cores
+pytestmark = pytest.mark.slow  # starts Ray (~7 s) and Ray workers (~1.5 s each): ~40 s in all on 2 busy cores
 
 LEVEL = "crawler_gym.evaluation.testing:level_policy"
 RAISE = "crawler_gym.evaluation.testing:raise_front_policy"
