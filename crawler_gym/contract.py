@@ -84,7 +84,7 @@ INFO_FIELDS: tuple[tuple[str, str], ...] = (
     ("progress", "fraction of the course done, in [0, 1]"),
     ("roll_rad", "body roll, + left side up"),
     ("pitch_rad", "body pitch, + nose down"),
-    ("flipper_collisions", "flipper-wall contacts begun since reset"),
+    ("flipper_collisions", "flipper-wall contact events since reset: flippers newly touching a wall at a control step"),
     ("reward_terms", "dict of signed reward terms of this step; they sum to the reward"),
     ("terrain", "the level: its family (key 'family') and its terrain parameters"),
     ("level_seed", "the level's seed (its split follows from SPLIT_RANGES)"),
@@ -95,6 +95,18 @@ INFO_FIELDS: tuple[tuple[str, str], ...] = (
     ("flipper_targets_rad", "the four flipper joint targets, FL FR RL RR"),
     ("time_s", "simulated seconds since reset"),
     ("flipper_energy_j", "mechanical energy of the four flipper drives since reset, J"),
+    # The costs of the traverse since reset, sampled once a control step; definitions in envs/costs.py.
+    ("flipper_wall_contact_s", "flipper-wall contact time since reset, s: control periods ending with a flipper on a wall x dt"),
+    ("distance_driven_m", "path length of the body centre's (x, y) since reset, m"),
+    ("progress_m", "course progress, m: arc length of the robot's projection on the course, clipped to it"),
+    ("terrain_roll_rad", "roll of the terrain under the robot: least-squares plane of the elevation on the tracks' footprint"),
+    ("terrain_pitch_rad", "pitch of that plane, + = its surface drops ahead (the body's convention)"),
+    ("max_abs_roll_over_terrain_rad", "largest abs(roll_rad - terrain_roll_rad) since reset"),
+    ("rms_roll_over_terrain_rad", "RMS of roll_rad - terrain_roll_rad over the control steps since reset"),
+    ("max_abs_pitch_over_terrain_rad", "largest abs(pitch_rad - terrain_pitch_rad) since reset"),
+    ("rms_pitch_over_terrain_rad", "RMS of pitch_rad - terrain_pitch_rad over the control steps since reset"),
+    ("rms_angular_rate_radps", "RMS of the norm of the body's angular velocity over the control steps since reset, rad/s"),
+    ("rms_flipper_jerk_radps3", "RMS of the measured flipper angles' third difference / dt^3 since reset, rad/s^3"),
     ("robot_dynamics", "None, or the episode's domain-randomised parameters (name -> value, envs/randomization.py)"),
 )
 INFO_KEYS: tuple[str, ...] = tuple(name for name, _ in INFO_FIELDS)

@@ -29,6 +29,7 @@ from crawler_gym.contract import (
 from crawler_gym.envs import validation as check
 from crawler_gym.envs.actions import ActionMapper
 from crawler_gym.envs.command import PathFollower
+from crawler_gym.envs.costs import EpisodeCosts
 from crawler_gym.envs.randomization import DomainRandomization
 from crawler_gym.envs.episode_guard import BEFORE_FIRST_RESET, reset_needed
 from crawler_gym.envs.observation import PROPRIO_HIGH, base_frame_velocity, observation_space
@@ -130,6 +131,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._sim: Any = None
         self._reference: Any = None  # reference_controller(robot_spec), built on first use in residual mode
         self.terrain: Any = None
+        self._costs = EpisodeCosts(self.robot_spec, CONTROL_DT_S)
         self._refused_step: str | None = BEFORE_FIRST_RESET  # why step() must wait for a reset; None in an episode
 
     # Gymnasium API ------------------------------------------------------------------------------
@@ -175,11 +177,9 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._speed_mps = float(self.np_random.uniform(*self.speed_range_mps))
         self._command = (self._speed_mps, 0.0)
         self._delta_targets = np.zeros(4)
-        self._wall_contacts = 0
-        self._touching_walls = 0
         self._steps = 0
-        self._flipper_energy_j = 0.0
         self._state = sim.robot_state()
+        self._costs.reset(self._state, self.terrain.elevation)
         self._progress_m = self._course_progress_m(self._state.position_m)
         self._stuck.reset(self._progress_m)
         self._update_command()
@@ -210,13 +210,7 @@ class CrawlerEnv(gym.Env, EzPickle):
             return self._last_obs, 0.0, True, False, self._info("physics_error", terms)
         self._state = state
         self._steps += 1
-        # Mechanical work of the flipper motors, sampled once per control step.
-        self._flipper_energy_j += float(np.abs(state.flipper_torques_nm * state.flipper_speeds_radps).sum()) * CONTROL_DT_S
-
-        touching = sim.flipper_wall_contacts()
-        new_contacts = max(0, touching - self._touching_walls)
-        self._touching_walls = touching
-        self._wall_contacts += new_contacts
+        new_contacts = self._costs.update(state, self.terrain.elevation, sim.flipper_wall_contacts())
 
         progress_m = self._course_progress_m(state.position_m)
         delta_progress_m, self._progress_m = progress_m - self._progress_m, progress_m
@@ -354,14 +348,14 @@ class CrawlerEnv(gym.Env, EzPickle):
         return obs
 
     def _info(self, reason: str | None, terms: dict[str, float]) -> dict[str, Any]:
-        s = self._state
+        s, costs = self._state, self._costs
         return {
             "success": reason == "goal",
             "termination_reason": reason,
             "progress": float(np.clip(self._progress_m / max(self._course_length_m, 1e-9), 0.0, 1.0)),
             "roll_rad": float(s.roll_rad),
             "pitch_rad": float(s.pitch_rad),
-            "flipper_collisions": int(self._wall_contacts),
+            "flipper_collisions": int(costs.flipper_collisions),
             "reward_terms": dict(terms),
             "terrain": {"family": self.terrain.family, **self.terrain.params},
             "level_seed": int(self.terrain.level_seed),
@@ -371,6 +365,10 @@ class CrawlerEnv(gym.Env, EzPickle):
             "command": tuple(float(v) for v in self._command),
             "flipper_targets_rad": tuple(float(v) for v in self._targets),
             "time_s": self._steps * CONTROL_DT_S,
-            "flipper_energy_j": self._flipper_energy_j,
+            "flipper_energy_j": costs.flipper_energy_j,
+            "flipper_wall_contact_s": costs.flipper_wall_contact_s,
+            "distance_driven_m": costs.distance_driven_m,
+            "progress_m": self._progress_m,
+            **costs.attitude_info(),
             "robot_dynamics": None if self._robot_dynamics is None else dict(self._robot_dynamics),
         }
