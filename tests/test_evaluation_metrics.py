@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from crawler_gym.evaluation.metrics import (
+    MIN_DISTANCE_FOR_RATES_M,
     EpisodeRecord,
     EpisodeRecorder,
     aggregate,
@@ -198,3 +201,133 @@ def test_aggregate_by_family_and_bucket() -> None:
     json.dumps([s.to_dict() for s in summaries])  # JSON-serialisable
     with pytest.raises(ValueError, match="cannot group by"):
         aggregate(records, by=("colour",))
+
+
+COSTS_AT_END = {
+    "flipper_wall_contact_s": 0.35, "distance_driven_m": 2.5, "progress_m": 2.25,
+    "max_abs_roll_over_terrain_rad": 0.2, "rms_roll_over_terrain_rad": 0.05,
+    "max_abs_pitch_over_terrain_rad": 0.3, "rms_pitch_over_terrain_rad": 0.1,
+    "rms_angular_rate_radps": 0.4, "rms_flipper_jerk_radps3": 12.0,
+}  # fmt: skip
+DERIVED = ("flipper_collisions_per_m", "flipper_wall_contact_s_per_m", "energy_j_per_m", "mean_flipper_power_w")
+
+
+def test_costs_are_copied_from_the_last_info_and_divided_by_the_path_driven() -> None:
+    recorder = EpisodeRecorder(policy="p", env_id="CrawlerCorridor-v0", family="corridor", dt_s=0.05)
+    halfway = {key: value / 2 for key, value in COSTS_AT_END.items()}
+    steps = [
+        (0.0, False, False, _info(progress=0.5, flipper_energy_j=20.0, time_s=2.0, flipper_collisions=1, **halfway)),
+        (0.0, True, False, _info(progress=1.0, success=True, termination_reason="goal", flipper_energy_j=50.0, time_s=4.0,
+                                 flipper_collisions=3, **COSTS_AT_END)),
+    ]  # fmt: skip
+    record = _run(recorder, steps)
+    for key, value in COSTS_AT_END.items():
+        assert getattr(record, key) == value  # the episode's totals: the last info's
+    assert record.flipper_collisions_per_m == pytest.approx(3 / 2.5)
+    assert record.flipper_wall_contact_s_per_m == pytest.approx(0.35 / 2.5)
+    assert record.energy_j_per_m == pytest.approx(50.0 / 2.5)
+    assert record.mean_flipper_power_w == pytest.approx(50.0 / 4.0)
+    assert EpisodeRecord.from_dict(json.loads(json.dumps(record.to_dict()))) == record
+
+
+def test_an_env_without_cost_keys_gives_none_costs() -> None:
+    recorder = EpisodeRecorder(policy="p", env_id="Other-v0", family="step", dt_s=0.05)
+    record = _run(recorder, [(0.0, True, False, _info(termination_reason="stuck", flipper_power_w=10.0))])
+    assert all(getattr(record, key) is None for key in (*COSTS_AT_END, "flipper_collisions_per_m", "energy_j_per_m"))
+    assert record.mean_flipper_power_w == pytest.approx(10.0)  # energy 0.5 J over the one 0.05 s step
+
+
+def test_a_robot_that_barely_moved_has_no_cost_per_metre() -> None:
+    recorder = EpisodeRecorder(policy="p", env_id="CrawlerStep-v0", family="step", dt_s=0.05)
+    short = {**COSTS_AT_END, "distance_driven_m": MIN_DISTANCE_FOR_RATES_M / 2}
+    record = _run(recorder, [(0.0, True, False, _info(termination_reason="stuck", flipper_energy_j=5.0, time_s=8.0, **short))])
+    assert record.distance_driven_m == MIN_DISTANCE_FOR_RATES_M / 2
+    assert record.flipper_collisions_per_m is None and record.flipper_wall_contact_s_per_m is None
+    assert record.energy_j_per_m is None
+    assert record.mean_flipper_power_w == pytest.approx(5.0 / 8.0)  # per second it is defined
+
+
+@pytest.mark.parametrize("value", [float("nan"), -0.1, True, "2.5", [2.5]])
+def test_a_cost_that_is_no_number_is_the_envs_error(value: Any) -> None:
+    recorder = EpisodeRecorder(policy="p", env_id="Bad-v0", family="step", dt_s=0.05)
+    with pytest.raises(ValueError, match=r"info\['distance_driven_m'\].*Bad-v0.*finite number"):
+        _run(recorder, [(0.0, True, False, _info(termination_reason="stuck", distance_driven_m=value))])
+
+
+# The first record of evaluate/results/geometric__standard.json as written before the costs existed.
+RECORD_BEFORE_COSTS = {
+    "policy": "geometric", "env_id": "CrawlerStep-v0", "family": "step", "difficulty": 0.1, "level_seed": 2147483648,
+    "terrain": {"family": "step", "height_m": 0.11320078962241094, "approach_deg": 0.8269187187876648, "side": "right",
+                "down_fraction": 0.5, "start_distance_m": 0.9657524318231097},
+    "success": True, "termination_reason": "goal", "truncated": False, "progress": 1.0, "time_to_goal_s": 10.200000000000001,
+    "max_abs_roll_rad": 0.014851373808583836, "max_abs_pitch_rad": 0.18835791096454044, "flipper_collisions": 0,
+    "energy_j": 21.670261404038833, "energy_source": "info_energy", "steps": 204, "duration_s": 10.200000000000001,
+    "suite": "standard", "entry_id": "step-d0.10-s2147483648", "run": 0, "return": 86.2279945029116,
+}  # fmt: skip
+
+
+def test_records_written_before_the_costs_still_load_with_none_costs() -> None:
+    record = EpisodeRecord.from_dict(RECORD_BEFORE_COSTS)
+    assert all(getattr(record, key) is None for key in (*COSTS_AT_END, *DERIVED))
+    assert record.energy_j == RECORD_BEFORE_COSTS["energy_j"] and record.success
+    summary = aggregate([record, record], by=())[0]
+    assert summary.costs["distance_driven_m"] is None and summary.costs["energy_j_per_m"] is None
+    assert summary.costs["energy_j"].episodes == 2
+    assert summary.costs["energy_j"].mean.estimate == pytest.approx(RECORD_BEFORE_COSTS["energy_j"])
+
+
+def test_every_maintained_results_file_loads() -> None:
+    from crawler_gym.evaluation.leaderboard import load_results_dir
+
+    results = load_results_dir(Path(__file__).resolve().parents[1] / "evaluate" / "results")
+    assert len(results) >= 7 and all(len(r.records) >= 500 for r in results)
+    for r in results:
+        assert {s.episodes for s in aggregate(r.records, by=())} == {len(r.records)}
+
+
+def _costly(success: bool, energy_j_per_m: float | None, contact_s: float) -> EpisodeRecord:
+    record = _record("corridor", 0.5, success, "goal" if success else "stuck", 1.0 if success else 0.3)
+    record.energy_j_per_m, record.flipper_wall_contact_s = energy_j_per_m, contact_s
+    return record
+
+
+def test_summaries_give_each_cost_a_mean_with_a_bootstrap_interval() -> None:
+    records = [_costly(True, 10.0, 0.0), _costly(True, 14.0, 1.0), _costly(True, None, 0.5), _costly(False, 40.0, 3.0)]
+    summary = aggregate(records)[0]
+    per_m = summary.costs["energy_j_per_m"]
+    assert per_m.episodes == 3 and per_m.mean.estimate == pytest.approx(64.0 / 3)
+    assert 10.0 <= per_m.mean.low < per_m.mean.estimate < per_m.mean.high <= 40.0
+    success = summary.costs_of_success
+    assert success["energy_j_per_m"].episodes == 2 and success["energy_j_per_m"].mean.estimate == pytest.approx(12.0)
+    assert success["flipper_wall_contact_s"].mean.estimate == pytest.approx(0.5)
+    assert 0.0 <= success["flipper_wall_contact_s"].mean.low < 0.5 < success["flipper_wall_contact_s"].mean.high <= 1.0
+    assert summary.costs["flipper_collisions"].episodes == 4  # every record has its events
+    assert summary.costs["rms_flipper_jerk_radps3"] is None  # no record has it
+    assert aggregate(records)[0] == summary  # the bootstrap is seeded: a summary is a function of its records
+    entry = json.loads(json.dumps(summary.to_dict()))["costs_of_success"]["energy_j_per_m"]
+    assert entry["episodes"] == 2 and set(entry["mean"]) == {"estimate", "low", "high"} and entry["mean"]["estimate"] == 12.0
+    failures_only = aggregate([_costly(False, 40.0, 3.0)])[0]
+    assert all(value is None for value in failures_only.costs_of_success.values())
+
+
+def test_a_crawler_episode_records_every_cost_of_its_info() -> None:
+    import gymnasium as gym
+
+    import crawler_gym  # noqa: F401
+
+    env = gym.make("CrawlerSlope-v0", control="full", terrain={"incline_deg": 0.0, "approach_deg": 0.0}, max_episode_steps=40)
+    recorder = EpisodeRecorder(policy="p", env_id="CrawlerSlope-v0", family="slope", dt_s=0.05)
+    recorder.reset(*env.reset(seed=0))
+    action = np.array([0.5, 0.5, 0.5, 0.5, 0.5, 0.0], np.float32)  # flippers up by 45 deg, forward at 0.3 m/s
+    while not recorder.done:
+        *step, info = env.step(action)
+        recorder.step(*step, info)
+    env.close()
+    record = recorder.finish()
+    assert record.truncated and record.steps == 40
+    assert all(getattr(record, key) == info[key] for key in COSTS_AT_END)
+    assert record.distance_driven_m == pytest.approx(0.6, rel=0.1)
+    assert record.energy_j == info["flipper_energy_j"] > 1.0  # raising the flippers is work
+    assert record.energy_j_per_m == pytest.approx(record.energy_j / record.distance_driven_m)
+    assert record.mean_flipper_power_w == pytest.approx(record.energy_j / 2.0)
+    assert record.flipper_collisions_per_m == 0.0 and record.flipper_wall_contact_s_per_m == 0.0

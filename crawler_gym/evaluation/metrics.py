@@ -23,6 +23,35 @@ key                       meaning                                               
 
 ``time_s`` (simulated seconds since reset), when present, gives the time to goal; otherwise it is
 ``steps * dt_s`` with the env's control period ``dt_s``.
+
+Costs (what the episode cost the robot)
+---------------------------------------
+The record copies these ``info`` keys of the contract from the episode's last ``info``; each is
+accumulated since reset by the env (definitions in :mod:`crawler_gym.envs.costs`), and a field is
+``None`` when the env does not report its key (a third-party env, a record written before the key
+existed): ``flipper_wall_contact_s``, ``distance_driven_m``, ``progress_m``,
+``max_abs_roll_over_terrain_rad``, ``rms_roll_over_terrain_rad``, ``max_abs_pitch_over_terrain_rad``,
+``rms_pitch_over_terrain_rad``, ``rms_angular_rate_radps``, ``rms_flipper_jerk_radps3``
+(:data:`INFO_COST_KEYS`). From them and the energy the record derives
+
+====================================  =========================================================  =====
+field                                 definition                                                 unit
+====================================  =========================================================  =====
+``flipper_collisions_per_m``          ``flipper_collisions / distance_driven_m``                 1/m
+``flipper_wall_contact_s_per_m``      ``flipper_wall_contact_s / distance_driven_m``             s/m
+``energy_j_per_m``                    ``energy_j / distance_driven_m``                           J/m
+``mean_flipper_power_w``              ``energy_j / duration_s``                                  W
+====================================  =========================================================  =====
+
+The per-metre figures divide by the path driven (the cost of transport), and are ``None`` when the
+robot drove less than :data:`MIN_DISTANCE_FOR_RATES_M` (a robot stuck at its start has no cost
+per metre, and a few millimetres would blow one episode up to dominate a mean); ``progress_m`` is
+recorded too, for figures per metre of course instead.
+
+:func:`summarise_group` gives each cost (:data:`COST_FIELDS`) as a mean over the episodes that
+report it, with a percentile-bootstrap interval over those episodes (:class:`CostMean`), once over
+all the group's episodes (``costs``) and once over its successful ones (``costs_of_success``: what
+success cost, the figure to rank by; a failure's costs stop wherever it failed).
 """
 
 from __future__ import annotations
@@ -36,7 +65,7 @@ from typing import Any
 import numpy as np
 
 from crawler_gym.contract import ENV_TABLE, REQUIRED_INFO_KEYS, TERMINATION_REASONS
-from crawler_gym.evaluation.stats import Interval, wilson_interval
+from crawler_gym.evaluation.stats import Interval, mean_interval, wilson_interval
 
 # Name used in counts for an episode that ended by truncation (time limit) with no reason set.
 TRUNCATED_REASON = "time_limit"
@@ -45,6 +74,26 @@ TRUNCATED_REASON = "time_limit"
 ENV_FAMILIES: dict[str, str] = {entry.env_id: entry.family for entry in ENV_TABLE}
 
 DEFAULT_BUCKET_EDGES: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+
+# The cost keys of info a record copies (from the episode's last info; None where the env has none).
+INFO_COST_KEYS: tuple[str, ...] = (
+    "flipper_wall_contact_s", "distance_driven_m", "progress_m",
+    "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
+    "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad",
+    "rms_angular_rate_radps", "rms_flipper_jerk_radps3",
+)  # fmt: skip
+# Below this path length an episode has no per-metre costs (None): see the module docstring.
+MIN_DISTANCE_FOR_RATES_M = 0.1
+# The record fields summarised as means with intervals (GroupSummary.costs and .costs_of_success).
+COST_FIELDS: tuple[str, ...] = (
+    "energy_j", "mean_flipper_power_w", "energy_j_per_m",
+    "flipper_collisions", "flipper_collisions_per_m", "flipper_wall_contact_s", "flipper_wall_contact_s_per_m",
+    "distance_driven_m", "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
+    "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad", "rms_angular_rate_radps", "rms_flipper_jerk_radps3",
+)  # fmt: skip
+# The cost intervals' bootstrap: replicates, and a fixed seed so that a summary is a pure function of its records.
+COST_BOOTSTRAP_REPS = 2000
+COST_BOOTSTRAP_SEED = 0
 
 
 def family_of(env_id: str, terrain: Mapping[str, Any] | None = None) -> str:
@@ -116,6 +165,20 @@ class EpisodeRecord:
     suite: str = ""
     entry_id: str = ""
     run: int = 0  # training seed (or other independent run) of the policy, for bootstrap over runs
+    # Costs (module docstring): None where the env did not report them or the record predates them.
+    flipper_wall_contact_s: float | None = None
+    distance_driven_m: float | None = None
+    progress_m: float | None = None
+    flipper_collisions_per_m: float | None = None
+    flipper_wall_contact_s_per_m: float | None = None
+    energy_j_per_m: float | None = None
+    mean_flipper_power_w: float | None = None
+    max_abs_roll_over_terrain_rad: float | None = None
+    rms_roll_over_terrain_rad: float | None = None
+    max_abs_pitch_over_terrain_rad: float | None = None
+    rms_pitch_over_terrain_rad: float | None = None
+    rms_angular_rate_radps: float | None = None
+    rms_flipper_jerk_radps3: float | None = None
 
     @property
     def tipped_over(self) -> bool:
@@ -137,7 +200,9 @@ class EpisodeRecord:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> EpisodeRecord:
-        """Inverse of :meth:`to_dict`; unknown keys are an error naming the allowed ones."""
+        """Inverse of :meth:`to_dict`; unknown keys are an error naming the allowed ones, and the
+        fields with defaults (the costs, added later) may be missing: results files and caches
+        written before them still load, with ``None`` costs."""
         data = dict(data)
         if "return" in data:
             data["episode_return"] = data.pop("return")
@@ -225,6 +290,12 @@ class EpisodeRecorder:
         info = self._last_info
         duration_s = float(info["time_s"]) if "time_s" in info else self._steps * self.dt_s
         reason = info["termination_reason"]
+        costs = self._costs(info)
+        energy_j = self._energy_j if self._energy_source is not None else None
+        collisions = int(info["flipper_collisions"])
+        distance_m = costs["distance_driven_m"]
+        per_m = distance_m is not None and distance_m >= MIN_DISTANCE_FOR_RATES_M
+        contact_s = costs["flipper_wall_contact_s"]
         return EpisodeRecord(
             policy=self.policy,
             env_id=self.env_id,
@@ -239,8 +310,8 @@ class EpisodeRecorder:
             time_to_goal_s=self._time_to_goal_s if bool(info["success"]) else None,
             max_abs_roll_rad=self._max_roll,
             max_abs_pitch_rad=self._max_pitch,
-            flipper_collisions=int(info["flipper_collisions"]),
-            energy_j=self._energy_j if self._energy_source is not None else None,
+            flipper_collisions=collisions,
+            energy_j=energy_j,
             energy_source=self._energy_source,
             episode_return=self._return,
             steps=self._steps,
@@ -248,7 +319,26 @@ class EpisodeRecorder:
             suite=self.suite,
             entry_id=self.entry_id,
             run=self.run,
+            **costs,
+            flipper_collisions_per_m=collisions / distance_m if per_m else None,
+            flipper_wall_contact_s_per_m=contact_s / distance_m if per_m and contact_s is not None else None,
+            energy_j_per_m=energy_j / distance_m if per_m and energy_j is not None else None,
+            mean_flipper_power_w=energy_j / duration_s if energy_j is not None and duration_s > 0 else None,
         )
+
+    def _costs(self, info: Mapping[str, Any]) -> dict[str, float | None]:
+        """The cost keys of ``info`` as numbers, None for those it lacks; a value that is no
+        finite number >= 0 is the env's error, reported as such."""
+        out: dict[str, float | None] = {}
+        for key in INFO_COST_KEYS:
+            value = info.get(key)
+            if value is not None:
+                ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+                if not (ok and math.isfinite(value) and value >= 0):
+                    raise ValueError(f"info[{key!r}] = {value!r} (env {self.env_id!r}) must be a finite number >= 0 or absent")
+                value = float(value)
+            out[key] = value
+        return out
 
     def _check_info(self, info: Mapping[str, Any]) -> None:
         missing = [key for key in REQUIRED_INFO_KEYS if key not in info]
@@ -282,6 +372,30 @@ class EpisodeRecorder:
 
 
 @dataclass(frozen=True)
+class CostMean:
+    """Mean of one cost over the episodes that report it, with its percentile-bootstrap interval."""
+
+    mean: Interval
+    episodes: int
+
+
+def cost_means(records: Sequence[EpisodeRecord], confidence: float = 0.95) -> dict[str, CostMean | None]:
+    """Each of :data:`COST_FIELDS`: its mean over the ``records`` where it is not None (episodes
+    resampled with replacement, :data:`COST_BOOTSTRAP_REPS` times from a generator seeded with
+    :data:`COST_BOOTSTRAP_SEED` per cost); None where no record has it."""
+    out: dict[str, CostMean | None] = {}
+    for name in COST_FIELDS:
+        values = [float(v) for v in (getattr(r, name) for r in records) if v is not None]
+        if not values:
+            out[name] = None
+            continue
+        rng = np.random.default_rng(COST_BOOTSTRAP_SEED)
+        interval = mean_interval(np.asarray(values)[:, None], rng, COST_BOOTSTRAP_REPS, confidence)
+        out[name] = CostMean(mean=interval, episodes=len(values))
+    return out
+
+
+@dataclass(frozen=True)
 class GroupSummary:
     """Aggregate of the episodes sharing one key (e.g. family and difficulty bucket)."""
 
@@ -299,6 +413,8 @@ class GroupSummary:
     mean_energy_j: float | None
     mean_max_abs_roll_rad: float
     mean_max_abs_pitch_rad: float
+    costs: dict[str, CostMean | None] = field(default_factory=dict)  # over every episode (cost_means)
+    costs_of_success: dict[str, CostMean | None] = field(default_factory=dict)  # over the successful ones
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -344,6 +460,8 @@ def summarise_group(key: Mapping[str, Any], records: Sequence[EpisodeRecord], co
         mean_energy_j=float(np.mean(energies)) if energies else None,
         mean_max_abs_roll_rad=float(np.mean([r.max_abs_roll_rad for r in records])),
         mean_max_abs_pitch_rad=float(np.mean([r.max_abs_pitch_rad for r in records])),
+        costs=cost_means(records, confidence),
+        costs_of_success=cost_means([r for r in records if r.success], confidence),
     )
 
 
