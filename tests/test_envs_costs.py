@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import crawler_gym  # noqa: F401
-from crawler_gym.contract import CONTROL_DT_S
+from crawler_gym.contract import CONTROL_DT_S, PATCH_GRID
 from crawler_gym.envs.costs import FootprintPlane
 from crawler_gym.robot import DEFAULT_SPEC
 from crawler_gym.terrain.elevation import ElevationMap
@@ -157,10 +157,13 @@ def test_on_a_slope_the_attitude_beyond_the_terrain_stays_small() -> None:
     assert info["max_abs_roll_over_terrain_rad"] < math.radians(1.0)
 
 
-def _plane_map(height) -> ElevationMap:
-    xs = np.arange(-2.0, 2.0001, 0.02)
+def _patch(height, yaw_rad: float = 0.0, centre_xy_m=(0.3, -0.2)) -> np.ndarray:
+    """The observation patch (heights relative to nothing) of a world terrain ``height(x, y)``."""
+    xs = np.arange(-3.0, 3.0001, 0.02)
     x, y = np.meshgrid(xs, xs, indexing="xy")  # rows along y, as ElevationMap
-    return ElevationMap(heights_m=height(x, y).astype(np.float32), origin_xy_m=np.array([-2.0, -2.0]), resolution_m=0.02)
+    elevation = ElevationMap(heights_m=height(x, y).astype(np.float32), origin_xy_m=np.array([-3.0, -3.0]), resolution_m=0.02)
+    cells = PATCH_GRID.cell_centres_base()
+    return elevation.sample_rotated_grid(np.asarray(centre_xy_m), yaw_rad, cells[:, 0, 0], cells[0, :, 1])
 
 
 @pytest.mark.parametrize("yaw_deg", [0.0, 30.0, 135.0])
@@ -171,21 +174,27 @@ def test_the_footprint_plane_has_the_attitude_of_a_body_lying_on_it(yaw_deg: flo
     yaw = math.radians(yaw_deg)
     b = gx * math.cos(yaw) + gy * math.sin(yaw)
     c = -gx * math.sin(yaw) + gy * math.cos(yaw)
-    roll, pitch = FootprintPlane(DEFAULT_SPEC).roll_pitch_rad(_plane_map(lambda x, y: 0.5 + gx * x + gy * y), np.array([0.3, -0.2]), yaw)
+    roll, pitch = FootprintPlane(DEFAULT_SPEC).roll_pitch_rad(_patch(lambda x, y: 0.5 + gx * x + gy * y, yaw))
     assert pitch == pytest.approx(-math.atan(b), abs=1e-5)
     assert roll == pytest.approx(math.atan(c / math.sqrt(1 + b * b)), abs=1e-5)
 
 
-@pytest.mark.parametrize("edge_x_m", [-0.1, 0.05, 0.14])
+@pytest.mark.parametrize("edge_x_m", [0.0, 0.1, -0.2])
 def test_the_footprint_plane_over_a_step_edge_is_the_documented_ramp(edge_x_m: float) -> None:
-    """A 0.30 m step up within a quarter of the tracks' length from the centre: atan(1.2 h / L)."""
-    height_m, length_m = 0.30, DEFAULT_SPEC.track_length_m
+    """A 0.30 m step up at e from the footprint's centre: slope 1.5 h / L (1 - (2 e / L)^2) with L the
+    0.64 m of cells along it (the continuous least-squares line; the 16 cells give it within 1.5 deg)."""
+    height_m, length_m = 0.30, 0.64
     roll, pitch = FootprintPlane(DEFAULT_SPEC).roll_pitch_rad(
-        _plane_map(lambda x, y: np.where(x > edge_x_m, height_m, 0.0)), np.array([0.0, 0.0]), 0.0
+        _patch(lambda x, y: np.where(x > edge_x_m, height_m, 0.0), centre_xy_m=(0.0, 0.0))
     )
-    assert -pitch == pytest.approx(math.atan(1.2 * height_m / length_m), abs=1e-6)
-    assert math.degrees(-pitch) == pytest.approx(30.4, abs=0.1)
+    expected = math.atan(1.5 * height_m / length_m * (1 - (2 * edge_x_m / length_m) ** 2))
+    assert math.degrees(-pitch) == pytest.approx(math.degrees(expected), abs=1.5)
     assert roll == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_robot_too_big_for_the_patch_is_refused() -> None:
+    with pytest.raises(ValueError, match="footprint.*does not fit"):
+        FootprintPlane(DEFAULT_SPEC.with_changes(body_length_m=2.5))
 
 
 def test_costs_are_deterministic() -> None:

@@ -1,8 +1,8 @@
 """What a traverse costs, accumulated since reset: the env's cost keys of ``info``.
 
-Everything is sampled once per control step (``dt`` = ``CONTROL_DT_S``) from the state the env
-reads anyway (:meth:`Simulation.robot_state` and :meth:`Simulation.flipper_wall_contacts`), so the
-physics substeps carry no extra Python work. Each sample stands for the control period that ends
+Everything is sampled once per control step (``dt`` = ``CONTROL_DT_S``) from what the env reads
+anyway (:meth:`Simulation.robot_state`, :meth:`Simulation.flipper_wall_contacts` and the
+observation's elevation patch), so the physics substeps carry no extra Python work. Each sample stands for the control period that ends
 at it; at reset every accumulated cost is 0 (no time has passed).
 
 Definitions (the units are in the names):
@@ -18,22 +18,22 @@ Definitions (the units are in the names):
 * ``distance_driven_m``: path length of the body centre's (x, y), the sum of the straight chords
   between samples (motion that reverses within one period is not seen).
 * Attitude beyond the terrain: the terrain's own roll and pitch under the robot come from the
-  least-squares plane z = a + b x + c y through the elevation map sampled on a 5 x 3 grid over the
-  main tracks' footprint (pulley to pulley along the heading, x = +-track_length_m / 2; between
-  the two track centre lines across it, y = +-track_centre_y_m; the flippers left out, as their
-  posture is what the policy chooses), in the yaw-aligned frame of the body centre. The plane's
-  PyBullet angles are pitch = -atan(b) and roll = atan(c / sqrt(1 + b^2)) (the attitude a body
-  resting flat on it would have; the controller's ``roll_pitch_from_gradient`` is the same
-  formula). The excess is the body's roll (pitch) minus the plane's, wrapped to (-pi, pi]; the
-  keys give its largest magnitude and its RMS over the samples. On a slope the plane is the slope
-  and a robot lying on it has ~0 excess (while it climbs on sideways, the plane follows the
-  incline once the track centre lines are on it, a little after the body's outer edge). On a step
-  edge the plane is the least-squares ramp through the edge: a step of height h anywhere within a
-  quarter of the footprint's length L from its centre tilts it by atan(1.2 h / L) (the samples at
-  +-L/4 and +-L/2 set the slope; 30 deg for a 0.30 m step under the 0.61 m tracks), while the body
-  itself rests on the edge or on its flippers. So the excess there is the attitude the robot took
-  beyond that ramp, not zero for a perfect climb: it ranks policies on the same levels and is no
-  absolute measure of comfort.
+  least-squares plane z = a + b x + c y through the clean (noise-free) observation patch's cells
+  whose centres lie in the body's footprint: pulley to pulley along the heading
+  (|x| <= track_length_m / 2) and track edge to track edge across it (|y| <= body_width_m / 2),
+  16 x 12 cells of 0.04 m for the default robot, in the yaw-aligned base frame; the flippers are
+  left out, as their posture is what the policy chooses. (The patch is the elevation map the env
+  samples for the observation anyway, so the fit costs one small matrix product.) The plane's
+  PyBullet angles are pitch = -atan(b) and roll = atan(c / sqrt(1 + b^2)), the attitude of a body
+  lying flat on it (the controller's ``roll_pitch_from_gradient`` is the same formula). The
+  excess is the body's roll (pitch) minus the plane's, wrapped to (-pi, pi]; the keys give its
+  largest magnitude and its RMS over the samples. On a slope the plane is the slope and a robot
+  lying on it has ~0 excess. On a step edge the plane is the least-squares ramp through the
+  edge: for a step of height h at distance e ahead of the centre of a footprint of length L
+  (densely sampled) its slope is 1.5 h / L (1 - (2 e / L)^2), i.e. atan(1.5 h / L) = 35 deg for a
+  0.30 m edge under the middle of the 0.64 m of cells, while the body itself rests on the edge or
+  on its flippers. So the excess there is the attitude the robot took beyond that ramp, not zero
+  for a perfect climb: it ranks policies on the same levels and is no absolute measure of comfort.
 * ``rms_angular_rate_radps``: RMS over the samples of the norm of the body's angular velocity
   (all three axes; the norm is the same in the world and the body frame).
 * ``rms_flipper_jerk_radps3``: RMS over the four flippers and the samples of the third difference
@@ -55,27 +55,31 @@ from typing import Any
 
 import numpy as np
 
+from crawler_gym.contract import PATCH_GRID, PatchGrid
 from crawler_gym.robot.spec import RobotSpec
 
-FOOTPRINT_SAMPLES_X = 5  # along the heading: both pulleys, their midpoints and the centre
-FOOTPRINT_SAMPLES_Y = 3  # across: the two track centre lines and the body's centre line
-
-
 class FootprintPlane:
-    """The terrain's (roll, pitch) under a robot: the least-squares plane over its tracks' footprint."""
+    """The terrain's (roll, pitch) under a robot: the least-squares plane of the observation patch
+    over the body's footprint."""
 
-    def __init__(self, spec: RobotSpec) -> None:
-        self.xs_m = np.linspace(-spec.track_length_m / 2, spec.track_length_m / 2, FOOTPRINT_SAMPLES_X)
-        self.ys_m = np.linspace(-spec.track_centre_y_m, spec.track_centre_y_m, FOOTPRINT_SAMPLES_Y)
-        x, y = np.meshgrid(self.xs_m, self.ys_m, indexing="ij")  # the order of sample_rotated_grid's result
+    def __init__(self, spec: RobotSpec, grid: PatchGrid = PATCH_GRID) -> None:
+        cells = grid.cell_centres_base()
+        xs, ys = cells[:, 0, 0], cells[0, :, 1]
+        rows = np.flatnonzero(np.abs(xs) <= spec.track_length_m / 2)
+        columns = np.flatnonzero(np.abs(ys) <= spec.body_width_m / 2)
+        if len(rows) < 2 or len(columns) < 2 or rows[0] == 0 or rows[-1] == len(xs) - 1 or columns[0] == 0 or columns[-1] == len(ys) - 1:
+            raise ValueError(f"the body's footprint ({spec.track_length_m:.3f} x {spec.body_width_m:.3f} m) does not fit inside the observation patch {grid}")
+        self.rows = slice(int(rows[0]), int(rows[-1]) + 1)
+        self.columns = slice(int(columns[0]), int(columns[-1]) + 1)
+        x, y = np.meshgrid(xs[self.rows], ys[self.columns], indexing="ij")  # the patch's order, row i = x
         design = np.stack([np.ones(x.size), x.ravel(), y.ravel()], axis=1)
-        # The points are fixed in the yaw-aligned frame, so the fit is one constant (2, N) matrix
-        # applied to the sampled heights: rows give the slopes b (forward) and c (left).
+        # The cells are fixed in the base frame, so the fit is one constant (2, cells) matrix applied
+        # to their heights: its rows give the slopes b (forward) and c (left).
         self._slopes = np.linalg.pinv(design)[1:]
 
-    def roll_pitch_rad(self, elevation: Any, centre_xy_m: np.ndarray, yaw_rad: float) -> tuple[float, float]:
-        heights = elevation.sample_rotated_grid(centre_xy_m, yaw_rad, self.xs_m, self.ys_m).ravel()
-        forward, left = (float(g) for g in self._slopes @ heights.astype(np.float64))
+    def roll_pitch_rad(self, heightmap: np.ndarray) -> tuple[float, float]:
+        """(roll, pitch) of the plane through ``heightmap``'s footprint cells (a (64, 48) patch)."""
+        forward, left = (self._slopes @ heightmap[self.rows, self.columns].ravel()).tolist()
         return math.atan(left / math.sqrt(1.0 + forward * forward)), -math.atan(forward)
 
 
@@ -84,31 +88,34 @@ def _wrapped(angle_rad: float) -> float:
 
 
 class EpisodeCosts:
-    """The cost keys of ``info`` since reset; :meth:`update` once per control step."""
+    """The cost keys of ``info`` since reset: :meth:`reset` once the reset's observation is made,
+    then each control step :meth:`update` with the new state and :meth:`add_attitude` once that
+    state's observation is made."""
 
     def __init__(self, spec: RobotSpec, dt_s: float) -> None:
         self.dt_s = float(dt_s)
         self.footprint = FootprintPlane(spec)
 
-    def reset(self, state: Any, elevation: Any) -> None:
-        self._samples = 0
+    def reset(self, state: Any, heightmap: np.ndarray) -> None:
+        self._steps = 0
         self.flipper_energy_j = 0.0
         self.flipper_collisions = 0
         self._touching_walls = 0
         self._wall_contact_periods = 0  # counted, not summed in seconds: no rounding drift over an episode
         self.distance_driven_m = 0.0
         self._xy = (float(state.position_m[0]), float(state.position_m[1]))
-        self._observe_terrain(state, elevation)
-        self._max_roll = self._max_pitch = self._roll_sq = self._pitch_sq = 0.0
         self._rate_sq = 0.0
-        angles = np.asarray(state.flipper_angles_rad, dtype=np.float64)
+        angles = state.flipper_angles_rad.tolist()
         self._angles = (angles, angles, angles)  # the last three samples, newest first
         self._jerk_sq = 0.0
+        self.terrain_roll_rad, self.terrain_pitch_rad = self.footprint.roll_pitch_rad(heightmap)
+        self._attitude_samples = 0
+        self._max_roll = self._max_pitch = self._roll_sq = self._pitch_sq = 0.0
 
-    def update(self, state: Any, elevation: Any, touching_walls: int) -> int:
+    def update(self, state: Any, touching_walls: int) -> int:
         """Add the control period that ends at ``state``; returns the wall contacts begun in it."""
         dt = self.dt_s
-        self._samples += 1
+        self._steps += 1
         self.flipper_energy_j += float(np.abs(state.flipper_torques_nm * state.flipper_speeds_radps).sum()) * dt
 
         new_contacts = max(0, touching_walls - self._touching_walls)
@@ -121,44 +128,46 @@ class EpisodeCosts:
         self.distance_driven_m += math.hypot(x - self._xy[0], y - self._xy[1])
         self._xy = (x, y)
 
-        self._observe_terrain(state, elevation)
+        wx, wy, wz = state.angular_velocity_radps.tolist()
+        self._rate_sq += wx * wx + wy * wy + wz * wz
+
+        # Plain floats: four values, where each NumPy call would cost more than the arithmetic.
+        angles = state.flipper_angles_rad.tolist()
+        a1, a2, a3 = self._angles
+        scale = 1.0 / (dt * dt * dt)
+        for now, one, two, three in zip(angles, a1, a2, a3):
+            jerk = (now - 3.0 * one + 3.0 * two - three) * scale
+            self._jerk_sq += jerk * jerk
+        self._angles = (angles, a1, a2)
+        return new_contacts
+
+    def add_attitude(self, state: Any, heightmap: np.ndarray) -> None:
+        """Add the attitude beyond the terrain at ``state``, from the clean patch observed there."""
+        self.terrain_roll_rad, self.terrain_pitch_rad = self.footprint.roll_pitch_rad(heightmap)
         roll = abs(_wrapped(state.roll_rad - self.terrain_roll_rad))
         pitch = abs(_wrapped(state.pitch_rad - self.terrain_pitch_rad))
+        self._attitude_samples += 1
         self._max_roll, self._max_pitch = max(self._max_roll, roll), max(self._max_pitch, pitch)
         self._roll_sq += roll * roll
         self._pitch_sq += pitch * pitch
-
-        wx, wy, wz = (float(w) for w in state.angular_velocity_radps)
-        self._rate_sq += wx * wx + wy * wy + wz * wz
-
-        angles = np.asarray(state.flipper_angles_rad, dtype=np.float64)
-        a1, a2, a3 = self._angles
-        jerk = (angles - 3.0 * a1 + 3.0 * a2 - a3) * (1.0 / (dt * dt * dt))
-        self._jerk_sq += float(jerk @ jerk)
-        self._angles = (angles, a1, a2)
-        return new_contacts
 
     @property
     def flipper_wall_contact_s(self) -> float:
         return self._wall_contact_periods * self.dt_s
 
-    def _observe_terrain(self, state: Any, elevation: Any) -> None:
-        self.terrain_roll_rad, self.terrain_pitch_rad = self.footprint.roll_pitch_rad(
-            elevation, state.position_m, float(state.yaw_rad)
-        )
-
-    def _rms(self, sum_of_squares: float, per_sample: int = 1) -> float:
-        return math.sqrt(sum_of_squares / (self._samples * per_sample)) if self._samples else 0.0
+    @staticmethod
+    def _rms(sum_of_squares: float, samples: int) -> float:
+        return math.sqrt(sum_of_squares / samples) if samples else 0.0
 
     def attitude_info(self) -> dict[str, float]:
-        """The attitude keys, in the contract's order."""
+        """The attitude, rate and jerk keys, in the contract's order."""
         return {
             "terrain_roll_rad": self.terrain_roll_rad,
             "terrain_pitch_rad": self.terrain_pitch_rad,
             "max_abs_roll_over_terrain_rad": self._max_roll,
-            "rms_roll_over_terrain_rad": self._rms(self._roll_sq),
+            "rms_roll_over_terrain_rad": self._rms(self._roll_sq, self._attitude_samples),
             "max_abs_pitch_over_terrain_rad": self._max_pitch,
-            "rms_pitch_over_terrain_rad": self._rms(self._pitch_sq),
-            "rms_angular_rate_radps": self._rms(self._rate_sq),
-            "rms_flipper_jerk_radps3": self._rms(self._jerk_sq, per_sample=len(self._angles[0])),
+            "rms_pitch_over_terrain_rad": self._rms(self._pitch_sq, self._attitude_samples),
+            "rms_angular_rate_radps": self._rms(self._rate_sq, self._steps),
+            "rms_flipper_jerk_radps3": self._rms(self._jerk_sq, self._steps * len(self._angles[0])),
         }

@@ -179,11 +179,11 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._delta_targets = np.zeros(4)
         self._steps = 0
         self._state = sim.robot_state()
-        self._costs.reset(self._state, self.terrain.elevation)
         self._progress_m = self._course_progress_m(self._state.position_m)
         self._stuck.reset(self._progress_m)
         self._update_command()
         obs = self._observe()
+        self._costs.reset(self._state, self._clean_obs["heightmap"])
         self._refused_step = None
         return obs, self._info(None, zero_terms())
 
@@ -210,7 +210,7 @@ class CrawlerEnv(gym.Env, EzPickle):
             return self._last_obs, 0.0, True, False, self._info("physics_error", terms)
         self._state = state
         self._steps += 1
-        new_contacts = self._costs.update(state, self.terrain.elevation, sim.flipper_wall_contacts())
+        new_contacts = self._costs.update(state, sim.flipper_wall_contacts())
 
         progress_m = self._course_progress_m(state.position_m)
         delta_progress_m, self._progress_m = progress_m - self._progress_m, progress_m
@@ -231,6 +231,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         )
         self._update_command()
         obs = self._observe()
+        self._costs.add_attitude(state, self._clean_obs["heightmap"])
         if reason is not None:
             self._refused_step = f"step() was called after the episode terminated ({reason})"
         return obs, float(sum(terms.values())), reason is not None, False, self._info(reason, terms)
