@@ -114,9 +114,13 @@ class EpisodeCosts:
 
     def update(self, state: Any, touching_walls: int) -> int:
         """Add the control period that ends at ``state``; returns the wall contacts begun in it."""
+        # Plain floats throughout: a handful of values, where each NumPy call costs more than the
+        # arithmetic (the env runs this every control step).
         dt = self.dt_s
         self._steps += 1
-        self.flipper_energy_j += float(np.abs(state.flipper_torques_nm * state.flipper_speeds_radps).sum()) * dt
+        t0, t1, t2, t3 = state.flipper_torques_nm.tolist()
+        w0, w1, w2, w3 = state.flipper_speeds_radps.tolist()
+        self.flipper_energy_j += (abs(t0 * w0) + abs(t1 * w1) + abs(t2 * w2) + abs(t3 * w3)) * dt
 
         new_contacts = max(0, touching_walls - self._touching_walls)
         self._touching_walls = touching_walls
@@ -124,14 +128,13 @@ class EpisodeCosts:
         if touching_walls > 0:
             self._wall_contact_periods += 1
 
-        x, y = float(state.position_m[0]), float(state.position_m[1])
+        x, y, _ = state.position_m.tolist()
         self.distance_driven_m += math.hypot(x - self._xy[0], y - self._xy[1])
         self._xy = (x, y)
 
         wx, wy, wz = state.angular_velocity_radps.tolist()
         self._rate_sq += wx * wx + wy * wy + wz * wz
 
-        # Plain floats: four values, where each NumPy call would cost more than the arithmetic.
         angles = state.flipper_angles_rad.tolist()
         a1, a2, a3 = self._angles
         scale = 1.0 / (dt * dt * dt)
