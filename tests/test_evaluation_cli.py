@@ -81,3 +81,27 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 0
     board.write_text(text + "edited\n")
     assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 1
+
+
+def test_the_cost_table_shows_what_success_cost_by_family() -> None:
+    from crawler_gym.evaluation.metrics import EpisodeRecord, aggregate
+
+    def record(family: str, success: bool, energy_j: float, contact_s: float | None) -> EpisodeRecord:
+        return EpisodeRecord(
+            policy="p", env_id="E-v0", family=family, difficulty=0.5, level_seed=0, terrain={}, success=success,
+            termination_reason="goal" if success else "stuck", truncated=False, progress=1.0, time_to_goal_s=None,
+            max_abs_roll_rad=0.1, max_abs_pitch_rad=0.2, flipper_collisions=1, energy_j=energy_j, energy_source="info_energy",
+            episode_return=0.0, steps=100, duration_s=5.0, distance_driven_m=2.0, flipper_wall_contact_s=contact_s,
+            max_abs_roll_over_terrain_rad=0.1, max_abs_pitch_over_terrain_rad=0.2,
+        )  # fmt: skip
+
+    records = [record("corridor", True, 20.0, 0.5), record("corridor", True, 20.0, 0.5), record("corridor", False, 90.0, 3.0),
+               record("step", True, 10.0, None)]  # fmt: skip
+    lines = cli_eval.format_cost_table(aggregate(records, by=("family",))).splitlines()
+    assert lines[0].split()[:4] == ["family", "successes", "energy", "J/m"]
+    cells = [cell.strip() for cell in lines[2].split("  ") if cell.strip()]
+    # the failure (90 J, 3 s in contact) is left out: 20 J over 2 m, 0.5 s over 2 m, 20 J in 5 s
+    assert cells[:5] == ["corridor", "2", "10.0 [10.0, 10.0]", "4.0", "0.250 [0.250, 0.250]"]
+    assert cells[5:7] == ["0.500", "5.7 / 11.5"] and cells[7:] == ["n/a", "n/a"]
+    step = [cell.strip() for cell in lines[3].split("  ") if cell.strip()]
+    assert step[2] == "5.0 [5.0, 5.0]" and step[4] == "n/a"  # an env without contact time

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -209,7 +210,6 @@ COSTS_AT_END = {
     "max_abs_pitch_over_terrain_rad": 0.3, "rms_pitch_over_terrain_rad": 0.1,
     "rms_angular_rate_radps": 0.4, "rms_flipper_jerk_radps3": 12.0,
 }  # fmt: skip
-DERIVED = ("flipper_collisions_per_m", "flipper_wall_contact_s_per_m", "energy_j_per_m", "mean_flipper_power_w")
 
 
 def test_costs_are_copied_from_the_last_info_and_divided_by_the_path_driven() -> None:
@@ -227,7 +227,10 @@ def test_costs_are_copied_from_the_last_info_and_divided_by_the_path_driven() ->
     assert record.flipper_wall_contact_s_per_m == pytest.approx(0.35 / 2.5)
     assert record.energy_j_per_m == pytest.approx(50.0 / 2.5)
     assert record.mean_flipper_power_w == pytest.approx(50.0 / 4.0)
-    assert EpisodeRecord.from_dict(json.loads(json.dumps(record.to_dict()))) == record
+    data = json.loads(json.dumps(record.to_dict()))
+    assert data["energy_j_per_m"] == pytest.approx(20.0)  # the JSON carries the derived figures...
+    assert EpisodeRecord.from_dict(data) == record
+    assert EpisodeRecord.from_dict({**data, "energy_j_per_m": 1.0}).energy_j_per_m == pytest.approx(20.0)  # ...recomputed on reading
 
 
 def test_an_env_without_cost_keys_gives_none_costs() -> None:
@@ -268,8 +271,10 @@ RECORD_BEFORE_COSTS = {
 
 def test_records_written_before_the_costs_still_load_with_none_costs() -> None:
     record = EpisodeRecord.from_dict(RECORD_BEFORE_COSTS)
-    assert all(getattr(record, key) is None for key in (*COSTS_AT_END, *DERIVED))
+    assert all(getattr(record, key) is None for key in (*COSTS_AT_END, "flipper_collisions_per_m", "flipper_wall_contact_s_per_m", "energy_j_per_m"))
     assert record.energy_j == RECORD_BEFORE_COSTS["energy_j"] and record.success
+    # its energy and duration were stored: the mean power is derived for it too
+    assert record.mean_flipper_power_w == pytest.approx(21.670261404038833 / 10.2)
     summary = aggregate([record, record], by=())[0]
     assert summary.costs["distance_driven_m"] is None and summary.costs["energy_j_per_m"] is None
     assert summary.costs["energy_j"].episodes == 2
@@ -286,8 +291,11 @@ def test_every_maintained_results_file_loads() -> None:
 
 
 def _costly(success: bool, energy_j_per_m: float | None, contact_s: float) -> EpisodeRecord:
+    """A record whose energy per metre (2 m driven) and contact time are as given."""
     record = _record("corridor", 0.5, success, "goal" if success else "stuck", 1.0 if success else 0.3)
-    record.energy_j_per_m, record.flipper_wall_contact_s = energy_j_per_m, contact_s
+    energy_j = None if energy_j_per_m is None else 2.0 * energy_j_per_m
+    record = dataclasses.replace(record, energy_j=energy_j, energy_source="info_energy", distance_driven_m=2.0, flipper_wall_contact_s=contact_s)
+    assert record.energy_j_per_m == energy_j_per_m
     return record
 
 

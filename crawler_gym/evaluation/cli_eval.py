@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shlex
 from pathlib import Path
 from typing import Any
@@ -94,6 +95,39 @@ def format_table(summaries: list[Any]) -> str:
             f"{100 * s.success.estimate:5.1f} % [{100 * s.success.low:4.1f}, {100 * s.success.high:5.1f}]",
             f"{s.mean_progress:.2f}", f"{100 * s.tip_over_rate:.0f} %", f"{s.mean_flipper_collisions:.2f}", ends,
         ))  # fmt: skip
+    return _aligned(rows)
+
+
+def _cost_mean(costs: dict[str, Any], name: str, digits: int, interval: bool = False, scale: float = 1.0) -> str:
+    value = costs.get(name)
+    if value is None:  # no successful episode reported it (an env without the key, an old record)
+        return "n/a"
+    m = value.mean
+    if not interval:
+        return f"{scale * m.estimate:.{digits}f}"
+    return f"{scale * m.estimate:.{digits}f} [{scale * m.low:.{digits}f}, {scale * m.high:.{digits}f}]"
+
+
+def format_cost_table(summaries: list[Any]) -> str:
+    """Plain-text table of what success cost: means over each group's successful episodes
+    (``GroupSummary.costs_of_success``), the per-metre ones with their 95 % bootstrap interval."""
+    header = ("family", "successes", "energy J/m", "power W", "wall contact s/m", "collisions/m",
+              "max roll / pitch over terrain deg", "rate RMS rad/s", "jerk RMS rad/s^3")  # fmt: skip
+    rows = [header]
+    for s in summaries:
+        c = s.costs_of_success
+        attitude = " / ".join(_cost_mean(c, f"max_abs_{axis}_over_terrain_rad", 1, scale=180.0 / math.pi) for axis in ("roll", "pitch"))
+        rows.append((
+            str(s.key.get("family", "all")), str(s.successes), _cost_mean(c, "energy_j_per_m", 1, interval=True),
+            _cost_mean(c, "mean_flipper_power_w", 1), _cost_mean(c, "flipper_wall_contact_s_per_m", 3, interval=True),
+            _cost_mean(c, "flipper_collisions_per_m", 3), attitude, _cost_mean(c, "rms_angular_rate_radps", 3),
+            _cost_mean(c, "rms_flipper_jerk_radps3", 0),
+        ))  # fmt: skip
+    return _aligned(rows)
+
+
+def _aligned(rows: list[tuple[str, ...]]) -> str:
+    header = rows[0]
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
@@ -129,6 +163,8 @@ def run(args: argparse.Namespace) -> int:
     total = aggregate(records, by=())
     print(f"\n{name} ({kind}) on suite {suite.name!r}: {len(records)} episodes, runs {sorted({r.run for r in records})}")
     print(format_table(by_bucket + total))
+    print("\nwhat success cost (means over the successful episodes, 95 % bootstrap interval in brackets):")
+    print(format_cost_table(aggregate(records, by=("family",)) + total))
 
     runs = sorted({r.run for r in records})
     meta = make_metadata(

@@ -32,7 +32,8 @@ accumulated since reset by the env (definitions in :mod:`crawler_gym.envs.costs`
 existed): ``flipper_wall_contact_s``, ``distance_driven_m``, ``progress_m``,
 ``max_abs_roll_over_terrain_rad``, ``rms_roll_over_terrain_rad``, ``max_abs_pitch_over_terrain_rad``,
 ``rms_pitch_over_terrain_rad``, ``rms_angular_rate_radps``, ``rms_flipper_jerk_radps3``
-(:data:`INFO_COST_KEYS`). From them and the energy the record derives
+(:data:`INFO_COST_KEYS`). From them and the energy the record derives (:data:`DERIVED_FIELDS`,
+computed from the stored fields, so a record read back or written before them has them too)
 
 ====================================  =========================================================  =====
 field                                 definition                                                 unit
@@ -84,6 +85,8 @@ INFO_COST_KEYS: tuple[str, ...] = (
 )  # fmt: skip
 # Below this path length an episode has no per-metre costs (None): see the module docstring.
 MIN_DISTANCE_FOR_RATES_M = 0.1
+# The record fields computed from the others (EpisodeRecord.__post_init__).
+DERIVED_FIELDS: tuple[str, ...] = ("flipper_collisions_per_m", "flipper_wall_contact_s_per_m", "energy_j_per_m", "mean_flipper_power_w")
 # The record fields summarised as means with intervals (GroupSummary.costs and .costs_of_success).
 COST_FIELDS: tuple[str, ...] = (
     "energy_j", "mean_flipper_power_w", "energy_j_per_m",
@@ -169,16 +172,29 @@ class EpisodeRecord:
     flipper_wall_contact_s: float | None = None
     distance_driven_m: float | None = None
     progress_m: float | None = None
-    flipper_collisions_per_m: float | None = None
-    flipper_wall_contact_s_per_m: float | None = None
-    energy_j_per_m: float | None = None
-    mean_flipper_power_w: float | None = None
     max_abs_roll_over_terrain_rad: float | None = None
     rms_roll_over_terrain_rad: float | None = None
     max_abs_pitch_over_terrain_rad: float | None = None
     rms_pitch_over_terrain_rad: float | None = None
     rms_angular_rate_radps: float | None = None
     rms_flipper_jerk_radps3: float | None = None
+    # Derived from the fields above, never given: always consistent with them, and a record
+    # written before they existed gets them too (a mean power from its energy and duration).
+    flipper_collisions_per_m: float | None = field(default=None, init=False)
+    flipper_wall_contact_s_per_m: float | None = field(default=None, init=False)
+    energy_j_per_m: float | None = field(default=None, init=False)
+    mean_flipper_power_w: float | None = field(default=None, init=False)
+
+    def __post_init__(self) -> None:
+        distance = self.distance_driven_m
+        if distance is not None and distance >= MIN_DISTANCE_FOR_RATES_M:
+            self.flipper_collisions_per_m = self.flipper_collisions / distance
+            if self.flipper_wall_contact_s is not None:
+                self.flipper_wall_contact_s_per_m = self.flipper_wall_contact_s / distance
+            if self.energy_j is not None:
+                self.energy_j_per_m = self.energy_j / distance
+        if self.energy_j is not None and self.duration_s > 0:
+            self.mean_flipper_power_w = self.energy_j / self.duration_s
 
     @property
     def tipped_over(self) -> bool:
@@ -206,10 +222,13 @@ class EpisodeRecord:
         data = dict(data)
         if "return" in data:
             data["episode_return"] = data.pop("return")
-        names = {f.name for f in fields(cls)}
+        for name in DERIVED_FIELDS:  # recomputed from the stored fields
+            data.pop(name, None)
+        names = {f.name for f in fields(cls) if f.init}
         unknown = sorted(set(data) - names)
         if unknown:
-            raise ValueError(f"unknown episode record keys {unknown}; allowed: {sorted(names - {'episode_return'}) + ['return']}")
+            allowed = sorted((names | set(DERIVED_FIELDS)) - {"episode_return"}) + ["return"]
+            raise ValueError(f"unknown episode record keys {unknown}; allowed: {allowed}")
         return cls(**data)
 
 
@@ -290,12 +309,6 @@ class EpisodeRecorder:
         info = self._last_info
         duration_s = float(info["time_s"]) if "time_s" in info else self._steps * self.dt_s
         reason = info["termination_reason"]
-        costs = self._costs(info)
-        energy_j = self._energy_j if self._energy_source is not None else None
-        collisions = int(info["flipper_collisions"])
-        distance_m = costs["distance_driven_m"]
-        per_m = distance_m is not None and distance_m >= MIN_DISTANCE_FOR_RATES_M
-        contact_s = costs["flipper_wall_contact_s"]
         return EpisodeRecord(
             policy=self.policy,
             env_id=self.env_id,
@@ -310,8 +323,8 @@ class EpisodeRecorder:
             time_to_goal_s=self._time_to_goal_s if bool(info["success"]) else None,
             max_abs_roll_rad=self._max_roll,
             max_abs_pitch_rad=self._max_pitch,
-            flipper_collisions=collisions,
-            energy_j=energy_j,
+            flipper_collisions=int(info["flipper_collisions"]),
+            energy_j=self._energy_j if self._energy_source is not None else None,
             energy_source=self._energy_source,
             episode_return=self._return,
             steps=self._steps,
@@ -319,11 +332,7 @@ class EpisodeRecorder:
             suite=self.suite,
             entry_id=self.entry_id,
             run=self.run,
-            **costs,
-            flipper_collisions_per_m=collisions / distance_m if per_m else None,
-            flipper_wall_contact_s_per_m=contact_s / distance_m if per_m and contact_s is not None else None,
-            energy_j_per_m=energy_j / distance_m if per_m and energy_j is not None else None,
-            mean_flipper_power_w=energy_j / duration_s if energy_j is not None and duration_s > 0 else None,
+            **self._costs(info),
         )
 
     def _costs(self, info: Mapping[str, Any]) -> dict[str, float | None]:
