@@ -99,7 +99,7 @@ INFO_FIELDS: tuple[tuple[str, str], ...] = (
     ("flipper_wall_contact_s", "flipper-wall contact time since reset, s: control periods ending with a flipper on a wall x dt"),
     ("distance_driven_m", "path length of the body centre's (x, y) since reset, m"),
     ("progress_m", "course progress, m: arc length of the robot's projection on the course, clipped to it"),
-    ("terrain_roll_rad", "roll of the terrain under the robot: least-squares plane of the elevation on the tracks' footprint"),
+    ("terrain_roll_rad", "roll of the terrain under the robot: least-squares plane of its heights over the body's footprint"),
     ("terrain_pitch_rad", "pitch of that plane, + = its surface drops ahead (the body's convention)"),
     ("max_abs_roll_over_terrain_rad", "largest abs(roll_rad - terrain_roll_rad) since reset"),
     ("rms_roll_over_terrain_rad", "RMS of roll_rad - terrain_roll_rad over the control steps since reset"),

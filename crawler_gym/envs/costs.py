@@ -2,8 +2,9 @@
 
 Everything is sampled once per control step (``dt`` = ``CONTROL_DT_S``) from what the env reads
 anyway (:meth:`Simulation.robot_state`, :meth:`Simulation.flipper_wall_contacts` and the
-observation's elevation patch), so the physics substeps carry no extra Python work. Each sample stands for the control period that ends
-at it; at reset every accumulated cost is 0 (no time has passed).
+observation's elevation patch), so the physics substeps carry no extra Python work. Each sample
+stands for the control period that ends at it; at reset every accumulated cost is 0 (no time has
+passed).
 
 Definitions (the units are in the names):
 
@@ -26,7 +27,7 @@ Definitions (the units are in the names):
   samples for the observation anyway, so the fit costs one small matrix product.) The plane's
   PyBullet angles are pitch = -atan(b) and roll = atan(c / sqrt(1 + b^2)), the attitude of a body
   lying flat on it (the controller's ``roll_pitch_from_gradient`` is the same formula). The
-  excess is the body's roll (pitch) minus the plane's, wrapped to (-pi, pi]; the keys give its
+  excess is the body's roll (pitch) minus the plane's, wrapped to [-pi, pi]; the keys give its
   largest magnitude and its RMS over the samples. On a slope the plane is the slope and a robot
   lying on it has ~0 excess. On a step edge the plane is the least-squares ramp through the
   edge: for a step of height h at distance e ahead of the centre of a footprint of length L
@@ -43,9 +44,9 @@ Definitions (the units are in the names):
   rather than the motion the gearbox makes. Angles, not the measured speeds: the position loop
   reaches each new target within a fraction of the period and stops, so the speed at the
   period's end is a sample of a pulse (measured: a 0.4 rad wave at 0.25 Hz, tracked in full,
-  peaked there at 0.24 of its 0.63 rad/s), while the angles integrate that pulse. Before the first step
-  the earlier angles are taken equal to the angles at reset (the robot has settled at rest), so
-  starting a flipper from rest counts.
+  peaked there at 0.24 of its 0.63 rad/s), while the angles integrate that pulse. Before the
+  first step the earlier angles are taken equal to the angles at reset (the robot has settled at
+  rest), so starting a flipper from rest counts.
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ import numpy as np
 from crawler_gym.contract import PATCH_GRID, PatchGrid
 from crawler_gym.robot.spec import RobotSpec
 
+
 class FootprintPlane:
     """The terrain's (roll, pitch) under a robot: the least-squares plane of the observation patch
     over the body's footprint."""
@@ -67,8 +69,13 @@ class FootprintPlane:
         xs, ys = cells[:, 0, 0], cells[0, :, 1]
         rows = np.flatnonzero(np.abs(xs) <= spec.track_length_m / 2)
         columns = np.flatnonzero(np.abs(ys) <= spec.body_width_m / 2)
-        if len(rows) < 2 or len(columns) < 2 or rows[0] == 0 or rows[-1] == len(xs) - 1 or columns[0] == 0 or columns[-1] == len(ys) - 1:
-            raise ValueError(f"the body's footprint ({spec.track_length_m:.3f} x {spec.body_width_m:.3f} m) does not fit inside the observation patch {grid}")
+        # Cells on the patch's border could hide terrain beyond it: the footprint must lie inside.
+        inside = len(rows) >= 2 and len(columns) >= 2 and 0 < rows[0] and rows[-1] < len(xs) - 1
+        if not (inside and 0 < columns[0] and columns[-1] < len(ys) - 1):
+            raise ValueError(
+                f"the body's footprint ({spec.track_length_m:.3f} x {spec.body_width_m:.3f} m) does not fit inside "
+                f"the observation patch {grid}"
+            )
         self.rows = slice(int(rows[0]), int(rows[-1]) + 1)
         self.columns = slice(int(columns[0]), int(columns[-1]) + 1)
         x, y = np.meshgrid(xs[self.rows], ys[self.columns], indexing="ij")  # the patch's order, row i = x
