@@ -11,7 +11,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from crawler_gym.contract import INFO_KEYS
 from crawler_gym.evaluation.metrics import (
+    INFO_COST_KEYS,
     MIN_DISTANCE_FOR_RATES_M,
     EpisodeRecord,
     EpisodeRecorder,
@@ -210,6 +212,11 @@ COSTS_AT_END = {
     "max_abs_pitch_over_terrain_rad": 0.3, "rms_pitch_over_terrain_rad": 0.1,
     "rms_angular_rate_radps": 0.4, "rms_flipper_jerk_radps3": 12.0,
 }  # fmt: skip
+
+
+def test_the_recorded_costs_are_contract_keys_every_crawler_env_reports() -> None:
+    assert set(INFO_COST_KEYS) <= set(INFO_KEYS)
+    assert set(COSTS_AT_END) == set(INFO_COST_KEYS)
 
 
 def test_costs_are_copied_from_the_last_info_and_divided_by_the_path_driven() -> None:

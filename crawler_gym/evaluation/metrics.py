@@ -4,7 +4,8 @@ An :class:`EpisodeRecorder` follows one episode through the Gymnasium loop
 (``reset`` -> ``step`` ... until ``terminated or truncated``) and reads only ``info`` keys of the
 public contract (:mod:`crawler_gym.contract`): its ``REQUIRED_INFO_KEYS`` (``success``,
 ``termination_reason``, ``progress``, ``roll_rad``, ``pitch_rad``, ``flipper_collisions``) and,
-when present, ``terrain`` and ``level_seed``.
+when present, ``terrain``, ``level_seed``, ``time_s`` and the costs (:data:`INFO_COST_KEYS`); for
+the energy, also the optional keys below.
 
 Optional ``info`` keys (an env that provides them gets more precise records)
 ----------------------------------------------------------------------------
