@@ -4,7 +4,8 @@ An :class:`EpisodeRecorder` follows one episode through the Gymnasium loop
 (``reset`` -> ``step`` ... until ``terminated or truncated``) and reads only ``info`` keys of the
 public contract (:mod:`crawler_gym.contract`): its ``REQUIRED_INFO_KEYS`` (``success``,
 ``termination_reason``, ``progress``, ``roll_rad``, ``pitch_rad``, ``flipper_collisions``) and,
-when present, ``terrain`` and ``level_seed``.
+when present, ``terrain``, ``level_seed``, ``time_s`` and the costs (:data:`INFO_COST_KEYS`); for
+the energy, also the optional keys below.
 
 Optional ``info`` keys (an env that provides them gets more precise records)
 ----------------------------------------------------------------------------
@@ -23,6 +24,36 @@ key                       meaning                                               
 
 ``time_s`` (simulated seconds since reset), when present, gives the time to goal; otherwise it is
 ``steps * dt_s`` with the env's control period ``dt_s``.
+
+Costs (what the episode cost the robot)
+---------------------------------------
+The record copies these ``info`` keys of the contract from the episode's last ``info``; each is
+accumulated since reset by the env (definitions in :mod:`crawler_gym.envs.costs`), and a field is
+``None`` when the env does not report its key (a third-party env, a record written before the key
+existed): ``flipper_wall_contact_s``, ``distance_driven_m``, ``progress_m``,
+``max_abs_roll_over_terrain_rad``, ``rms_roll_over_terrain_rad``, ``max_abs_pitch_over_terrain_rad``,
+``rms_pitch_over_terrain_rad``, ``rms_angular_rate_radps``, ``rms_flipper_jerk_radps3``
+(:data:`INFO_COST_KEYS`). From them and the energy the record derives (:data:`DERIVED_FIELDS`,
+computed from the stored fields, so a record read back or written before them has them too)
+
+====================================  =========================================================  =====
+field                                 definition                                                 unit
+====================================  =========================================================  =====
+``flipper_collisions_per_m``          ``flipper_collisions / distance_driven_m``                 1/m
+``flipper_wall_contact_s_per_m``      ``flipper_wall_contact_s / distance_driven_m``             s/m
+``energy_j_per_m``                    ``energy_j / distance_driven_m``                           J/m
+``mean_flipper_power_w``              ``energy_j / duration_s``                                  W
+====================================  =========================================================  =====
+
+The per-metre figures divide by the path driven (the cost of transport), and are ``None`` when the
+robot drove less than :data:`MIN_DISTANCE_FOR_RATES_M` (a robot stuck at its start has no cost
+per metre, and a few millimetres would blow one episode up to dominate a mean); ``progress_m`` is
+recorded too, for figures per metre of course instead.
+
+:func:`summarise_group` gives each cost (:data:`COST_FIELDS`) as a mean over the episodes that
+report it, with a percentile-bootstrap interval over those episodes (:class:`CostMean`), once over
+all the group's episodes (``costs``) and once over its successful ones (``costs_of_success``: what
+success cost, the figure to rank by; a failure's costs stop wherever it failed).
 """
 
 from __future__ import annotations
@@ -36,7 +67,7 @@ from typing import Any
 import numpy as np
 
 from crawler_gym.contract import ENV_TABLE, REQUIRED_INFO_KEYS, TERMINATION_REASONS
-from crawler_gym.evaluation.stats import Interval, wilson_interval
+from crawler_gym.evaluation.stats import Interval, mean_interval, wilson_interval
 
 # Name used in counts for an episode that ended by truncation (time limit) with no reason set.
 TRUNCATED_REASON = "time_limit"
@@ -45,6 +76,28 @@ TRUNCATED_REASON = "time_limit"
 ENV_FAMILIES: dict[str, str] = {entry.env_id: entry.family for entry in ENV_TABLE}
 
 DEFAULT_BUCKET_EDGES: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+
+# The cost keys of info a record copies (from the episode's last info; None where the env has none).
+INFO_COST_KEYS: tuple[str, ...] = (
+    "flipper_wall_contact_s", "distance_driven_m", "progress_m",
+    "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
+    "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad",
+    "rms_angular_rate_radps", "rms_flipper_jerk_radps3",
+)  # fmt: skip
+# Below this path length an episode has no per-metre costs (None): see the module docstring.
+MIN_DISTANCE_FOR_RATES_M = 0.1
+# The record fields computed from the others (EpisodeRecord.__post_init__).
+DERIVED_FIELDS: tuple[str, ...] = ("flipper_collisions_per_m", "flipper_wall_contact_s_per_m", "energy_j_per_m", "mean_flipper_power_w")
+# The record fields summarised as means with intervals (GroupSummary.costs and .costs_of_success).
+COST_FIELDS: tuple[str, ...] = (
+    "energy_j", "mean_flipper_power_w", "energy_j_per_m",
+    "flipper_collisions", "flipper_collisions_per_m", "flipper_wall_contact_s", "flipper_wall_contact_s_per_m",
+    "distance_driven_m", "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
+    "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad", "rms_angular_rate_radps", "rms_flipper_jerk_radps3",
+)  # fmt: skip
+# The cost intervals' bootstrap: replicates, and a fixed seed so that a summary is a pure function of its records.
+COST_BOOTSTRAP_REPS = 2000
+COST_BOOTSTRAP_SEED = 0
 
 
 def family_of(env_id: str, terrain: Mapping[str, Any] | None = None) -> str:
@@ -116,6 +169,33 @@ class EpisodeRecord:
     suite: str = ""
     entry_id: str = ""
     run: int = 0  # training seed (or other independent run) of the policy, for bootstrap over runs
+    # Costs (module docstring): None where the env did not report them or the record predates them.
+    flipper_wall_contact_s: float | None = None
+    distance_driven_m: float | None = None
+    progress_m: float | None = None
+    max_abs_roll_over_terrain_rad: float | None = None
+    rms_roll_over_terrain_rad: float | None = None
+    max_abs_pitch_over_terrain_rad: float | None = None
+    rms_pitch_over_terrain_rad: float | None = None
+    rms_angular_rate_radps: float | None = None
+    rms_flipper_jerk_radps3: float | None = None
+    # Derived from the fields above, never given: always consistent with them, and a record
+    # written before they existed gets them too (a mean power from its energy and duration).
+    flipper_collisions_per_m: float | None = field(default=None, init=False)
+    flipper_wall_contact_s_per_m: float | None = field(default=None, init=False)
+    energy_j_per_m: float | None = field(default=None, init=False)
+    mean_flipper_power_w: float | None = field(default=None, init=False)
+
+    def __post_init__(self) -> None:
+        distance = self.distance_driven_m
+        if distance is not None and distance >= MIN_DISTANCE_FOR_RATES_M:
+            self.flipper_collisions_per_m = self.flipper_collisions / distance
+            if self.flipper_wall_contact_s is not None:
+                self.flipper_wall_contact_s_per_m = self.flipper_wall_contact_s / distance
+            if self.energy_j is not None:
+                self.energy_j_per_m = self.energy_j / distance
+        if self.energy_j is not None and self.duration_s > 0:
+            self.mean_flipper_power_w = self.energy_j / self.duration_s
 
     @property
     def tipped_over(self) -> bool:
@@ -137,14 +217,19 @@ class EpisodeRecord:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> EpisodeRecord:
-        """Inverse of :meth:`to_dict`; unknown keys are an error naming the allowed ones."""
+        """Inverse of :meth:`to_dict`; unknown keys are an error naming the allowed ones, and the
+        fields with defaults (the costs, added later) may be missing: results files and caches
+        written before them still load, with ``None`` costs."""
         data = dict(data)
         if "return" in data:
             data["episode_return"] = data.pop("return")
-        names = {f.name for f in fields(cls)}
+        for name in DERIVED_FIELDS:  # recomputed from the stored fields
+            data.pop(name, None)
+        names = {f.name for f in fields(cls) if f.init}
         unknown = sorted(set(data) - names)
         if unknown:
-            raise ValueError(f"unknown episode record keys {unknown}; allowed: {sorted(names - {'episode_return'}) + ['return']}")
+            allowed = sorted((names | set(DERIVED_FIELDS)) - {"episode_return"}) + ["return"]
+            raise ValueError(f"unknown episode record keys {unknown}; allowed: {allowed}")
         return cls(**data)
 
 
@@ -248,7 +333,22 @@ class EpisodeRecorder:
             suite=self.suite,
             entry_id=self.entry_id,
             run=self.run,
+            **self._costs(info),
         )
+
+    def _costs(self, info: Mapping[str, Any]) -> dict[str, float | None]:
+        """The cost keys of ``info`` as numbers, None for those it lacks; a value that is no
+        finite number >= 0 is the env's error, reported as such."""
+        out: dict[str, float | None] = {}
+        for key in INFO_COST_KEYS:
+            value = info.get(key)
+            if value is not None:
+                ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+                if not (ok and math.isfinite(value) and value >= 0):
+                    raise ValueError(f"info[{key!r}] = {value!r} (env {self.env_id!r}) must be a finite number >= 0 or absent")
+                value = float(value)
+            out[key] = value
+        return out
 
     def _check_info(self, info: Mapping[str, Any]) -> None:
         missing = [key for key in REQUIRED_INFO_KEYS if key not in info]
@@ -282,6 +382,30 @@ class EpisodeRecorder:
 
 
 @dataclass(frozen=True)
+class CostMean:
+    """Mean of one cost over the episodes that report it, with its percentile-bootstrap interval."""
+
+    mean: Interval
+    episodes: int
+
+
+def cost_means(records: Sequence[EpisodeRecord], confidence: float = 0.95) -> dict[str, CostMean | None]:
+    """Each of :data:`COST_FIELDS`: its mean over the ``records`` where it is not None (episodes
+    resampled with replacement, :data:`COST_BOOTSTRAP_REPS` times from a generator seeded with
+    :data:`COST_BOOTSTRAP_SEED` per cost); None where no record has it."""
+    out: dict[str, CostMean | None] = {}
+    for name in COST_FIELDS:
+        values = [float(v) for v in (getattr(r, name) for r in records) if v is not None]
+        if not values:
+            out[name] = None
+            continue
+        rng = np.random.default_rng(COST_BOOTSTRAP_SEED)
+        interval = mean_interval(np.asarray(values)[:, None], rng, COST_BOOTSTRAP_REPS, confidence)
+        out[name] = CostMean(mean=interval, episodes=len(values))
+    return out
+
+
+@dataclass(frozen=True)
 class GroupSummary:
     """Aggregate of the episodes sharing one key (e.g. family and difficulty bucket)."""
 
@@ -299,6 +423,8 @@ class GroupSummary:
     mean_energy_j: float | None
     mean_max_abs_roll_rad: float
     mean_max_abs_pitch_rad: float
+    costs: dict[str, CostMean | None] = field(default_factory=dict)  # over every episode (cost_means)
+    costs_of_success: dict[str, CostMean | None] = field(default_factory=dict)  # over the successful ones
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -344,6 +470,8 @@ def summarise_group(key: Mapping[str, Any], records: Sequence[EpisodeRecord], co
         mean_energy_j=float(np.mean(energies)) if energies else None,
         mean_max_abs_roll_rad=float(np.mean([r.max_abs_roll_rad for r in records])),
         mean_max_abs_pitch_rad=float(np.mean([r.max_abs_pitch_rad for r in records])),
+        costs=cost_means(records, confidence),
+        costs_of_success=cost_means([r for r in records if r.success], confidence),
     )
 
 
