@@ -67,9 +67,11 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SimpleNamespac
     (helpers / "dying_policies.py").write_text(DYING_POLICIES.format(marker=str(helpers / "died_once")))
     pythonpath = os.pathsep.join(p for p in (str(helpers), os.environ.get("PYTHONPATH", "")) if p)
     context = ray.init(address="local", num_cpus=2, logging_level="WARNING", runtime_env={"env_vars": {"PYTHONPATH": pythonpath}})
+    sys.path.insert(0, str(helpers))  # the driver too: it hashes a factory's source for the cache key
     try:
         yield SimpleNamespace(address=context.address_info["gcs_address"], marker=helpers / "died_once")
     finally:
+        sys.path.remove(str(helpers))
         ray.shutdown()
 
 
