@@ -14,7 +14,7 @@ import pytest
 
 from crawler_gym.contract import CONTROL_DT_S
 from crawler_gym.robot import DEFAULT_SPEC
-from crawler_gym.robot.drive import YawLoopGains, YawRateLoop, heading_rate_radps
+from crawler_gym.robot.drive import YawLoopGains, YawRateLoop, heading_rate_radps, turning_share
 from crawler_gym.sim import Simulation
 
 SETTLE_S = 2.0
@@ -41,7 +41,7 @@ def _window_ratios(sim: Simulation, v_mps: float, yaw_rate: float, flipper_rad: 
     measured, previous = 0.0, sim.robot_state().yaw_rad
     rates = []
     for _ in range(round(seconds / CONTROL_DT_S)):
-        sim.set_drive(v_mps, loop.belt_yaw_rate(yaw_rate, measured) if closed_loop else yaw_rate)
+        sim.set_drive(v_mps, loop.belt_yaw_rate(yaw_rate, measured, flipper_rad) if closed_loop else yaw_rate)
         sim.step(substeps)
         yaw = sim.robot_state().yaw_rad
         measured, previous = heading_rate_radps(previous, yaw, CONTROL_DT_S), yaw
@@ -81,18 +81,27 @@ def test_without_the_loop_the_belts_slip_short_of_the_command(sim) -> None:
     assert ratios.mean() < 0.9, f"open-loop reached {ratios.mean():.3f} of the command"
 
 
-def test_the_loop_limits_its_command_to_the_belts_and_stops_winding_up() -> None:
+def test_the_loop_trims_the_model_within_its_authority_and_stops_winding_up() -> None:
     loop = YawRateLoop(DEFAULT_SPEC, CONTROL_DT_S)
-    limit = DEFAULT_SPEC.max_yaw_rate_radps
-    for _ in range(200):  # a body that cannot turn at all
-        u = loop.belt_yaw_rate(1.0, 0.0)
-    assert u == pytest.approx(limit)
+    gains = YawLoopGains()
+    bound = (0.5 + gains.trim_fraction * 0.5 + gains.hold_radps) / turning_share(0.0)
+    for _ in range(200):  # a body held by a wall: it does not turn at all
+        u = loop.belt_yaw_rate(0.5, 0.0, 0.0)
+    assert u == pytest.approx(bound)
     # Once the body turns as asked, the command falls back at once: no wound-up integral to unwind.
-    u = loop.belt_yaw_rate(1.0, 1.0)
-    assert u < limit - 0.5, f"command {u:.2f} rad/s after saturation, limit {limit:.2f}"
+    u = loop.belt_yaw_rate(0.5, 0.5, 0.0)
+    assert u < bound - 0.2, f"command {u:.2f} rad/s after the bound, bound {bound:.2f}"
 
 
-@pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf, "1"])
+def test_tilted_or_on_an_obstacle_the_belts_get_the_yaw_rate_asked_for() -> None:
+    """Off open ground the terrain turns the robot: the drive is the first, open-loop one."""
+    loop = YawRateLoop(DEFAULT_SPEC, CONTROL_DT_S)
+    assert loop.belt_yaw_rate(0.3, 0.0, 0.5, tilt_rad=math.radians(10)) == pytest.approx(0.3)
+    assert loop.belt_yaw_rate(0.3, 0.0, 0.5, on_obstacle=True) == pytest.approx(0.3)
+    assert loop.belt_yaw_rate(0.3, 0.0, 0.5) > 0.3 / turning_share(0.5)  # on open ground: the model and a trim
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf, "1", True])
 def test_bad_gains_are_refused_naming_the_gain(bad) -> None:
     with pytest.raises(ValueError, match=r"YawLoopGains\.ki must be a finite number >= 0"):
         YawLoopGains(ki=bad)

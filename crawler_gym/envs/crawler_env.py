@@ -187,6 +187,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         if self._yaw_loop is not None:
             self._yaw_loop.reset()
         self._measured_yaw_rate = 0.0
+        self._on_obstacle = False
         self._delta_targets = np.zeros(4)
         self._steps = 0
         self._state = sim.robot_state()
@@ -211,8 +212,11 @@ class CrawlerEnv(gym.Env, EzPickle):
         sim = self._sim
         sim.set_flipper_targets(targets)
         if self._yaw_loop is not None:
-            tilt = tilt_rad(self._state.roll_rad, self._state.pitch_rad)
-            omega = self._yaw_loop.belt_yaw_rate(omega, self._measured_yaw_rate, tilt)
+            s = self._state
+            omega = self._yaw_loop.belt_yaw_rate(
+                omega, self._measured_yaw_rate, float(np.mean(s.flipper_angles_rad)), tilt_rad(s.roll_rad, s.pitch_rad),
+                self._on_obstacle,
+            )
         sim.set_drive(v, omega)
         sim.step(self._substeps)
         state = sim.robot_state()
@@ -225,7 +229,8 @@ class CrawlerEnv(gym.Env, EzPickle):
             return self._last_obs, 0.0, True, False, self._info("physics_error", terms)
         self._state = state
         self._steps += 1
-        new_contacts = self._costs.update(state, sim.flipper_wall_contacts())
+        flippers_on_walls, self._on_obstacle = sim.terrain_contacts()
+        new_contacts = self._costs.update(state, flippers_on_walls)
 
         progress_m = self._course_progress_m(state.position_m)
         delta_progress_m, self._progress_m = progress_m - self._progress_m, progress_m

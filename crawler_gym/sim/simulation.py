@@ -210,6 +210,7 @@ class Simulation:
         joint_names = {p.getJointInfo(self._robot, j)[1].decode(): j for j in range(p.getNumJoints(self._robot))}
         self._flipper_joints = [joint_names[n] for n in FLIPPER_JOINTS]
         self._flipper_links = [names[n] for n in FLIPPER_LINKS]
+        self._flipper_links_set = frozenset(self._flipper_links)
         self._track_links = [names[n] for n in TRACK_LINKS]
         if self._dynamics is not None:
             self._dynamics.apply_link_masses(p, self._robot, {BODY_LINK: -1, **names}, self._urdf_spec)
@@ -448,17 +449,23 @@ class Simulation:
 
     def flipper_wall_contacts(self) -> int:
         """Number of flipper links touching a wall box now."""
+        return self.terrain_contacts()[0]
+
+    def terrain_contacts(self) -> tuple[int, bool]:
+        """(flipper links touching a wall box, whether the robot touches a terrain box that is not a
+        wall: a block, a step, a stair, a slope): one contact query for the env's wall count and its
+        drive, which lets the terrain, not the yaw-rate loop, turn a robot on or against an obstacle."""
         self._check_open()
-        if self._terrain_id is None or not self._wall_links:
-            return 0
-        flippers = set(self._flipper_links)
+        if self._terrain_id is None:
+            return 0, False
+        contacts = self._client.getContactPoints(bodyA=self._robot, bodyB=self._terrain_id)
         walls = self._wall_links
-        touching = {
-            c[3]
-            for c in self._client.getContactPoints(bodyA=self._robot, bodyB=self._terrain_id)
-            if c[3] in flippers and c[4] in walls
-        }
-        return len(touching)
+        # Bullet reports points up to its breaking threshold (2 cm) apart; touching is penetrating.
+        on_obstacle = any(c[8] <= 0.0 and c[4] not in walls for c in contacts)
+        if not walls:
+            return 0, on_obstacle
+        flippers = self._flipper_links_set
+        return len({c[3] for c in contacts if c[3] in flippers and c[4] in walls}), on_obstacle
 
     def robot_body_contacts(self) -> dict[str, int]:
         """Contact points now, by robot part: 'hull', 'tracks', 'flippers', and 'walls' (any part
