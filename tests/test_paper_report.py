@@ -15,7 +15,7 @@ from crawler_gym.evaluation.metrics import EpisodeRecord
 from crawler_gym.evaluation.plots import save_figure
 from crawler_gym.evaluation.protocol import code_fingerprint, source_fingerprint
 from crawler_gym.evaluation.suites import parse_suite
-from crawler_gym.paper.figures import figure_frames, figure_step_sweep, figure_time_series, frame_events
+from crawler_gym.paper.figures import figure_corridor_contacts, figure_frames, figure_step_sweep, figure_time_series, frame_events
 from crawler_gym.paper.report import render_report
 from crawler_gym.paper.suite import STEP_ANGLES_DEG, TASKS, paper_suite_data, task_of
 from crawler_gym.paper.summary import boundary_text, failure_boundary, summarize
@@ -110,7 +110,8 @@ def test_figures_render(tmp_path):
     summaries = summarize(_records())
     out = save_figure(figure_time_series(_trace(True)), tmp_path / "fig5.png")
     sweep = save_figure(figure_step_sweep({"geometric": summaries["step_approach"]}, {}), tmp_path / "sweep.png")
-    assert out.stat().st_size > 20_000 and sweep.stat().st_size > 10_000
+    corridors = save_figure(figure_corridor_contacts({"geometric": summaries["corridor_wall"]}, {}), tmp_path / "corridors.png")
+    assert out.stat().st_size > 20_000 and sweep.stat().st_size > 10_000 and corridors.stat().st_size > 10_000
     with pytest.raises(ValueError, match="no frames"):
         figure_frames(_trace(True))
 

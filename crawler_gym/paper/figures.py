@@ -125,3 +125,41 @@ def figure_step_sweep(summaries: Mapping[str, Sequence[CaseSummary]], labels: Ma
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     ax.set_title("Task (a): 0.30 m step, success against approach angle (error bars: 95 % Wilson)", fontsize=10)
     return fig
+
+
+def figure_corridor_contacts(summaries: Mapping[str, Sequence[CaseSummary]], labels: Mapping[str, str]) -> Figure:
+    """Task (b): flipper-wall contacts an episode against corridor width, one panel per turn layout
+    and one line per variant; filled markers where every level reached the goal; the paper's zero."""
+    from crawler_gym.paper.suite import CORRIDOR_TURNS, CORRIDOR_WIDTHS_M, cases
+
+    layout = {stem: (terrain["num_turns"], terrain["turn_deg"]) for stem, _, terrain in cases()["corridor_wall"]}
+    fig = blank_figure(9.0, 7.0)
+    axes = fig.subplots(2, 2, sharex=True, sharey=True).ravel()
+    offsets = np.linspace(-0.012, 0.012, max(1, len(summaries)))
+    for ax, (turns, angle) in zip(axes, CORRIDOR_TURNS):
+        ax.axhline(0.0, color="tab:green", lw=3, alpha=0.3, label="paper: no contact")
+        for (key, corridor_cases), dx in zip(summaries.items(), offsets):
+            mine = sorted((c for c in corridor_cases if layout[c.case] == (turns, angle)), key=lambda c: c.value)
+            if not mine:
+                continue
+            x = np.array([c.value for c in mine]) + dx
+            mean = np.array([np.mean(c.contacts) for c in mine])
+            lo = mean - np.array([min(c.contacts) for c in mine])
+            hi = np.array([max(c.contacts) for c in mine]) - mean
+            line = ax.errorbar(x, mean, yerr=[lo, hi], marker="", capsize=2, label=labels.get(key, key))
+            colour = line[0].get_color()
+            done = np.array([c.successes == c.n for c in mine])
+            ax.scatter(x[done], mean[done], color=colour, zorder=3, s=22)
+            ax.scatter(x[~done], mean[~done], facecolors="white", edgecolors=colour, zorder=3, s=22)
+        ax.set_title(f"{turns} turn{'s' if turns > 1 else ''} of {angle:.0f} deg", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.set_xticks(list(CORRIDOR_WIDTHS_M))
+    for ax in axes[2:]:
+        ax.set_xlabel("corridor width (m; the robot is 0.59 m wide)")
+    for ax in axes[::2]:
+        ax.set_ylabel("flipper-wall contacts an episode")
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, fontsize=8, loc="outside lower center", ncol=2, frameon=False)
+    fig.suptitle("Task (b), corridors without a step: contacts (mean, min-max over the seeds; hollow: not every level reached the goal)",
+                 fontsize=9)  # fmt: skip
+    return fig

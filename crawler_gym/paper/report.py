@@ -25,7 +25,7 @@ from crawler_gym.paper.variants import BOUNDARY_ANGLES_DEG
 
 OUTPUT_FILES = {"report": "RESULTS.md", "json": "results.json", "fig5": "fig5_step45.png",
                 "failure": "fig_step_failure.png", "failure_frames": "fig_step_failure_frames.png",
-                "sweep": "fig_step_sweep.png"}  # fmt: skip
+                "sweep": "fig_step_sweep.png", "corridors": "fig_corridor_contacts.png"}  # fmt: skip
 Summaries = Mapping[str, Mapping[str, Sequence[CaseSummary]]]  # variant -> task -> cases
 _SNIPPET_MARK = re.compile(r"^<!-- (\w+) -->\n", re.MULTILINE)
 _LOW_BLOCKS_MAX_M = 0.15  # the irregular blocks the paper's "crossed" is compared with
@@ -202,6 +202,7 @@ def _per_case_section(results: Mapping[str, Any], summaries: Summaries) -> str:
         step_table=_case_table("step_approach", summaries, keys, labels, "approach", "{:.0f} deg"),
         corridor_table=_case_table("corridor_wall", summaries, keys + ["fixed_level", "fixed_raised"], labels, "corridor", "{}"),
         corridor_widths=_corridor_widths_text(summaries.get("geometric", {}).get("corridor_wall", [])),
+        corridors=OUTPUT_FILES["corridors"],
         slope_table=_case_table("slope_side", summaries, keys[:2], labels, "incline", "{:.0f} deg"),
         irregular_table=_case_table("irregular_side_steps", summaries, keys[:2], labels, "tallest block", "{:.2f} m"),
     )

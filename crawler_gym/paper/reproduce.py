@@ -10,7 +10,7 @@ from typing import Any
 
 from crawler_gym.evaluation.metrics import EpisodeRecord, jsonable
 from crawler_gym.evaluation.plots import save_figure
-from crawler_gym.paper.figures import figure_frames, figure_step_sweep, figure_time_series
+from crawler_gym.paper.figures import figure_corridor_contacts, figure_frames, figure_step_sweep, figure_time_series
 from crawler_gym.paper.report import OUTPUT_FILES, render_report
 from crawler_gym.paper.suite import PAPER_CLAIMS, REPRODUCTION_SEEDS, TASKS, paper_suite_data
 from crawler_gym.paper.summary import CaseSummary, failure_boundary, first_failed_episode, summarize
@@ -84,6 +84,8 @@ def reproduce(
     step_keys = [k for k in ("geometric", "synced", "horizon_0.30", "joint_plane") if k in summaries]
     labels = {v.key: v.label for v in variants}
     save_figure(figure_step_sweep({k: summaries[k]["step_approach"] for k in step_keys}, labels), out / OUTPUT_FILES["sweep"])
+    corridor_keys = [k for k in ("geometric", "synced", "fixed_raised") if "corridor_wall" in summaries.get(k, {})]
+    save_figure(figure_corridor_contacts({k: summaries[k]["corridor_wall"] for k in corridor_keys}, labels), out / OUTPUT_FILES["corridors"])
     yaw = yaw_tracking() if diagnostics and not quick else []
 
     results = {
