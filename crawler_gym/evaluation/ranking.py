@@ -1,0 +1,296 @@
+"""The leaderboard's headline and cost columns: what a policy's success cost, and success with each family weighted once.
+
+Headline: family-weighted success
+---------------------------------
+The suite holds 100 levels of most families but 64 of ``corridor_turns``; pooling every episode
+weighs a family by its level count. The headline is the mean over families of each family's
+success rate (each family once, whatever its count). Its interval is a *paired, level-stratified*
+bootstrap: each replicate resamples the levels of every family with replacement, and the same
+drawn levels score every policy. The difference to the reference is taken inside each replicate,
+so the level-to-level variation the policies share (a hard level is hard for all) cancels, and
+an interval of the difference that excludes 0 says the test levels support the ordering.
+
+Costs: what the success cost
+----------------------------
+Each cost column is a mean over the row's *successful* episodes that report the cost: a failed
+episode's costs stop wherever it failed (stuck at a riser after 2 m costs little per metre, or a
+lot of seconds against a wall), so mixing them in measures where the failures happened, not what
+the policy pays to succeed. Its flip side: a policy that fails the hard levels has its success
+costs from the easy ones only; read the cost beside the success. The interval is a percentile
+bootstrap resampling the levels within each family (fixed seed: regenerating gives the same
+text). A row whose records do not report a cost gets ``None`` (rendered "n/a").
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from crawler_gym.evaluation.metrics import EpisodeRecord
+from crawler_gym.evaluation.stats import Interval
+
+RANKING_SEED = 20240601  # the leaderboard's bootstrap seed: the same text on every regeneration
+RANKING_REPS = 10_000
+
+
+@dataclass(frozen=True)
+class CostColumn:
+    """A cost shown on the leaderboard: the record field, its heading, and how to print it."""
+
+    field: str
+    heading: str
+    scale: float  # record unit -> shown unit
+    digits: int
+
+
+RAD_TO_DEG = 180.0 / math.pi
+COST_COLUMNS: tuple[CostColumn, ...] = (
+    CostColumn("energy_j_per_m", "energy (J/m)", 1.0, 1),
+    CostColumn("mean_flipper_power_w", "flipper power (W)", 1.0, 2),
+    CostColumn("flipper_wall_contact_s_per_m", "wall contact (s/m)", 1.0, 3),
+    CostColumn("flipper_collisions_per_m", "wall contacts (1/m)", 1.0, 3),
+    CostColumn("max_abs_roll_over_terrain_rad", "max roll over terrain (deg)", RAD_TO_DEG, 1),
+    CostColumn("max_abs_pitch_over_terrain_rad", "max pitch over terrain (deg)", RAD_TO_DEG, 1),
+    CostColumn("rms_angular_rate_radps", "angular rate RMS (rad/s)", 1.0, 3),
+    CostColumn("rms_flipper_jerk_radps3", "flipper jerk RMS (rad/s^3)", 1.0, 0),
+)
+COST_FIELDS_SHOWN: tuple[str, ...] = tuple(c.field for c in COST_COLUMNS)
+
+
+def level_key(record: EpisodeRecord) -> tuple[str, str]:
+    """(family, level) naming one test level across policies: the suite entry, else difficulty and seed."""
+    level = record.entry_id or f"{record.difficulty}:{record.level_seed}"
+    return record.family, level
+
+
+def _rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(seed)
+
+
+def _percentile(estimate: float, replicates: np.ndarray, confidence: float) -> Interval:
+    alpha = (1.0 - confidence) / 2.0
+    low, high = np.percentile(replicates, [100.0 * alpha, 100.0 * (1.0 - alpha)])
+    return Interval(float(estimate), float(low), float(high))
+
+
+def success_cost(
+    records: Sequence[EpisodeRecord],
+    field: str,
+    seed: int = RANKING_SEED,
+    reps: int = RANKING_REPS,
+    confidence: float = 0.95,
+) -> Interval | None:
+    """Mean of ``field`` over the successful episodes reporting it, with a level bootstrap within families.
+
+    ``None`` when no successful episode reports the field (older records, a third-party env, no success).
+    """
+    if reps < 1:
+        raise ValueError(f"reps must be >= 1, got {reps}")
+    if field not in {f.name for f in fields(EpisodeRecord)}:
+        raise ValueError(f"unknown cost field {field!r}; the leaderboard's costs: {list(COST_FIELDS_SHOWN)}")
+    by_family: dict[str, list[float]] = {}
+    for r in records:
+        value = getattr(r, field, None)
+        if r.success and value is not None:
+            by_family.setdefault(r.family, []).append(float(value))
+    if not by_family:
+        return None
+    rng = _rng(seed)
+    totals = np.zeros(reps)
+    count = 0
+    for family in sorted(by_family):  # a fixed order: the draws do not depend on the records' order
+        values = np.asarray(by_family[family])
+        draws = rng.integers(0, values.size, size=(reps, values.size))
+        totals += values[draws].sum(axis=1)
+        count += values.size
+    estimate = float(np.mean(np.concatenate([np.asarray(v) for v in by_family.values()])))
+    return _percentile(estimate, totals / count, confidence)
+
+
+def success_costs(records: Sequence[EpisodeRecord], seed: int = RANKING_SEED, reps: int = RANKING_REPS) -> dict[str, Interval | None]:
+    """Every shown cost of one row (:data:`COST_COLUMNS`), ``None`` where the records lack it."""
+    return {c.field: success_cost(records, c.field, seed, reps) for c in COST_COLUMNS}
+
+
+def family_weighted_success(records: Sequence[EpisodeRecord]) -> float:
+    """Mean over families of each family's success rate: every family weighs the same."""
+    if not records:
+        raise ValueError("no episodes to score")
+    by_family: dict[str, list[float]] = {}
+    for r in records:
+        by_family.setdefault(r.family, []).append(float(r.success))
+    return float(np.mean([np.mean(v) for v in by_family.values()]))
+
+
+@dataclass(frozen=True)
+class Headline:
+    """One policy's family-weighted success and its difference to the reference (paired intervals)."""
+
+    policy: str
+    success: Interval
+    difference: Interval | None  # policy - reference; None without a reference
+    levels: int  # levels shared by every policy, over all families
+
+
+def _level_success(records: Sequence[EpisodeRecord]) -> dict[tuple[str, str], float]:
+    """Success per level, averaged over runs (training seeds) where a level was run more than once."""
+    cells: dict[tuple[str, str], list[float]] = {}
+    for r in records:
+        cells.setdefault(level_key(r), []).append(float(r.success))
+    return {k: float(np.mean(v)) for k, v in cells.items()}
+
+
+def paired_headlines(
+    records_by_policy: Mapping[str, Sequence[EpisodeRecord]],
+    reference: str | None,
+    seed: int = RANKING_SEED,
+    reps: int = RANKING_REPS,
+    confidence: float = 0.95,
+) -> dict[str, Headline]:
+    """Family-weighted success of every policy on the levels all of them ran, paired bootstrap over levels.
+
+    Raises when the policies share no level (nothing to compare on).
+    """
+    if not records_by_policy:
+        return {}
+    if reps < 1:
+        raise ValueError(f"reps must be >= 1, got {reps}")
+    if reference is not None and reference not in records_by_policy:
+        raise ValueError(f"reference {reference!r} is not among the policies {sorted(records_by_policy)}")
+    policies = list(records_by_policy)
+    per_level = {p: _level_success(records_by_policy[p]) for p in policies}
+    shared = set.intersection(*(set(levels) for levels in per_level.values()))
+    if not shared:
+        raise ValueError(f"policies {policies} share no test level: cannot compare them on the same levels")
+    families = sorted({family for family, _ in shared})
+    estimates = np.zeros(len(policies))
+    replicates = np.zeros((len(policies), reps))
+    rng = _rng(seed)
+    for family in families:
+        levels = sorted(level for f, level in shared if f == family)
+        table = np.array([[per_level[p][(family, level)] for level in levels] for p in policies])  # (policies, levels)
+        draws = rng.integers(0, len(levels), size=(reps, len(levels)))  # the same levels for every policy
+        estimates += table.mean(axis=1)
+        replicates += table[:, draws].mean(axis=2)
+    estimates /= len(families)
+    replicates /= len(families)
+    out: dict[str, Headline] = {}
+    ref_index = policies.index(reference) if reference is not None else None
+    for i, policy in enumerate(policies):
+        difference = None
+        if ref_index is not None:
+            difference = _percentile(estimates[i] - estimates[ref_index], replicates[i] - replicates[ref_index], confidence)
+        out[policy] = Headline(policy, _percentile(estimates[i], replicates[i], confidence), difference, len(shared))
+    return out
+
+
+# --- rendering -------------------------------------------------------------------------------------
+
+
+def format_cost(interval: Interval | None, column: CostColumn) -> str:
+    """``mean [low, high]`` in the column's unit, or ``n/a`` for a cost the records lack."""
+    if interval is None:
+        return "n/a"
+    d, k = column.digits, column.scale
+    return f"{k * interval.estimate:.{d}f} [{k * interval.low:.{d}f}, {k * interval.high:.{d}f}]"
+
+
+def format_share(interval: Interval, signed: bool = False, unit: str = "") -> str:
+    """A share in percent (points for a difference) with its interval: ``87.7 % [85.1, 90.1]``."""
+    sign = "+" if signed else ""
+    return f"{100 * interval.estimate:{sign}.1f}{unit} [{100 * interval.low:{sign}.1f}, {100 * interval.high:{sign}.1f}]"
+
+
+def headline_text(headline: Headline) -> tuple[str, str]:
+    """The headline's two cells: family-weighted success (%) and the difference to the reference (points)."""
+    difference = format_share(headline.difference, signed=True) if headline.difference is not None else "n/a"
+    return format_share(headline.success, unit=" %"), difference
+
+
+HEADLINE_NOTE = (
+    "Family-weighted success: the mean of the families' success rates (each family once, whatever its "
+    "number of levels). Its 95 % interval and that of the difference to the reference (in points) come from "
+    "one paired bootstrap: each replicate resamples the levels within every family and scores every policy "
+    "on the same drawn levels (fixed seed)."
+)
+COST_NOTE = (
+    "What the success cost: each cost is the mean over the row's *successful* episodes (a failed episode's "
+    "costs stop wherever it failed, so they say where it failed rather than what succeeding costs; the flip "
+    "side: a row that fails the hard levels has its costs from the easier ones, so read them beside success). "
+    "95 % interval: bootstrap over levels within each family (fixed seed). Energy per metre driven and mean "
+    "power are the four flipper drives' mechanical work; wall contact: seconds (and separate events) of a "
+    "flipper against a wall per metre driven; max roll / pitch: the episode's largest attitude beyond the "
+    "terrain's own slope, mean over episodes; angular rate and flipper jerk: the episode's RMS. n/a: the "
+    "row's records do not report the cost."
+)
+
+
+COST_REPS = 2000  # per cost and row: eight costs x every row are drawn on each regeneration
+
+
+@dataclass(frozen=True)
+class RankingRow:
+    """A policy's headline and success costs, as the ranking tables show them."""
+
+    policy: str
+    headline: Headline
+    costs: dict[str, Interval | None]
+    successes: int
+
+
+def ranking_rows(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], reference: str | None) -> list[RankingRow]:
+    """Every policy's row, best family-weighted success first (ties by name)."""
+    if not records_by_policy:
+        return []
+    headlines = paired_headlines(records_by_policy, reference if reference in records_by_policy else None)
+    rows = [
+        RankingRow(p, headlines[p], success_costs(records, reps=COST_REPS), sum(r.success for r in records))
+        for p, records in records_by_policy.items()
+    ]
+    return sorted(rows, key=lambda r: (-r.headline.success.estimate, r.policy))
+
+
+def _column(field: str) -> CostColumn:
+    return next(c for c in COST_COLUMNS if c.field == field)
+
+
+def _table(header: Sequence[str], body: Sequence[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    return lines + ["| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |" for cells in body]
+
+
+def render_ranking(rows: Sequence[RankingRow], reference: str | None, suite: str) -> list[str]:
+    """The headline table and the cost table of one suite, with their notes, as Markdown lines."""
+    if not rows:
+        return []
+    versus = f"difference to `{reference}` (points) [CI]" if reference else "difference to the reference"
+    energy, roll, pitch = _column("energy_j_per_m"), _column("max_abs_roll_over_terrain_rad"), _column("max_abs_pitch_over_terrain_rad")
+    headline_body = [
+        [r.policy, *headline_text(r.headline), format_cost(r.costs[energy.field], energy),
+         format_cost(r.costs[roll.field], roll), format_cost(r.costs[pitch.field], pitch)]
+        for r in rows
+    ]  # fmt: skip
+    lines = [f"### Headline: success with each family weighted once (`{suite}`)", ""]
+    lines += _table(["policy", "family-weighted success [CI]", versus, energy.heading, roll.heading, pitch.heading], headline_body)
+    lines += ["", HEADLINE_NOTE + f" Over the {rows[0].headline.levels} levels every row ran; costs as below.", ""]
+    lines += [f"### What the success cost (`{suite}`)", ""]
+    cost_body = [[r.policy, str(r.successes)] + [format_cost(r.costs[c.field], c) for c in COST_COLUMNS] for r in rows]
+    lines += _table(["policy", "successes"] + [c.heading for c in COST_COLUMNS], cost_body)
+    return lines + ["", COST_NOTE, ""]
+
+
+README_COSTS: tuple[str, ...] = ("energy_j_per_m", "flipper_wall_contact_s_per_m", "max_abs_roll_over_terrain_rad", "max_abs_pitch_over_terrain_rad")
+
+
+def readme_cells(row: RankingRow) -> list[str]:
+    """The README's compact ranking cells: headline, difference, and four success costs."""
+    return [*headline_text(row.headline)] + [format_cost(row.costs[f], _column(f)) for f in README_COSTS]
+
+
+def readme_headings(reference: str | None) -> list[str]:
+    """Headings of :func:`readme_cells`."""
+    versus = f"vs `{reference}` (points)" if reference else "vs reference"
+    return ["family-weighted success [CI]", versus] + [_column(f).heading for f in README_COSTS]

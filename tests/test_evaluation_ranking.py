@@ -1,0 +1,100 @@
+"""The leaderboard's headline (family-weighted success, paired bootstrap) and success costs on hand-made records."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from crawler_gym.evaluation import ranking
+from crawler_gym.evaluation.metrics import EpisodeRecord
+
+
+def _record(policy: str, family: str, level: int, success: bool, energy_j: float | None = 10.0, distance_m: float | None = 2.0, roll: float | None = 0.1) -> EpisodeRecord:
+    return EpisodeRecord(
+        policy=policy, env_id="CrawlerStep-v0", family=family, difficulty=0.5, level_seed=1000 + level, terrain={},
+        success=success, termination_reason="goal" if success else "stuck", truncated=False, progress=1.0 if success else 0.4,
+        time_to_goal_s=5.0 if success else None, max_abs_roll_rad=0.1, max_abs_pitch_rad=0.1, flipper_collisions=1,
+        energy_j=energy_j, energy_source="info_energy" if energy_j is not None else None, episode_return=0.0, steps=100,
+        duration_s=5.0, suite="unit", entry_id=f"{family}-{level}", distance_driven_m=distance_m,
+        max_abs_roll_over_terrain_rad=roll,
+    )  # fmt: skip
+
+
+def _policy(policy: str, successes: dict[str, list[bool]], **kwargs: float | None) -> list[EpisodeRecord]:
+    return [_record(policy, family, i, ok, **kwargs) for family, outcomes in successes.items() for i, ok in enumerate(outcomes)]
+
+
+def test_a_family_weighs_once_whatever_its_number_of_levels() -> None:
+    # 90 step levels all won, 10 stair levels all lost: pooled 90 %, family-weighted 50 %
+    records = _policy("p", {"step": [True] * 90, "stairs": [False] * 10})
+    assert ranking.family_weighted_success(records) == pytest.approx(0.5)
+    assert sum(r.success for r in records) / len(records) == pytest.approx(0.9)
+    with pytest.raises(ValueError, match="no episodes"):
+        ranking.family_weighted_success([])
+
+
+def test_paired_bootstrap_holds_the_estimate_and_equal_policies_differ_by_exactly_zero() -> None:
+    outcomes = {"step": [i % 3 != 0 for i in range(30)], "stairs": [i % 2 == 0 for i in range(12)]}
+    headlines = ranking.paired_headlines(
+        {"ref": _policy("ref", outcomes), "twin": _policy("twin", outcomes)}, reference="ref", reps=2000
+    )
+    twin = headlines["twin"]
+    assert twin.success.estimate == pytest.approx((20 / 30 + 6 / 12) / 2)
+    assert twin.success.low <= twin.success.estimate <= twin.success.high
+    assert twin.success.high - twin.success.low > 0.05  # 42 levels leave real uncertainty
+    # the same levels score both policies in every replicate: identical policies differ by 0 in each
+    assert (twin.difference.estimate, twin.difference.low, twin.difference.high) == (0.0, 0.0, 0.0)
+    assert twin.levels == 42
+
+
+def test_paired_difference_is_narrower_than_unpaired_and_excludes_zero_for_a_consistent_gain() -> None:
+    base = {"step": [i % 2 == 0 for i in range(40)], "stairs": [i % 4 == 0 for i in range(20)]}
+    better = {f: [ok or i % 8 == 1 for i, ok in enumerate(v)] for f, v in base.items()}  # wins every level the base wins, and more
+    headlines = ranking.paired_headlines({"ref": _policy("ref", base), "better": _policy("better", better)}, "ref", reps=4000)
+    diff, ref, new = headlines["better"].difference, headlines["ref"].success, headlines["better"].success
+    assert diff.estimate == pytest.approx(new.estimate - ref.estimate)
+    assert diff.low > 0.0  # never worse on a level: every resample shows the gain
+    assert diff.high - diff.low < (new.high - new.low)  # pairing removes the shared level variation
+
+
+def test_paired_headline_uses_only_the_levels_every_policy_ran_and_is_deterministic() -> None:
+    full = _policy("a", {"step": [True, False, True, False]})
+    short = _policy("b", {"step": [True, True]})  # levels 0 and 1 only
+    headlines = ranking.paired_headlines({"a": full, "b": short}, "a", reps=500)
+    assert headlines["a"].levels == 2 and headlines["a"].success.estimate == pytest.approx(0.5)
+    assert ranking.paired_headlines({"a": full, "b": short}, "a", reps=500) == headlines
+    with pytest.raises(ValueError, match="share no test level"):
+        ranking.paired_headlines({"a": full, "c": _policy("c", {"stairs": [True]})}, "a")
+    with pytest.raises(ValueError, match="reference 'zz' is not among"):
+        ranking.paired_headlines({"a": full}, "zz")
+
+
+def test_success_cost_is_the_mean_over_successful_episodes_only() -> None:
+    records = [_record("p", "step", 0, True, energy_j=4.0), _record("p", "step", 1, True, energy_j=8.0),
+               _record("p", "step", 2, False, energy_j=400.0)]  # fmt: skip
+    cost = ranking.success_cost(records, "energy_j_per_m", reps=500)
+    assert cost.estimate == pytest.approx((2.0 + 4.0) / 2)  # J over 2 m driven; the failure's 200 J/m left out
+    assert 2.0 <= cost.low <= cost.estimate <= cost.high <= 4.0
+
+
+def test_missing_costs_are_none_and_render_as_na() -> None:
+    old = _policy("old", {"step": [True, True]}, energy_j=None, distance_m=None, roll=None)
+    costs = ranking.success_costs(old, reps=100)
+    assert costs["energy_j_per_m"] is None and costs["max_abs_roll_over_terrain_rad"] is None
+    assert ranking.format_cost(costs["energy_j_per_m"], ranking.COST_COLUMNS[0]) == "n/a"
+    assert ranking.success_cost(_policy("lost", {"step": [False]}), "energy_j_per_m") is None  # no success: nothing to cost
+    rows = ranking.ranking_rows({"geometric": _policy("geometric", {"step": [True, True]}), "old": old}, "geometric")
+    text = "\n".join(ranking.render_ranking(rows, "geometric", "unit"))
+    old_line = next(line for line in text.splitlines() if line.startswith("| old |"))
+    assert old_line.count("n/a") == 3  # energy, max roll, max pitch in the headline table
+    with pytest.raises(ValueError, match="unknown cost field 'speed'"):
+        ranking.success_cost(old, "speed")
+
+
+def test_costs_show_in_their_units_with_degrees_for_attitude() -> None:
+    records = _policy("p", {"step": [True] * 4}, roll=math.radians(12.0))
+    rows = ranking.ranking_rows({"p": records}, None)
+    roll = next(c for c in ranking.COST_COLUMNS if c.field == "max_abs_roll_over_terrain_rad")
+    assert ranking.format_cost(rows[0].costs[roll.field], roll) == "12.0 [12.0, 12.0]"
+    assert ranking.headline_text(rows[0].headline) == ("100.0 % [100.0, 100.0]", "n/a")
