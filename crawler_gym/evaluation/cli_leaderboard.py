@@ -57,9 +57,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
-    """Per suite: success by family for every ranked policy, and the traversability maps of the step levels."""
-    from crawler_gym.evaluation import plots
-    from crawler_gym.evaluation.leaderboard import ranked_results, safe_name
+    """Per suite: success by family for every ranked policy, success against cost, and the traversability maps of the step levels."""
+    from crawler_gym.evaluation import cost_plots, plots, ranking
+    from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY, ranked_results, safe_name
 
     by_suite: dict[str, dict[str, list]] = {}
     for result in ranked_results(results):  # a partial file is not drawn beside complete ones
@@ -70,6 +70,9 @@ def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
     for suite, by_policy in sorted(by_suite.items()):
         ordered = dict(sorted(by_policy.items(), key=lambda kv: _policy_order(kv[0])))
         written.append(plots.save_figure(plots.success_by_family(ordered), folder / f"success_by_family__{safe_name(suite)}.png"))
+        reference = REFERENCE_POLICY if REFERENCE_POLICY in ordered else None
+        cost_figure = cost_plots.success_vs_cost(ranking.ranking_rows(ordered, reference), reference, suite)
+        written.append(plots.save_figure(cost_figure, folder / f"success_vs_cost__{safe_name(suite)}.png"))
         with_steps = {p: r for p, r in ordered.items() if plots.step_points(r)[0].size}
         if with_steps:
             written.append(plots.save_figure(plots.traversability_maps(with_steps), folder / f"traversability__{safe_name(suite)}.png"))

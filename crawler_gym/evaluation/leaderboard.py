@@ -345,6 +345,8 @@ def render_leaderboard(
                       + ", ".join(f"`{p}`" for p in unchecked) + ".", ""]  # fmt: skip
         if rows:
             lines += ranking.render_ranking(_ranking_rows(ranked, reference_policy), _reference_in(ranked, reference_policy), suite)
+            # LEADERBOARD.md sits in evaluate/, beside the plots folder that `crawler-gym leaderboard` writes by default
+            lines += [f"![success against cost](plots/success_vs_cost__{safe_name(suite)}.png)", ""]
         lines += render_partial(results, suite)
         if rows:
             lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
@@ -410,6 +412,7 @@ def readme_section(results_dir: str | Path, plots_dir: str = "evaluate/plots", s
             lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
         name = safe_name(suite)
         lines += ["", "Costs: means over the successful episodes, see the leaderboard's notes.", "",
+                  f"![success against cost]({plots_dir}/success_vs_cost__{name}.png)",
                   f"![success by family]({plots_dir}/success_by_family__{name}.png)",
                   f"![traversability of steps]({plots_dir}/traversability__{name}.png)"]  # fmt: skip
     else:

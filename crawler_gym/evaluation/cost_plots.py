@@ -1,0 +1,66 @@
+"""The leaderboard's success-against-cost figure: each ranked row a point with its intervals on both axes.
+
+Left: family-weighted success against flipper energy per metre (log axis: the rows span two orders
+of magnitude, from raised flippers that barely move to random motion). Right: the same success
+against the largest roll beyond the terrain (the attitude that tips a robot over sideways).
+Both from :mod:`crawler_gym.evaluation.ranking` (costs over successful episodes, fixed-seed intervals).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from crawler_gym.evaluation.plots import blank_figure
+from crawler_gym.evaluation.ranking import COST_COLUMNS, RankingRow
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+PANELS: tuple[tuple[str, bool], ...] = (("energy_j_per_m", True), ("max_abs_roll_over_terrain_rad", False))  # (cost, log x)
+
+
+def _draw_panel(ax: Axes, rows: Sequence[RankingRow], field: str, log_x: bool, reference: str | None) -> None:
+    column = next(c for c in COST_COLUMNS if c.field == field)
+    for index, row in enumerate(rows):  # the colour by the row's place, so that it matches across panels
+        if row.costs.get(field) is None:
+            continue
+        cost, success = row.costs[field], row.headline.success
+        x, y = column.scale * cost.estimate, 100 * success.estimate
+        xerr = np.array([[x - column.scale * cost.low], [column.scale * cost.high - x]])
+        yerr = np.array([[y - 100 * success.low], [100 * success.high - y]])
+        is_reference = row.policy == reference
+        ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt="*" if is_reference else "o", markersize=13 if is_reference else 8,
+                    color=f"C{index}", capsize=4, elinewidth=1.5, label=row.policy + (" (reference)" if is_reference else ""))  # fmt: skip
+        ax.annotate(row.policy, (x, y), xytext=(8, 6), textcoords="offset points", fontsize=11, color=f"C{index}")
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_xlabel(column.heading + ", mean over successful episodes" + (" (log scale)" if log_x else ""), fontsize=11)
+    ax.set_ylabel("family-weighted success (%)", fontsize=11)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.margins(x=0.25, y=0.15)
+    missing = [r.policy for r in rows if r.costs.get(field) is None]
+    if missing:
+        ax.text(0.01, 0.01, "n/a: " + ", ".join(missing), transform=ax.transAxes, fontsize=9, va="bottom")
+
+
+def success_vs_cost(rows: Sequence[RankingRow], reference: str | None, suite: str) -> Figure:
+    """Two panels: success against energy per metre and against max roll beyond the terrain."""
+    if not rows:
+        raise ValueError("no ranked rows to plot")
+    fig = blank_figure(12.0, 5.0)
+    axes = fig.subplots(1, len(PANELS), sharey=True)
+    for ax, (field, log_x) in zip(axes, PANELS):
+        _draw_panel(ax, rows, field, log_x, reference)
+    with_points = [ax for ax in axes if ax.containers]  # none when no row reports the costs (older records)
+    if with_points:
+        with_points[0].legend(loc="lower right", fontsize=10)
+    fig.suptitle(
+        f"{suite}: up and to the left is better. Success: each family once, 95 % paired level bootstrap; "
+        "costs: mean over successful episodes, 95 % level bootstrap",
+        fontsize=10,
+    )
+    return fig
