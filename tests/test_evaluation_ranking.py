@@ -54,6 +54,7 @@ def test_paired_difference_is_narrower_than_unpaired_and_excludes_zero_for_a_con
     headlines = ranking.paired_headlines({"ref": _policy("ref", base), "better": _policy("better", better)}, "ref", reps=4000)
     diff, ref, new = headlines["better"].difference, headlines["ref"].success, headlines["better"].success
     assert diff.estimate == pytest.approx(new.estimate - ref.estimate)
+    assert diff.low <= diff.estimate <= diff.high
     assert diff.low > 0.0  # never worse on a level: every resample shows the gain
     assert diff.high - diff.low < (new.high - new.low)  # pairing removes the shared level variation
 

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from crawler_gym.evaluation import ranking
+from crawler_gym.evaluation import cost_score, ranking
 from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, difficulty_bucket
 # The results file's API, kept importable from here where it lived first.
 from crawler_gym.evaluation.results import (  # noqa: F401
@@ -347,6 +347,7 @@ def render_leaderboard(
             lines += ranking.render_ranking(_ranking_rows(ranked, reference_policy), _reference_in(ranked, reference_policy), suite)
             # LEADERBOARD.md sits in evaluate/, beside the plots folder that `crawler-gym leaderboard` writes by default
             lines += [f"![success against cost](plots/success_vs_cost__{safe_name(suite)}.png)", ""]
+            lines += cost_score.render_sensitivity({r.policy: r.records for r in ranked if r.records}, suite)
         lines += render_partial(results, suite)
         if rows:
             lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
