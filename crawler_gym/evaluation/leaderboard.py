@@ -24,6 +24,11 @@ Scoring (the leaderboard's columns)
   and stays monotone and bounded.
 * **progress**: mean course progress; **tip-overs**: share of episodes ended by tipping over;
   **flipper collisions**: mean flipper-wall contacts an episode.
+
+Under the table: the headline (success with each family weighted once, paired level bootstrap, the
+difference to the reference) and what the success cost (:mod:`crawler_gym.evaluation.ranking`),
+the success-against-cost figure (:mod:`crawler_gym.evaluation.cost_plots`) and a cost-aware score
+with its sensitivity to its constants (:mod:`crawler_gym.evaluation.cost_score`).
 """
 
 from __future__ import annotations
