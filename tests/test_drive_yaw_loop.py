@@ -109,13 +109,3 @@ def test_bad_gains_are_refused_naming_the_gain(bad) -> None:
 
 def test_heading_rate_wraps_through_180_degrees() -> None:
     assert heading_rate_radps(math.pi - 0.01, -math.pi + 0.01, 0.1) == pytest.approx(0.2)
-
-
-def test_the_slip_model_interpolates_its_table_and_holds_its_ends() -> None:
-    import numpy as np
-
-    from crawler_gym.robot.drive import TURNING_SHARE
-
-    angles, shares = zip(*TURNING_SHARE)
-    for angle in (-2.0, -1.4, -1.0, -0.3, -0.1, 0.0, 0.2, 1.0, 1.5, 2.0):
-        assert turning_share(angle) == pytest.approx(float(np.interp(angle, angles, shares)))

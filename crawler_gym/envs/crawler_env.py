@@ -214,7 +214,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         if self._yaw_loop is not None:
             s = self._state
             omega = self._yaw_loop.belt_yaw_rate(
-                omega, self._measured_yaw_rate, sum(s.flipper_angles_rad.tolist()) / 4, tilt_rad(s.roll_rad, s.pitch_rad),
+                omega, self._measured_yaw_rate, float(np.mean(s.flipper_angles_rad)), tilt_rad(s.roll_rad, s.pitch_rad),
                 self._on_obstacle,
             )
         sim.set_drive(v, omega)

@@ -37,9 +37,10 @@ Two guards keep the loop from fighting the terrain:
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from crawler_gym.robot.spec import RobotSpec
 
@@ -71,20 +72,10 @@ class YawLoopGains:
                 raise ValueError(f"YawLoopGains.{name} must be a finite number >= 0, got {value!r}")
 
 
-_ANGLES, _SHARES = zip(*TURNING_SHARE)
-
-
 def turning_share(mean_flipper_rad: float) -> float:
-    """The slip model: share of the no-slip yaw rate reached on flat ground (:data:`TURNING_SHARE`),
-    interpolated linearly, held at the table's ends (plain Python: the env calls it every step,
-    where ``np.interp`` on a scalar costs ten times the arithmetic)."""
-    i = bisect.bisect_right(_ANGLES, mean_flipper_rad)
-    if i == 0:
-        return _SHARES[0]
-    if i == len(_ANGLES):
-        return _SHARES[-1]
-    a0, a1, s0, s1 = _ANGLES[i - 1], _ANGLES[i], _SHARES[i - 1], _SHARES[i]
-    return s0 + (s1 - s0) * (mean_flipper_rad - a0) / (a1 - a0)
+    """The slip model: share of the no-slip yaw rate reached on flat ground (:data:`TURNING_SHARE`)."""
+    angles, shares = zip(*TURNING_SHARE)
+    return float(np.interp(mean_flipper_rad, angles, shares))
 
 
 class YawRateLoop:
