@@ -117,7 +117,7 @@ REQUIRED_INFO_KEYS: tuple[str, ...] = (
 # info["termination_reason"]: None (running, or truncated by the time limit) or why it terminated.
 TERMINATION_REASONS: tuple[str | None, ...] = (None, "goal", "tipped_over", "stuck", "out_of_bounds", "physics_error")
 
-POLICY_NAMES: tuple[str, ...] = ("geometric", "fixed", "synced", "random")  # crawler_gym.control.make_policy
+POLICY_NAMES: tuple[str, ...] = ("geometric", "fixed", "synced", "random", "residual-random")  # crawler_gym.control.make_policy
 
 PROPRIO_FIELDS: tuple[tuple[str, int, str], ...] = (
     ("roll", 1, "rad"),

@@ -11,7 +11,7 @@ from typing import Any
 
 from crawler_gym.contract import POLICY_NAMES
 from crawler_gym.control.base import AngleActionPolicy
-from crawler_gym.control.baselines import FixedPolicy, RandomPolicy, SyncedPolicy
+from crawler_gym.control.baselines import FixedPolicy, RandomPolicy, ResidualRandomPolicy, SyncedPolicy
 from crawler_gym.control.geometric import GeometricController, GeometricPlan, reference_controller
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 
@@ -21,6 +21,7 @@ __all__ = [
     "GeometricController",
     "GeometricPlan",
     "RandomPolicy",
+    "ResidualRandomPolicy",
     "SyncedPolicy",
     "make_policy",
     "reference_controller",
@@ -72,13 +73,14 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
     """Build policy ``name`` (one of :data:`POLICY_NAMES`) for ``env``'s spaces, action mode and control.
 
     Extra keyword arguments go to the policy's constructor, e.g. ``make_policy("fixed", env,
-    angle_deg=30)`` or ``make_policy("random", env, seed=0)``. In residual mode a policy that needs
+    angle_deg=30)`` or ``make_policy("random", env, seed=0)`` (``residual-random`` takes a seed too). In residual mode a policy that needs
     the env's reference gets :func:`reference_controller`'s angles, those the env adds residuals to.
     """
     if name not in POLICY_NAMES:
         raise ValueError(f"unknown policy {name!r}; allowed: {list(POLICY_NAMES)} (or an SB3 model path in the CLI)")
     kind: type[AngleActionPolicy] = {
-        "geometric": GeometricController, "fixed": FixedPolicy, "synced": SyncedPolicy, "random": RandomPolicy
+        "geometric": GeometricController, "fixed": FixedPolicy, "synced": SyncedPolicy, "random": RandomPolicy,
+        "residual-random": ResidualRandomPolicy,
     }[name]  # fmt: skip
     settings = {**_env_settings(env), **kwargs}
     if settings["action_mode"] == "residual" and kind.uses_reference and settings.get("reference") is None:

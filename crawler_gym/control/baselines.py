@@ -4,6 +4,7 @@
 * :class:`SyncedPolicy`: the kind of rule the paper improves on: the front pair and the rear pair each
   driven together (left = right) from the terrain on the body's centre line only (the paper's
   pipeline on a laterally uniform copy of the centre line, looking straight ahead).
+* :class:`ResidualRandomPolicy`: the reference plus a uniform random residual (``residual-random``).
 * :class:`RandomPolicy`: uniform actions over the whole action space (the floor a learned policy
   should clear; on this suite it beats the reference controller, see the leaderboard); with
   ``control="full"`` that includes the drive unless ``random_drive=False``.
@@ -135,3 +136,44 @@ class RandomPolicy(AngleActionPolicy):
             actions[:, 4:] = self.drive_actions(proprio)
         actions = actions.astype(np.float32)
         return (actions[0] if single else actions), state
+
+
+class ResidualRandomPolicy(GeometricController):
+    """The reference controller plus a uniform random residual: what a residual agent's output
+    looks like before it has learned anything (the floor residual RL should clear).
+
+    Each step every flipper gets the reference's angle plus ``u * residual_scale`` x half the joint
+    range, ``u`` uniform in [-1, 1] from its own seeded generator, clipped to the joint range; in the
+    env's ``residual`` mode that is exactly a uniform random action.
+    """
+
+    uses_reference = False  # in residual mode its action is the random residual alone
+
+    def __init__(
+        self,
+        seed: int | None = None,
+        spec: RobotSpec = DEFAULT_SPEC,
+        action_mode: str = "absolute",
+        control: str = "flippers",
+        control_dt_s: float = CONTROL_DT_S,
+        residual_scale: float = DEFAULT_RESIDUAL_SCALE,
+        **geometric_kwargs: Any,
+    ) -> None:
+        super().__init__(
+            spec=spec, action_mode=action_mode, control=control, control_dt_s=control_dt_s,
+            residual_scale=residual_scale, **geometric_kwargs,
+        )  # fmt: skip
+        self.rng = np.random.default_rng(seed)
+
+    def _residual(self, n: int) -> np.ndarray:
+        return self.rng.uniform(-1.0, 1.0, (n, 4))
+
+    def _angles_rad(self, proprio: np.ndarray, heightmap: np.ndarray) -> np.ndarray:
+        reference = super()._angles_rad(proprio, heightmap)
+        offsets = self._residual(proprio.shape[0]) * self.residual_scale * self._half_range_rad
+        return np.clip(reference + offsets, self.spec.flipper_min_rad, self.spec.flipper_max_rad)
+
+    def _flipper_actions(self, proprio: np.ndarray, heightmap: np.ndarray, obs: Obs) -> np.ndarray:
+        if self.action_mode == "residual":  # the env adds the reference itself
+            return self._residual(proprio.shape[0])
+        return AngleActionPolicy._flipper_actions(self, proprio, heightmap, obs)

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from crawler_gym.contract import POLICY_NAMES
 from crawler_gym.evaluation import cost_score, ranking
 from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, difficulty_bucket
 # The results file's API, kept importable from here where it lived first.
@@ -75,7 +76,7 @@ def default_kind(policy_spec: str) -> str:
     """``reference`` for geometric, ``baseline`` for the other contract names, else ``agent``."""
     if policy_spec == REFERENCE_POLICY:
         return "reference"
-    if policy_spec in ("fixed", "synced", "random"):
+    if policy_spec in POLICY_NAMES:
         return "baseline"
     return "agent"
 

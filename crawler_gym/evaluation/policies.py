@@ -1,6 +1,7 @@
 """Policy specs: what ``crawler-gym eval --policy`` takes, how each is loaded, named and fingerprinted.
 
-* ``geometric``, ``fixed``, ``synced``, ``random``: ``crawler_gym.control.make_policy(name, env)``.
+* ``geometric``, ``fixed``, ``synced``, ``random``, ``residual-random``: ``crawler_gym.control.make_policy(name, env)``
+  (the two random ones seeded with the level seed).
 * A Stable-Baselines3 ``.zip`` (the algorithm is read from its ``data``), with the observation
   statistics and env settings beside it: a plain zip, a ``crawler-gym train`` run or an rl-zoo run
   (log or hub layout); :mod:`crawler_gym.evaluation.models` says what each layout gives and what is
@@ -51,6 +52,9 @@ from crawler_gym.usage import import_extra
 _FACTORY_RE = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 _SEED_FOLDER_RE = re.compile(r"^(?:seed|s|run)[-_]?\d+$")
 _RUN_SUFFIX_RE = re.compile(r"(?:[-_.](?:seed|s|run)?|seed|run)\d+$")
+
+
+RANDOM_POLICIES = ("random", "residual-random")  # built-ins seeded with the level seed
 
 
 # --- specs and names --------------------------------------------------------------------------------
@@ -245,7 +249,7 @@ def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
     if kind == "name":
         from crawler_gym.control import make_policy
 
-        return make_policy(spec, env, seed=seed) if spec == "random" else make_policy(spec, env)
+        return make_policy(spec, env, seed=seed) if spec in RANDOM_POLICIES else make_policy(spec, env)
     if kind == "sb3":
         setup = model_setup(spec)
         normalizer = str(setup.normalizer.resolve()) if setup.normalizer is not None else None
