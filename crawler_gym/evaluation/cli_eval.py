@@ -7,7 +7,7 @@ Examples:
   crawler-gym eval --policy my_pkg.agents:make_policy --suite path/to/suite.yaml
   RAY_ADDRESS=10.0.0.5:6379 crawler-gym eval --suite standard --backend ray   # on a Ray cluster
 
---policy takes geometric, fixed, synced, random, a Stable-Baselines3 .zip (the algorithm is read
+--policy takes geometric, fixed, synced, random, residual-random, a Stable-Baselines3 .zip (the algorithm is read
 from it; a crawler-gym train or rl-zoo run's normalisation and env settings beside it are used;
 repeat --policy for several training seeds of one agent) or package.module:factory.
 Loading an SB3 zip unpickles code stored in it: only evaluate model files you trust.
