@@ -14,7 +14,6 @@ from typing import Any
 import pytest
 import yaml
 
-from crawler_gym.evaluation import protocol
 from crawler_gym.evaluation.policies import PolicyError, default_policy_name, model_setup, policy_cache_id, policy_label
 from crawler_gym.evaluation.protocol import evaluate
 from crawler_gym.evaluation.suites import parse_suite
@@ -41,18 +40,6 @@ def _suite() -> Any:
     return parse_suite({"name": "fake", "split": "test", "entries": [entry]})
 
 
-def _counting(monkeypatch: pytest.MonkeyPatch) -> list[str]:
-    calls: list[str] = []
-    original = protocol.run_episode
-
-    def counting(task: protocol.EpisodeTask):
-        calls.append(task.entry.entry_id)
-        return original(task)
-
-    monkeypatch.setattr(protocol, "run_episode", counting)
-    return calls
-
-
 def _forget(*modules: str) -> None:
     """Drop imported modules, as a new `crawler-gym eval` process starts without them."""
     for name in modules:
@@ -61,7 +48,9 @@ def _forget(*modules: str) -> None:
 
 
 @pytest.mark.parametrize("layout", ["package", "single file"])
-def test_editing_a_factory_or_its_helpers_reruns_its_episodes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, layout: str) -> None:
+def test_editing_a_factory_or_its_helpers_reruns_its_episodes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, layout: str, episode_calls: list[str]
+) -> None:
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setattr(sys, "dont_write_bytecode", True)  # a stale .pyc of the same second and size would hide the edit
@@ -74,7 +63,7 @@ def test_editing_a_factory_or_its_helpers_reruns_its_episodes(tmp_path: Path, mo
         agent, helpers, spec, modules = tmp_path / "my_agent.py", tmp_path / "my_tuning.py", "my_agent:make", ("my_agent", "my_tuning")
         agent.write_text(FACTORY_CODE.format(helpers="my_tuning"))
     helpers.write_text("FRONT = 0.0\n")
-    calls = _counting(monkeypatch)
+    calls = episode_calls
     cache = tmp_path / "cache"
     (level,) = evaluate(spec, _suite(), n_workers=1, progress=False, cache_dir=cache)
     assert not level.success and level.tipped_over and calls == ["high"]
@@ -92,16 +81,16 @@ def test_editing_a_factory_or_its_helpers_reruns_its_episodes(tmp_path: Path, mo
     assert policy_cache_id(spec) == before
 
 
-def test_a_factory_that_cannot_be_found_fails_before_any_episode(monkeypatch: pytest.MonkeyPatch) -> None:
-    calls = _counting(monkeypatch)
+def test_a_factory_that_cannot_be_found_fails_before_any_episode(episode_calls: list[str]) -> None:
+    calls = episode_calls
     with pytest.raises(PolicyError, match="cannot import module 'no_such_pkg_xyz.agent'"):
         evaluate("no_such_pkg_xyz.agent:make", _suite(), n_workers=1, progress=False)
     assert calls == []
 
 
-def test_the_cache_key_holds_the_env_kwargs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_cache_key_holds_the_env_kwargs(tmp_path: Path, episode_calls: list[str]) -> None:
     raise_front = "crawler_gym.evaluation.testing:raise_front_policy"
-    calls = _counting(monkeypatch)
+    calls = episode_calls
     (step,) = evaluate(raise_front, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
     # in the corridor family the fake env counts a wall contact each step an action exceeds 0.95
     (corridor,) = evaluate(raise_front, _suite(), n_workers=1, progress=False, cache_dir=tmp_path, env_kwargs={"family": "corridor"})
@@ -204,20 +193,21 @@ def test_rl_zoo_settings_are_read(tmp_path: Path) -> None:
     ],
 )
 def test_what_cannot_be_reproduced_is_refused_before_any_episode(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, config: dict[str, Any], args: dict[str, Any], stats: bool, message: str
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, config: dict[str, Any], args: dict[str, Any], stats: bool, message: str,
+    episode_calls: list[str],
 ) -> None:
     zip_path = _zoo_run(tmp_path, config, args, stats)
-    calls = _counting(monkeypatch)
+    calls = episode_calls
     with pytest.raises(PolicyError, match=message):
         evaluate(str(zip_path), _suite(), n_workers=1, progress=False)
     assert calls == []
 
 
-def test_settings_files_run_no_code(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_settings_files_run_no_code(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, episode_calls: list[str]) -> None:
     zip_path = _zoo_run(tmp_path)
     marker = tmp_path / "ran"
     (zip_path.parent / "FakeCrawler-v0" / "config.yml").write_text(f"!!python/object/apply:os.system ['touch {marker}']\n")
-    calls = _counting(monkeypatch)
+    calls = episode_calls
     with pytest.raises(PolicyError, match=r"config.yml: cannot be read as a settings file: .*python/object/apply:os.system.*refused"):
         evaluate(str(zip_path), _suite(), n_workers=1, progress=False)
     assert calls == [] and not marker.exists()

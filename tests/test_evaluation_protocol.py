@@ -67,15 +67,8 @@ def test_env_id_filter_and_runs() -> None:
         evaluate([LEVEL, RAISE], _suite(), n_workers=1, progress=False, runs=[0, 0])
 
 
-def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    calls: list[str] = []
-    original = protocol.run_episode
-
-    def counting(task: protocol.EpisodeTask):
-        calls.append(task.entry.entry_id)
-        return original(task)
-
-    monkeypatch.setattr(protocol, "run_episode", counting)
+def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, episode_calls: list[str]) -> None:
+    calls = episode_calls
     first = evaluate(LEVEL, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
     assert calls == ["low", "high", "short"]
     # one folder a policy (the factory's name and a hash of its source file), then the code's fingerprint and the suite
