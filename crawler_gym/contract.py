@@ -94,6 +94,8 @@ INFO_FIELDS: tuple[tuple[str, str], ...] = (
     ("command", "the task's (v m/s, omega rad/s) at this step"),
     ("flipper_targets_rad", "the four flipper joint targets, FL FR RL RR"),
     ("time_s", "simulated seconds since reset"),
+    ("time_budget_s", "None, or the level's time budget with time_budget_factor: factor x course length / commanded speed, s"),
+    ("stall_time_s", "seconds since reset in spells of >= 2 s without 5 cm of new course progress (envs/termination.py)"),
     ("flipper_energy_j", "mechanical energy of the four flipper drives since reset, J"),
     # The costs of the traverse since reset, sampled once a control step; definitions in envs/costs.py.
     ("flipper_wall_contact_s", "flipper-wall contact time since reset, s: control periods ending with a flipper on a wall x dt"),
@@ -114,7 +116,7 @@ INFO_KEYS: tuple[str, ...] = tuple(name for name, _ in INFO_FIELDS)
 REQUIRED_INFO_KEYS: tuple[str, ...] = (
     "success", "termination_reason", "progress", "roll_rad", "pitch_rad", "flipper_collisions",
 )  # fmt: skip
-# info["termination_reason"]: None (running, or truncated by the time limit) or why it terminated.
+# info["termination_reason"]: None (running, or truncated by the time limit or budget) or why it terminated.
 TERMINATION_REASONS: tuple[str | None, ...] = (None, "goal", "tipped_over", "stuck", "out_of_bounds", "physics_error")
 
 POLICY_NAMES: tuple[str, ...] = ("geometric", "fixed", "synced", "random", "residual-random")  # crawler_gym.control.make_policy

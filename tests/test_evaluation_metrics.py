@@ -210,7 +210,7 @@ COSTS_AT_END = {
     "flipper_wall_contact_s": 0.35, "distance_driven_m": 2.5, "progress_m": 2.25,
     "max_abs_roll_over_terrain_rad": 0.2, "rms_roll_over_terrain_rad": 0.05,
     "max_abs_pitch_over_terrain_rad": 0.3, "rms_pitch_over_terrain_rad": 0.1,
-    "rms_angular_rate_radps": 0.4, "rms_flipper_jerk_radps3": 12.0,
+    "rms_angular_rate_radps": 0.4, "rms_flipper_jerk_radps3": 12.0, "stall_time_s": 3.5,
 }  # fmt: skip
 
 

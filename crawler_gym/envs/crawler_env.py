@@ -40,6 +40,7 @@ from crawler_gym.envs.termination import (
     out_of_bounds,
     physics_broken,
     tilt_rad,
+    time_budget_s,
 )
 from crawler_gym.robot.drive import YawRateLoop, heading_rate_radps
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
@@ -79,7 +80,8 @@ class CrawlerEnv(gym.Env, EzPickle):
         goal_bonus: float = RewardWeights.goal_bonus,
         tip_over_penalty: float = RewardWeights.tip_over_penalty,
         tip_over_deg: float = TerminationParams.tip_over_deg,
-        stuck_time_s: float = TerminationParams.stuck_time_s,
+        stuck_time_s: float | None = TerminationParams.stuck_time_s,
+        time_budget_factor: float | None = None,
         robot_spec: RobotSpec = DEFAULT_SPEC,
         domain_randomization: str | dict[str, tuple[float, float]] | None = None,
         render_size: tuple[int, int] = (480, 360),
@@ -98,7 +100,7 @@ class CrawlerEnv(gym.Env, EzPickle):
             angular_speed_weight=angular_speed_weight, effort_weight=effort_weight,
             jerk_weight=jerk_weight, collision_weight=collision_weight, goal_bonus=goal_bonus,
             tip_over_penalty=tip_over_penalty, tip_over_deg=tip_over_deg, stuck_time_s=stuck_time_s,
-            robot_spec=robot_spec, domain_randomization=domain_randomization, render_size=render_size,
+            time_budget_factor=time_budget_factor, robot_spec=robot_spec, domain_randomization=domain_randomization, render_size=render_size,
         )  # fmt: skip
         self.robot_spec = check.robot_spec(robot_spec)
         self.randomization = DomainRandomization.from_config(domain_randomization, self.robot_spec)
@@ -117,6 +119,8 @@ class CrawlerEnv(gym.Env, EzPickle):
         self.proprio_noise_std = check.real("proprio_noise_std", proprio_noise_std, 0.0)
         self.weights = RewardWeights(**check.reward_weights(given))
         self.termination = TerminationParams(**check.termination(tip_over_deg, stuck_time_s))
+        # The level's own time limit (truncation), a multiple of its nominal time; None: only TimeLimit's.
+        self.time_budget_factor = check.time_budget_factor(time_budget_factor)
         self.action_mode = check.choice("action_mode", action_mode, ACTION_MODES)
         self.control = check.choice("control", control, CONTROL_MODES)
         residual_scale = check.real("residual_scale", residual_scale, 0.0, 2.0, low_open=True)
@@ -184,6 +188,10 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._substeps = max(1, round(CONTROL_DT_S / sim.physics_dt_s))
         self._speed_mps = float(self.np_random.uniform(*self.speed_range_mps))
         self._command = (self._speed_mps, 0.0)
+        self._time_budget_s = (
+            None if self.time_budget_factor is None
+            else time_budget_s(self._course_length_m, self._speed_mps, self.time_budget_factor)
+        )  # fmt: skip
         if self._yaw_loop is not None:
             self._yaw_loop.reset()
         self._measured_yaw_rate = 0.0
@@ -252,9 +260,12 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._update_command()
         obs = self._observe()
         self._costs.add_attitude(state, self._clean_obs["heightmap"])
+        out_of_time = reason is None and self._time_budget_s is not None and self._steps * CONTROL_DT_S >= self._time_budget_s - 1e-9
         if reason is not None:
             self._refused_step = f"step() was called after the episode terminated ({reason})"
-        return obs, float(sum(terms.values())), reason is not None, False, self._info(reason, terms)
+        elif out_of_time:
+            self._refused_step = "step() was called after the episode was truncated (the level's time budget)"
+        return obs, float(sum(terms.values())), reason is not None, out_of_time, self._info(reason, terms)
 
     def render(self):
         if self.render_mode == "rgb_array":
@@ -386,6 +397,8 @@ class CrawlerEnv(gym.Env, EzPickle):
             "command": tuple(float(v) for v in self._command),
             "flipper_targets_rad": tuple(float(v) for v in self._targets),
             "time_s": self._steps * CONTROL_DT_S,
+            "time_budget_s": self._time_budget_s,
+            "stall_time_s": self._stuck.stall_time_s,
             "flipper_energy_j": costs.flipper_energy_j,
             "flipper_wall_contact_s": costs.flipper_wall_contact_s,
             "distance_driven_m": costs.distance_driven_m,

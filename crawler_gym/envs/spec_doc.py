@@ -83,8 +83,12 @@ def build_docstring(env_cls: type, family: str, description: str, env_id: str) -
         "command is drawn once per episode from `speed_range_mps`.",
         "## Episode end\n"
         f"Terminated on `goal` (course end line crossed), `tipped_over` (tilt > {term.tip_over_deg} deg), "
-        f"`stuck` (no 5 cm of new progress for {term.stuck_time_s} s), `out_of_bounds`, `physics_error` "
-        "(NaN or exploded state; reported, never raised). Truncated by the time limit (`max_episode_steps`). "
+        f"`stuck` (no 5 cm of new progress for `stuck_time_s`, {term.stuck_time_s} s by default; never with "
+        "`stuck_time_s=None`), `out_of_bounds`, `physics_error` (NaN or exploded state; reported, never "
+        "raised). Truncated by the time limit (`max_episode_steps`) and, with `time_budget_factor=k`, by the "
+        "level's time budget: k x course length / commanded speed (`info['time_budget_s']`). The evaluation "
+        "runs every episode with `stuck_time_s=None` and `time_budget_factor=2` and records "
+        "`info['stall_time_s']`. "
         "A `step` before the first `reset`, or after `terminated` or `truncated`, raises "
         "`gymnasium.error.ResetNeeded`.",
         "## Rendering\n`render_mode='rgb_array'`: `render()` returns a `(height, width, 3)` uint8 frame of "

@@ -154,10 +154,17 @@ def reward_weights(values: Mapping[str, Any]) -> dict[str, float]:
     return {name: real(name, values[name], *REWARD_RANGES[name]) for name in REWARD_RANGES}
 
 
-def termination(tip_over_deg: Any, stuck_time_s: Any) -> dict[str, float]:
+def termination(tip_over_deg: Any, stuck_time_s: Any) -> dict[str, float | None]:
     """The tilt from vertical that ends an episode, in (0, 180] deg (0 would end every episode at its
-    first step; 180 never ends one), and the time without progress that does, > 0 s."""
+    first step; 180 never ends one), and the time without progress that does, > 0 s, or None for
+    never (the evaluation's setting: stall time is then recorded, not ended on)."""
     return {
         "tip_over_deg": real("tip_over_deg", tip_over_deg, 0.0, 180.0, low_open=True),
-        "stuck_time_s": real("stuck_time_s", stuck_time_s, 0.0, low_open=True),
+        "stuck_time_s": None if stuck_time_s is None else real("stuck_time_s", stuck_time_s, 0.0, low_open=True),
     }
+
+
+def time_budget_factor(value: Any) -> float | None:
+    """None (only the registered time limit) or the budget's multiple of the course's nominal time,
+    >= 1: a budget below the time the course takes at the commanded speed cannot be met."""
+    return None if value is None else real("time_budget_factor", value, 1.0)

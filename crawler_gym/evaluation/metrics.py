@@ -32,8 +32,9 @@ accumulated since reset by the env (definitions in :mod:`crawler_gym.envs.costs`
 ``None`` when the env does not report its key (a third-party env, a record written before the key
 existed): ``flipper_wall_contact_s``, ``distance_driven_m``, ``progress_m``,
 ``max_abs_roll_over_terrain_rad``, ``rms_roll_over_terrain_rad``, ``max_abs_pitch_over_terrain_rad``,
-``rms_pitch_over_terrain_rad``, ``rms_angular_rate_radps``, ``rms_flipper_jerk_radps3``
-(:data:`INFO_COST_KEYS`). From them and the energy the record derives (:data:`DERIVED_FIELDS`,
+``rms_pitch_over_terrain_rad``, ``rms_angular_rate_radps``, ``rms_flipper_jerk_radps3``,
+``stall_time_s`` (:data:`INFO_COST_KEYS`), and ``time_budget_s``, the level's time budget that
+ended the episode if it ran out (:data:`INFO_OUTCOME_KEYS`). From them and the energy the record derives (:data:`DERIVED_FIELDS`,
 computed from the stored fields, so a record read back or written before them has them too)
 
 ====================================  =========================================================  =====
@@ -82,8 +83,11 @@ INFO_COST_KEYS: tuple[str, ...] = (
     "flipper_wall_contact_s", "distance_driven_m", "progress_m",
     "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
     "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad",
-    "rms_angular_rate_radps", "rms_flipper_jerk_radps3",
+    "rms_angular_rate_radps", "rms_flipper_jerk_radps3", "stall_time_s",
 )  # fmt: skip
+# The info keys of the episode's outcome a record copies likewise: the level's time budget (None
+# when the episode had only the registered time limit).
+INFO_OUTCOME_KEYS: tuple[str, ...] = ("time_budget_s",)
 # Below this path length an episode has no per-metre costs (None): see the module docstring.
 MIN_DISTANCE_FOR_RATES_M = 0.1
 # The record fields computed from the others (EpisodeRecord.__post_init__).
@@ -93,7 +97,7 @@ COST_FIELDS: tuple[str, ...] = (
     "energy_j", "mean_flipper_power_w", "energy_j_per_m",
     "flipper_collisions", "flipper_collisions_per_m", "flipper_wall_contact_s", "flipper_wall_contact_s_per_m",
     "distance_driven_m", "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
-    "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad", "rms_angular_rate_radps", "rms_flipper_jerk_radps3",
+    "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad", "rms_angular_rate_radps", "rms_flipper_jerk_radps3", "stall_time_s",
 )  # fmt: skip
 # The cost intervals' bootstrap: replicates, and a fixed seed so that a summary is a pure function of its records.
 COST_BOOTSTRAP_REPS = 2000
@@ -169,6 +173,7 @@ class EpisodeRecord:
     suite: str = ""
     entry_id: str = ""
     run: int = 0  # training seed (or other independent run) of the policy, for bootstrap over runs
+    cell: str = ""  # the suite's factorial cell of the level ("" in records written before cells)
     # Costs (module docstring): None where the env did not report them or the record predates them.
     flipper_wall_contact_s: float | None = None
     distance_driven_m: float | None = None
@@ -179,6 +184,8 @@ class EpisodeRecord:
     rms_pitch_over_terrain_rad: float | None = None
     rms_angular_rate_radps: float | None = None
     rms_flipper_jerk_radps3: float | None = None
+    stall_time_s: float | None = None
+    time_budget_s: float | None = None  # the outcome's time budget; None: the registered time limit
     # Derived from the fields above, never given: always consistent with them, and a record
     # written before they existed gets them too (a mean power from its energy and duration).
     flipper_collisions_per_m: float | None = field(default=None, init=False)
@@ -249,6 +256,7 @@ class EpisodeRecorder:
     suite: str = ""
     entry_id: str = ""
     run: int = 0
+    cell: str = ""
     _terrain: dict[str, Any] = field(default_factory=dict, init=False)
     _steps: int = field(default=0, init=False)
     _return: float = field(default=0.0, init=False)
@@ -333,6 +341,7 @@ class EpisodeRecorder:
             suite=self.suite,
             entry_id=self.entry_id,
             run=self.run,
+            cell=self.cell,
             **self._costs(info),
         )
 
@@ -340,7 +349,7 @@ class EpisodeRecorder:
         """The cost keys of ``info`` as numbers, None for those it lacks; a value that is no
         finite number >= 0 is the env's error, reported as such."""
         out: dict[str, float | None] = {}
-        for key in INFO_COST_KEYS:
+        for key in (*INFO_COST_KEYS, *INFO_OUTCOME_KEYS):
             value = info.get(key)
             if value is not None:
                 ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))

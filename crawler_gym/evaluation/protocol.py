@@ -2,7 +2,7 @@
 
 For each :class:`~crawler_gym.evaluation.suites.SuiteEntry`::
 
-    env = gym.make(entry.env_id, split=suite.split, **entry.env_kwargs, **policy_env_kwargs)
+    env = gym.make(entry.env_id, split=suite.split, **EVALUATION_ENV_KWARGS, **entry.env_kwargs, **policy_env_kwargs)
     obs, info = env.reset(seed=entry.level_seed, options=entry.reset_options())
     while not (terminated or truncated):
         action, state = policy.predict(obs, state=state, episode_start=..., deterministic=True)
@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from crawler_gym.contract import ENV_IDS
 from crawler_gym.evaluation.backends import EpisodeBackend, make_backend
 from crawler_gym.evaluation.metrics import EpisodeRecord, EpisodeRecorder, family_of
 
@@ -98,6 +99,31 @@ def control_dt_s(env: Any) -> float:
     return 1.0 / float(fps)
 
 
+# The episode outcome of the evaluation (benchmark v1), for crawler_gym's own envs: success is the
+# goal reached, not tipped over, within the level's time budget of 2 x its course length over the
+# commanded speed (the nominal time; the registered fixed limits were 1.2-5.9 x it, by level), and a
+# stall does not end the episode: a robot pinned for 8 s that would free itself later is not a failure
+# of the policy, so the stall heuristic is off and the stall time is recorded. A suite's or the
+# caller's env kwargs override these (the paper's reproduction keeps the stall rule it was run with).
+EVALUATION_ENV_KWARGS: dict[str, Any] = {"stuck_time_s": None, "time_budget_factor": 2.0}
+# The registered TimeLimit must not cut a budget short: the longest course (three corridor turns)
+# takes about 70 s at 0.2 m/s, so its budget is about 140 s; this cap only guards a runaway episode.
+EVALUATION_MAX_EPISODE_STEPS = 10_000  # 500 s at 20 Hz
+
+
+def episode_env_kwargs(task: EpisodeTask) -> dict[str, Any]:
+    """The ``gym.make`` kwargs of a task's episode: the protocol's outcome (crawler_gym's envs only;
+    a third-party env gets none of it), the suite entry's, then the caller's and the policy's."""
+    entry = task.entry
+    own_env = entry.env_id.split(":", 1)[-1] in ENV_IDS
+    kwargs: dict[str, Any] = {**(EVALUATION_ENV_KWARGS if own_env else {}), **entry.env_kwargs, **task.env_kwargs, "split": task.split}
+    if entry.max_episode_steps is not None:
+        kwargs["max_episode_steps"] = entry.max_episode_steps
+    elif own_env and kwargs.get("time_budget_factor") is not None:
+        kwargs["max_episode_steps"] = EVALUATION_MAX_EPISODE_STEPS
+    return kwargs
+
+
 def run_episode(task: EpisodeTask) -> EpisodeRecord:
     """Run one suite entry with one policy in a fresh env and return its record."""
     import gymnasium as gym
@@ -106,9 +132,7 @@ def run_episode(task: EpisodeTask) -> EpisodeRecord:
         _limit_threads()
     _import_envs()
     entry = task.entry
-    kwargs: dict[str, Any] = {**entry.env_kwargs, **task.env_kwargs, "split": task.split}
-    if entry.max_episode_steps is not None:
-        kwargs["max_episode_steps"] = entry.max_episode_steps
+    kwargs = episode_env_kwargs(task)
     try:
         env = gym.make(entry.env_id, **kwargs)
     except Exception as error:  # noqa: BLE001 - unknown id, bad kwarg, failing constructor: all reported alike
@@ -130,6 +154,7 @@ def run_episode(task: EpisodeTask) -> EpisodeRecord:
         recorder = EpisodeRecorder(
             policy=task.policy_name, env_id=entry.env_id, family=family, dt_s=control_dt_s(env),
             difficulty=entry.difficulty, level_seed=entry.level_seed, suite=task.suite, entry_id=entry.entry_id, run=task.run,
+            cell=entry.cell,
         )  # fmt: skip
         recorder.reset(obs, info)
         state: Any = None

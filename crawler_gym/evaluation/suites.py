@@ -12,12 +12,17 @@ A suite file is YAML (the built-in ones are package data, ``crawler_gym/data/sui
     groups:                          # compact form: one env, fixed seeds per difficulty
       - env_id: CrawlerStep-v0
         family: step                 #   optional; derived from the id when omitted
+        cell: step-up0.30-a45        #   optional: the factorial cell its levels belong to
         terrain: {}                  #   optional overrides shared by the group
         levels:
           - {difficulty: 0.1, level_seeds: [2147483648, ...]}
     entries:                         # explicit scenarios
       - {id: step_h030_a45, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: 2147483648,
          terrain: {height_m: 0.3, approach_deg: 45}}
+
+A *cell* is a set of levels that differ only by their seed (one point of a factorial grid: a step
+height and approach; by default the family and difficulty). The leaderboard leaves out of its
+headline the cells where every policy has the same outcome.
 
 Each expanded :class:`SuiteEntry` is one episode: ``gym.make(env_id, split=split, **env_kwargs)``
 then ``reset(seed=level_seed, options={"level_seed": level_seed, "difficulty": difficulty,
@@ -42,9 +47,9 @@ SUITE_NAMES: tuple[str, ...] = ("smoke", "standard", "paper")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SUITE_KEYS = {"name", "description", "split", "bucket_edges", "defaults", "groups", "entries"}
 _DEFAULT_KEYS = {"env_kwargs", "max_episode_steps"}
-_GROUP_KEYS = {"env_id", "family", "terrain", "levels", "env_kwargs", "max_episode_steps", "tags"}
+_GROUP_KEYS = {"env_id", "family", "cell", "terrain", "levels", "env_kwargs", "max_episode_steps", "tags"}
 _LEVEL_KEYS = {"difficulty", "level_seeds"}
-_ENTRY_KEYS = {"id", "env_id", "family", "difficulty", "level_seed", "terrain", "env_kwargs", "max_episode_steps", "tags"}
+_ENTRY_KEYS = {"id", "env_id", "family", "cell", "difficulty", "level_seed", "terrain", "env_kwargs", "max_episode_steps", "tags"}
 # Gym kwargs the protocol sets itself; a suite must not override them.
 _RESERVED_ENV_KWARGS = {"split", "render_mode"}
 
@@ -66,6 +71,7 @@ class SuiteEntry:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     max_episode_steps: int | None = None
     tags: tuple[str, ...] = ()
+    cell: str = ""  # the factorial cell (see the module docstring); set by the parser, never empty there
 
     def reset_options(self) -> dict[str, Any]:
         """The ``options`` of ``env.reset`` that place this exact scenario."""
@@ -211,8 +217,8 @@ def _expand_group(group: Any, defaults: Mapping[str, Any], where: str) -> list[S
             raise SuiteError(f"{l_where}: 'level_seeds' must be a non-empty list of integers")
         for seed in seeds:
             difficulty = level.get("difficulty")
-            label = family or str(group.get("env_id", "?"))
-            entry_id = f"{label}-d{_difficulty_label(difficulty)}-s{seed}"
+            label = group.get("cell") or f"{family or group.get('env_id', '?')}-d{_difficulty_label(difficulty)}"
+            entry_id = f"{label}-s{seed}"
             raw = {**base, "id": entry_id, "difficulty": difficulty, "level_seed": seed}
             out.append(_parse_entry(raw, defaults, f"{l_where} seed {seed!r}"))
     return out
@@ -262,6 +268,9 @@ def _parse_entry(raw: Any, defaults: Mapping[str, Any], where: str) -> SuiteEntr
     tags = raw.get("tags") or ()
     if isinstance(tags, str) or not all(isinstance(t, str) for t in tags):
         raise SuiteError(f"{where}: tags must be a list of strings, got {tags!r}")
+    cell = raw.get("cell") or f"{family}-d{_difficulty_label(difficulty)}"
+    if not isinstance(cell, str) or not _NAME_RE.match(cell):
+        raise SuiteError(f"{where}: cell must be letters, digits, '_', '-', '.', got {cell!r}")
     return SuiteEntry(
         entry_id=entry_id,
         env_id=env_id,
@@ -272,6 +281,7 @@ def _parse_entry(raw: Any, defaults: Mapping[str, Any], where: str) -> SuiteEntr
         env_kwargs=dict(jsonable(env_kwargs)),
         max_episode_steps=steps,
         tags=tuple(tags),
+        cell=cell,
     )
 
 

@@ -57,6 +57,11 @@ def cases() -> dict[str, list[tuple[str, str, dict[str, Any]]]]:
     }  # fmt: skip
 
 
+# The reproduction keeps the episode end it was first run with (a stall of 8 s ends an episode, the
+# registered time limit), not the leaderboard's level budgets: its numbers stay comparable across runs.
+PAPER_EPISODE_END: dict[str, Any] = {"stuck_time_s": 8.0, "time_budget_factor": None}
+
+
 def level_seed(task: str, case_index: int, seed_index: int) -> int:
     """Test-split level seed of a task's case and seed: SEED_BASE + 1000 task + 100 seed + case."""
     return SEED_BASE + 1000 * TASKS.index(task) + 100 * seed_index + case_index
@@ -87,6 +92,7 @@ def paper_suite_data(seeds: Mapping[str, int] | None = None) -> dict[str, Any]:
         "irregular steps from the side.",
         "split": "test",
         "bucket_edges": [0.0, 1.0],
+        "defaults": {"env_kwargs": dict(PAPER_EPISODE_END)},
         "entries": entries,
     }
 
@@ -108,6 +114,8 @@ _SUITE_HEADER = """\
 #                        turned 45 deg (the family's maximum) against the heading.
 # Seed rule (test split): level_seed = 2**31 + 900_000 + 1_000 * task_index + 100 * seed_index + case_index.
 # The reproduction (crawler-gym paper) runs more seeds per case; its seed 0 (and 1) levels are these.
+# Episodes end as the reproduction was first run: stuck after 8 s without progress, the registered
+# time limit (the defaults below override the leaderboard's level budgets).
 """
 
 
@@ -115,7 +123,8 @@ def paper_suite_yaml(seeds: Mapping[str, int] | None = None) -> str:
     """The text of the built-in ``paper.yaml`` (header comment, then one flow-style line per entry)."""
     data = paper_suite_data(seeds)
     lines = [_SUITE_HEADER.rstrip("\n"), f"name: {data['name']}", f"description: {json.dumps(data['description'])}",
-             f"split: {data['split']}", f"bucket_edges: {json.dumps(data['bucket_edges'])}", "entries:"]  # fmt: skip
+             f"split: {data['split']}", f"bucket_edges: {json.dumps(data['bucket_edges'])}",
+             f"defaults: {{env_kwargs: {json.dumps(data['defaults']['env_kwargs'])}}}", "entries:"]  # fmt: skip
     for e in data["entries"]:
         terrain = ", ".join(f"{k}: {_yaml_scalar(v)}" for k, v in e["terrain"].items())
         lines.append(

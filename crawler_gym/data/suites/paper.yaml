@@ -14,10 +14,13 @@
 #                        turned 45 deg (the family's maximum) against the heading.
 # Seed rule (test split): level_seed = 2**31 + 900_000 + 1_000 * task_index + 100 * seed_index + case_index.
 # The reproduction (crawler-gym paper) runs more seeds per case; its seed 0 (and 1) levels are these.
+# Episodes end as the reproduction was first run: stuck after 8 s without progress, the registered
+# time limit (the defaults below override the leaderboard's level budgets).
 name: paper
 description: "The paper's tasks: 0.30 m step at 0-60 deg, turning beside walls, side slopes 10-35 deg, irregular steps from the side."
 split: test
 bucket_edges: [0.0, 1.0]
+defaults: {env_kwargs: {"stuck_time_s": 8.0, "time_budget_factor": null}}
 entries:
   - {id: step_h0.30_a00_s0, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: 2148383648, terrain: {height_m: 0.3, approach_deg: 0.0, side: right}, tags: [step_approach]}
   - {id: step_h0.30_a05_s0, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: 2148383649, terrain: {height_m: 0.3, approach_deg: 5.0, side: right}, tags: [step_approach]}
