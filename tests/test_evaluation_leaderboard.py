@@ -22,6 +22,7 @@ from crawler_gym.evaluation.leaderboard import (
     write_results,
 )
 from crawler_gym.evaluation.metrics import EpisodeRecord
+from crawler_gym.evaluation.protocol import code_fingerprint
 
 
 def _episodes(policy: str, family: str, difficulty: float, successes: int, total: int = 10, run: int = 0) -> list[EpisodeRecord]:
@@ -138,9 +139,12 @@ def test_rows_scores_sorting_and_improvement(tmp_path: Path) -> None:
     # tip-overs: failures at odd i; geometric step01 none, step09 5 of 10, slope (6..9): 7, 9 -> 7 of 30
     assert by["geometric"].tip_over_rate == pytest.approx(7 / 30)
     assert by["geometric"].flipper_collisions == pytest.approx(3 / 30)
-    # P(ppo > geometric): step01 runs (.6, .8, 1) vs 1 -> 1/6; step09 all tie -> 1/2; slope (.3, .6, .9) vs .6 -> 1/2
-    assert by["ppo"].improvement == pytest.approx((1 / 6 + 0.5 + 0.5) / 3)
-    assert used == (("slope", "0.4-0.6"), ("step", "0.0-0.2"), ("step", "0.8-1.0"))
+    # Step 0.9 fails in every episode of every row: it discriminates nothing, so the score and the
+    # probability of improvement leave it out (the score's ratio is the same either way: a column of
+    # zeros scales the policy's mean and the reference's alike).
+    # P(ppo > geometric): step01 runs (.6, .8, 1) vs 1 -> 1/6; slope (.3, .6, .9) vs .6 -> 1/2
+    assert by["ppo"].improvement == pytest.approx((1 / 6 + 0.5) / 2)
+    assert used == (("slope", "0.4-0.6"), ("step", "0.0-0.2"))
 
 
 def test_render_leaderboard(tmp_path: Path) -> None:
@@ -154,9 +158,23 @@ def test_render_leaderboard(tmp_path: Path) -> None:
     assert "| ppo | agent | 2 envs | 46.7 % [" in text
     assert "0.88 [" in table[1] and "(levels)" in table[0]
     assert "`crawler-gym eval --policy ppo`" in table[1] and "`abc1234`" in table[1]
-    assert "Score over 3 (family, difficulty) tasks." in text
+    assert "Score over 2 cells." in text  # step 0.9: every row fails every level there
+    # Every file here was written in this process: one code fingerprint, named once.
+    assert f"Every row ran under one code fingerprint, `{code_fingerprint()}`" in text
+    assert "### How to read it" in text and "`geometric` has the highest headline" in text
+    assert "2 of the 3 cells discriminate between these rows; every row always succeeds in 0 and never in 1" in text
     assert "### Success by family" in text and "| policy | step | slope |" in text
     assert render_leaderboard(tmp_path, reps=2000) == text  # deterministic
+
+
+def test_rows_under_different_code_are_named(tmp_path: Path) -> None:
+    _write_all(tmp_path)
+    path = results_path(tmp_path, "random", "unit")
+    data = json.loads(path.read_text())
+    data["metadata"]["code_fingerprint"] = "0123456789ab"
+    path.write_text(json.dumps(data))
+    text = render_leaderboard(tmp_path, reps=200)
+    assert f"**Rows ran under 2 code fingerprints** (`0123456789ab`: `random`; `{code_fingerprint()}`: " in text
 
 
 def test_render_without_the_reference_has_no_score(tmp_path: Path) -> None:

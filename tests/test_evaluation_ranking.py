@@ -99,3 +99,42 @@ def test_costs_show_in_their_units_with_degrees_for_attitude() -> None:
     roll = next(c for c in ranking.COST_COLUMNS if c.field == "max_abs_roll_over_terrain_rad")
     assert ranking.format_cost(rows[0].costs[roll.field], roll) == "12.0 [12.0, 12.0]"
     assert ranking.headline_text(rows[0].headline) == ("100.0 % [100.0, 100.0]", "n/a")
+
+
+def _in_cell(records: list[EpisodeRecord], cell_of) -> list[EpisodeRecord]:
+    for r in records:
+        r.cell = cell_of(r)
+    return records
+
+
+def test_cells_where_every_row_has_one_outcome_are_left_out_of_the_headline() -> None:
+    # step: cell "easy" (levels 0-9) won by both everywhere, "hard" (10-19) split; stairs: all lost by both.
+    def cell(r: EpisodeRecord) -> str:
+        return f"{r.family}-{'easy' if r.family == 'step' and int(r.entry_id.split('-')[1]) < 10 else 'hard'}"
+
+    ref = _in_cell(_policy("ref", {"step": [True] * 10 + [i % 2 == 0 for i in range(10)], "stairs": [False] * 8}), cell)
+    other = _in_cell(_policy("other", {"step": [True] * 10 + [i % 4 == 0 for i in range(10)], "stairs": [False] * 8}), cell)
+    by_policy = {"ref": ref, "other": other}
+    assert ranking.discriminating_cells(by_policy) == {("step", "step-hard")}
+    rows = {r.policy: r for r in ranking.ranking_rows(by_policy, "ref")}
+    ref_row, other_row = rows["ref"].headline, rows["other"].headline
+    # only the step family's hard cell counts: 5 of 10 against 3 of 10
+    assert ref_row.success.estimate == pytest.approx(0.5) and other_row.success.estimate == pytest.approx(0.3)
+    assert other_row.difference.estimate == pytest.approx(-0.2)
+    assert (other_row.levels, other_row.cells, other_row.cells_shown, other_row.families) == (10, 1, 3, ("step",))
+    # Counting every cell only compresses the gap: (15/20 + 0) / 2 against (13/20 + 0) / 2.
+    every = ranking.paired_headlines(by_policy, "ref", reps=200)
+    assert every["other"].difference.estimate == pytest.approx(-0.05)
+    # No cell discriminates (a row compared with its twin): every level is counted, and the rows tie.
+    twins = ranking.paired_headlines({"ref": ref, "twin": ref}, "ref", reps=200, cells=set())
+    assert twins["twin"].levels == 28 and twins["twin"].difference.estimate == 0.0
+
+
+def test_the_reading_guide_states_what_the_numbers_show() -> None:
+    ref = _policy("ref", {"step": [i % 2 == 0 for i in range(40)]}, energy_j=4.0)
+    better = _policy("better", {"step": [True] * 40}, energy_j=80.0)
+    by_policy = {"ref": ref, "better": better}
+    text = "\n".join(ranking.reading_guide(ranking.ranking_rows(by_policy, "ref"), "ref", by_policy))
+    assert "`better` has the highest headline, 100.0 %" in text
+    assert "above the reference with the paired interval of the difference above 0: `better`" in text
+    assert "`better` spends 40.0 J per metre driven where it succeeds, `ref` 2.0 (20 x)" in text

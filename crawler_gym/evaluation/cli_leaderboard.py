@@ -57,8 +57,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
-    """Per suite: success by family for every ranked policy, success against cost, and the traversability maps of the step levels."""
-    from crawler_gym.evaluation import cost_plots, plots, ranking
+    """Per suite: success by family for every ranked policy, success against cost, success by cell (factorial
+    suites) and the traversability maps of the step levels."""
+    from crawler_gym.evaluation import cell_plots, cost_plots, plots, ranking
     from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY, ranked_results, safe_name
 
     by_suite: dict[str, dict[str, list]] = {}
@@ -73,6 +74,9 @@ def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
         reference = REFERENCE_POLICY if REFERENCE_POLICY in ordered else None
         cost_figure = cost_plots.success_vs_cost(ranking.ranking_rows(ordered, reference), reference, suite)
         written.append(plots.save_figure(cost_figure, folder / f"success_vs_cost__{safe_name(suite)}.png"))
+        if cell_plots.has_design_cells(ordered):
+            figure = cell_plots.cells_figure(ordered, ranking.discriminating_cells(ordered))
+            written.append(plots.save_figure(figure, folder / f"cells__{safe_name(suite)}.png"))
         with_steps = {p: r for p, r in ordered.items() if plots.step_points(r)[0].size}
         if with_steps:
             written.append(plots.save_figure(plots.traversability_maps(with_steps), folder / f"traversability__{safe_name(suite)}.png"))

@@ -6,7 +6,8 @@ its seeds) is listed under the table with what it lacks, and is never the refere
 Scoring (the leaderboard's columns)
 -----------------------------------
 * **success [CI]**: all episodes of the suite pooled, Wilson 95 % interval.
-* **normalised score [CI]**: tasks are the suite's (family, difficulty bucket) cells. The score is
+* **normalised score [CI]**: tasks are the suite's cells that discriminate (the headline's, see
+  :mod:`crawler_gym.evaluation.ranking`; (family, difficulty bucket) for records without cells). The score is
   the policy's mean success rate over the (runs x tasks) matrix divided by the reference's
   (``geometric``) mean over the same tasks: 1 = reaches the goal as often as the reference, 0 =
   never. The 95 % interval is rliable's stratified bootstrap over runs when a policy has >= 2 runs
@@ -42,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from crawler_gym.contract import POLICY_NAMES
-from crawler_gym.evaluation import cost_score, ranking
+from crawler_gym.evaluation import cell_plots, cost_score, ranking, robustness
 from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, difficulty_bucket
 # The results file's API, kept importable from here where it lived first.
 from crawler_gym.evaluation.results import (  # noqa: F401
@@ -83,14 +84,19 @@ def default_kind(policy_spec: str) -> str:
 
 # --- scoring ---------------------------------------------------------------------------------------
 
-Task = tuple[str, str]  # (family, difficulty bucket)
+Task = tuple[str, str]  # (family, suite cell), or (family, difficulty bucket) for records without cells
+
+
+def task_of(record: EpisodeRecord, edges: Sequence[float]) -> Task:
+    """The task a record scores: its suite cell, else (records before cells) its difficulty bucket."""
+    return (record.family, record.cell) if record.cell else (record.family, difficulty_bucket(record.difficulty, edges))
 
 
 def _task_outcomes(records: Iterable[EpisodeRecord], edges: Sequence[float]) -> dict[int, dict[Task, np.ndarray]]:
     """Per run, per task: the successes (0/1) of its episodes."""
     cells: dict[int, dict[Task, list[float]]] = {}
     for r in records:
-        task = (r.family, difficulty_bucket(r.difficulty, edges))
+        task = task_of(r, edges)
         cells.setdefault(r.run, {}).setdefault(task, []).append(float(r.success))
     return {run: {t: np.asarray(v) for t, v in tasks.items()} for run, tasks in cells.items()}
 
@@ -174,6 +180,7 @@ class Row:
     seeds: int
     episodes: int
     commit: str
+    code: str  # the code fingerprint the episodes ran under ("unknown" for files before it was stored)
     command: str
     family_success: dict[str, Interval]
     improvement: float | None  # P(policy > reference) averaged over tasks
@@ -186,10 +193,20 @@ def compute_rows(
     reps: int = DEFAULT_REPS,
     seed: int = BOOTSTRAP_SEED,
 ) -> tuple[list[Row], tuple[Task, ...]]:
-    """Rows for one suite's results, sorted by normalised score, then success; and the tasks scored."""
+    """Rows for one suite's results, sorted by normalised score, then success; and the tasks scored.
+
+    The normalised score and the probability of improvement count the discriminating cells only
+    (:func:`crawler_gym.evaluation.ranking.discriminating_cells`, as the headline does); success,
+    progress and the rest count every episode.
+    """
     by_policy = {r.policy: r for r in results}
+    counted = ranking.discriminating_cells({r.policy: r.records for r in results})
+
+    def scored(records: Sequence[EpisodeRecord]) -> list[EpisodeRecord]:
+        return [r for r in records if ranking.cell_key(r) in counted] or list(records)
+
     reference = by_policy.get(reference_policy)
-    reference_rates = task_success_rates(reference.records, edges) if reference else {}
+    reference_rates = task_success_rates(scored(reference.records), edges) if reference else {}
     used: tuple[Task, ...] = ()
     rows: list[Row] = []
     for result in results:
@@ -202,7 +219,7 @@ def compute_rows(
         method = ""
         improvement: float | None = None
         if reference_rates:
-            scores = normalised_scores(records, reference_rates, edges)
+            scores = normalised_scores(scored(records), reference_rates, edges)
             if scores.matrix.size:
                 rng = np.random.default_rng(seed)
                 if len(scores.runs) >= 2:
@@ -211,7 +228,7 @@ def compute_rows(
                     score, method = level_bootstrap_interval(scores, rng, reps), "levels"
                 used = used or scores.tasks
         if reference is not None:
-            improvement = _improvement_over(records, reference.records, edges)
+            improvement = _improvement_over(scored(records), scored(reference.records), edges)
         family_success: dict[str, Interval] = {}
         for family in dict.fromkeys(r.family for r in records):
             fam = [r for r in records if r.family == family]
@@ -231,6 +248,7 @@ def compute_rows(
                 seeds=len(set(r.run for r in records)),
                 episodes=n,
                 commit=str(meta.get("git_commit", "unknown")),
+                code=str(meta.get("code_fingerprint", "unknown")),
                 command=str(meta.get("command", "")),
                 family_success=family_success,
                 improvement=improvement,
@@ -260,7 +278,7 @@ def _env_label(records: Sequence[EpisodeRecord]) -> str:
 
 COLUMNS: tuple[str, ...] = (
     "policy", "kind", "env", "success [CI]", "normalised score [CI]", "progress", "tip-overs",
-    "flipper collisions", "seeds", "episodes", "commit", "command",
+    "flipper collisions", "seeds", "episodes", "commit", "code", "command",
 )  # fmt: skip
 
 
@@ -285,7 +303,7 @@ def render_rows(rows: Sequence[Row]) -> list[str]:
     for r in rows:
         cells = [
             r.policy, r.kind, r.env, _pct(r.success), _score(r), f"{r.progress:.2f}", f"{100 * r.tip_over_rate:.1f} %",
-            f"{r.flipper_collisions:.2f}", str(r.seeds), str(r.episodes), f"`{r.commit}`", f"`{r.command}`",
+            f"{r.flipper_collisions:.2f}", str(r.seeds), str(r.episodes), f"`{r.commit}`", f"`{r.code}`", f"`{r.command}`",
         ]  # fmt: skip
         lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
     return lines
@@ -317,8 +335,11 @@ def render_leaderboard(
         "# crawler_gym leaderboard",
         "",
         "Generated by `crawler-gym leaderboard` from `evaluate/results/*.json`; do not edit by hand.",
-        f"Success: Wilson 95 % interval over all episodes. Normalised score: success rate per (family, difficulty "
-        f"bucket), mean over runs x tasks, divided by `{reference_policy}`'s mean (1 = as often as the reference), with a "
+        "Episode outcome (benchmark v1): success = the goal reached without tipping over within the level's time budget, "
+        "2 x its course length / the commanded speed; a stall does not end an episode, its time is recorded.",
+        "",
+        f"Success: Wilson 95 % interval over all episodes. Normalised score: success rate per discriminating cell "
+        f"(see the headline's note), mean over runs x cells, divided by `{reference_policy}`'s mean (1 = as often as the reference), with a "
         "stratified-bootstrap 95 % interval over training seeds (rliable); \"(levels)\": one seed, the interval "
         "resamples test levels instead. Tip-overs: share of episodes. Flipper collisions: flipper-wall contacts an episode.",
         "",
@@ -340,20 +361,28 @@ def render_leaderboard(
         table = render_rows(rows) if rows else ["No complete results on this suite: the files below are partial."]
         lines += [f"## Suite `{suite}`", ""] + table + [""]
         if used:
-            lines += [f"Score over {len(used)} (family, difficulty) tasks.", ""]
+            lines += [f"Score over {len(used)} cells.", ""]
         elif not any(r.policy == reference_policy for r in ranked):
             partial_reference = any(r.policy == reference_policy for r in results)
             lines += [f"No normalised score: results for `{reference_policy}` on this suite are needed"
                       + (" (its file is partial, see below)." if partial_reference else "."), ""]  # fmt: skip
+        lines += _provenance(rows)
         unchecked = [r.policy for r in ranked if not r.coverage.checked]
         if unchecked:
             lines += ["Coverage not checked (the suite is not built in and the file lists no `suite_entries`): "
                       + ", ".join(f"`{p}`" for p in unchecked) + ".", ""]  # fmt: skip
         if rows:
-            lines += ranking.render_ranking(_ranking_rows(ranked, reference_policy), _reference_in(ranked, reference_policy), suite)
+            ranking_rows = _ranking_rows(ranked, reference_policy)
+            reference_in = _reference_in(ranked, reference_policy)
+            lines += ranking.reading_guide(ranking_rows, reference_in, {r.policy: r.records for r in ranked if r.records})
+            lines += ranking.render_ranking(ranking_rows, reference_in, suite)
             # LEADERBOARD.md sits in evaluate/, beside the plots folder that `crawler-gym leaderboard` writes by default
             lines += [f"![success against cost](plots/success_vs_cost__{safe_name(suite)}.png)", ""]
             lines += cost_score.render_sensitivity({r.policy: r.records for r in ranked if r.records}, suite)
+            lines += robustness.render_robustness({r.policy: r.records for r in ranked if r.records}, suite)
+            if cell_plots.has_design_cells({r.policy: r.records for r in ranked}):
+                lines += [f"### Success by cell (`{suite}`)", "", CELLS_NOTE, "",
+                          f"![success by cell](plots/cells__{safe_name(suite)}.png)", ""]  # fmt: skip
         lines += render_partial(results, suite)
         if rows:
             lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
@@ -369,6 +398,26 @@ def render_leaderboard(
             ]
             lines += [f"| {_cell(p)} | {v:.2f} |" for p, v in improvements] + [""]
     return "\n".join(lines).rstrip() + "\n"
+
+
+CELLS_NOTE = (
+    "Each square is one cell of the suite's factorial grid (suite_design.py), its number the successes out of its "
+    "levels; pale squares: cells where every row had the same outcome on every level (left out of the headline)."
+)
+
+
+def _provenance(rows: Sequence[Row]) -> list[str]:
+    """One line saying whether every row ran under one code fingerprint (the issue's "one commit")."""
+    codes = sorted({r.code for r in rows})
+    if not rows:
+        return []
+    if len(codes) == 1 and codes[0] != "unknown":
+        return [f"Every row ran under one code fingerprint, `{codes[0]}` (the hash of the episode code, "
+                "`crawler_gym.evaluation.protocol.code_fingerprint`).", ""]  # fmt: skip
+    by_code = {c: [r.policy for r in rows if r.code == c] for c in codes}
+    listed = "; ".join(f"`{c}`: " + ", ".join(f"`{p}`" for p in ps) for c, ps in by_code.items())
+    return [f"**Rows ran under {len(codes)} code fingerprints** ({listed}): episodes from different code are not "
+            "comparable; re-run the stale rows.", ""]  # fmt: skip
 
 
 def ranked_results(results: Sequence[Results]) -> list[Results]:

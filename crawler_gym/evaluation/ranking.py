@@ -1,10 +1,18 @@
 """The leaderboard's headline and cost columns: what a policy's success cost, and success with each family weighted once.
 
-Headline: family-weighted success
----------------------------------
-The suite holds 100 levels of most families but 64 of ``corridor_turns``; pooling every episode
-weighs a family by its level count. The headline is the mean over families of each family's
-success rate (each family once, whatever its count). Its interval is a *paired, level-stratified*
+Headline: family-weighted success over the cells that discriminate
+------------------------------------------------------------------
+The standard suite is a factorial grid of *cells* (:mod:`crawler_gym.evaluation.suite_design`):
+32 step cells but 9 of random blocks, so pooling every episode would weigh a family by its cell
+count. The headline is the mean over families of each family's success rate (each family once).
+
+It counts only the *discriminating* cells (:func:`discriminating_cells`): those where not every
+episode of every ranked row had the same outcome. A cell that every row always climbs (a 10 deg
+slope) or never does adds the same number to every row's rate; it moves no row against another
+and only compresses the differences, so it is shown in the per-cell figure and left out here.
+Which cells discriminate depends on the rows on the board: a new row can add cells (never remove
+one), and the note under the table says how many were counted. A family with no discriminating
+cell drops out of the headline. Its interval is a *paired, level-stratified*
 bootstrap: each replicate resamples the levels of every family with replacement, and the same
 drawn levels score every policy. The difference to the reference is taken inside each replicate,
 so the level-to-level variation the policies share (a hard level is hard for all) cancels, and
@@ -64,6 +72,20 @@ def level_key(record: EpisodeRecord) -> tuple[str, str]:
     """(family, level) naming one test level across policies: the suite entry, else difficulty and seed."""
     level = record.entry_id or f"{record.difficulty}:{record.level_seed}"
     return record.family, level
+
+
+def cell_key(record: EpisodeRecord) -> tuple[str, str]:
+    """(family, cell) of a record's level: its suite cell, else (records before cells) its difficulty."""
+    return record.family, record.cell or f"d{record.difficulty}"
+
+
+def discriminating_cells(records_by_policy: Mapping[str, Sequence[EpisodeRecord]]) -> set[tuple[str, str]]:
+    """The cells where the rows' episodes do not all share one outcome (over every row and level)."""
+    outcomes: dict[tuple[str, str], set[bool]] = {}
+    for records in records_by_policy.values():
+        for r in records:
+            outcomes.setdefault(cell_key(r), set()).add(bool(r.success))
+    return {cell for cell, seen in outcomes.items() if len(seen) > 1}
 
 
 def _rng(seed: int) -> np.random.Generator:
@@ -132,7 +154,10 @@ class Headline:
     policy: str
     success: Interval
     difference: Interval | None  # policy - reference; None without a reference
-    levels: int  # levels shared by every policy, over all families
+    levels: int  # levels shared by every policy in the counted cells, over all families
+    cells: int = 0  # the counted (discriminating) cells
+    cells_shown: int = 0  # every cell the policies share
+    families: tuple[str, ...] = ()  # the families in the headline
 
 
 def _level_success(records: Sequence[EpisodeRecord]) -> dict[tuple[str, str], float]:
@@ -149,10 +174,12 @@ def paired_headlines(
     seed: int = RANKING_SEED,
     reps: int = RANKING_REPS,
     confidence: float = 0.95,
+    cells: set[tuple[str, str]] | None = None,
 ) -> dict[str, Headline]:
     """Family-weighted success of every policy on the levels all of them ran, paired bootstrap over levels.
 
-    Raises when the policies share no level (nothing to compare on).
+    ``cells``: count only the levels of these cells (:func:`cell_key`); None, or no shared level in
+    them, counts every cell. Raises when the policies share no level (nothing to compare on).
     """
     if not records_by_policy:
         return {}
@@ -165,6 +192,12 @@ def paired_headlines(
     shared = set.intersection(*(set(levels) for levels in per_level.values()))
     if not shared:
         raise ValueError(f"policies {policies} share no test level: cannot compare them on the same levels")
+    cell_of = {level_key(r): cell_key(r) for records in records_by_policy.values() for r in records}
+    shown = {cell_of[level] for level in shared}
+    counted = {level for level in shared if cells is None or cell_of[level] in cells}
+    # No cell discriminates: every row has the same outcome on every level, so every level is counted
+    # (the rows tie whatever is counted, and a rate of the whole suite says more than none).
+    shared = counted or shared
     families = sorted({family for family, _ in shared})
     estimates = np.zeros(len(policies))
     replicates = np.zeros((len(policies), reps))
@@ -183,7 +216,8 @@ def paired_headlines(
         difference = None
         if ref_index is not None:
             difference = _percentile(estimates[i] - estimates[ref_index], replicates[i] - replicates[ref_index], confidence)
-        out[policy] = Headline(policy, _percentile(estimates[i], replicates[i], confidence), difference, len(shared))
+        out[policy] = Headline(policy, _percentile(estimates[i], replicates[i], confidence), difference, len(shared),
+                               len({cell_of[level] for level in shared}), len(shown), tuple(families))  # fmt: skip
     return out
 
 
@@ -212,9 +246,11 @@ def headline_text(headline: Headline) -> tuple[str, str]:
 
 HEADLINE_NOTE = (
     "Family-weighted success: the mean of the families' success rates (each family once, whatever its "
-    "number of levels). Its 95 % interval and that of the difference to the reference (in points) come from "
-    "one paired bootstrap: each replicate resamples the levels within every family and scores every policy "
-    "on the same drawn levels (fixed seed)."
+    "number of cells), over the cells that discriminate: those where not every episode of every row had the "
+    "same outcome (a cell all rows always or never pass adds the same to each row and moves none against "
+    "another; it is in the per-cell figure). Its 95 % interval and that of the difference to the reference "
+    "(in points) come from one paired bootstrap: each replicate resamples the levels within every family and "
+    "scores every policy on the same drawn levels (fixed seed)."
 )
 COST_NOTE = (
     "What the success cost: each cost is the mean over the row's *successful* episodes (a failed episode's "
@@ -245,7 +281,8 @@ def ranking_rows(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], refer
     """Every policy's row, best family-weighted success first (ties by name)."""
     if not records_by_policy:
         return []
-    headlines = paired_headlines(records_by_policy, reference if reference in records_by_policy else None)
+    cells = discriminating_cells(records_by_policy)
+    headlines = paired_headlines(records_by_policy, reference if reference in records_by_policy else None, cells=cells)
     rows = [
         RankingRow(p, headlines[p], success_costs(records, reps=COST_REPS), sum(r.success for r in records))
         for p, records in records_by_policy.items()
@@ -275,7 +312,10 @@ def render_ranking(rows: Sequence[RankingRow], reference: str | None, suite: str
     ]  # fmt: skip
     lines = [f"### Headline: success with each family weighted once (`{suite}`)", ""]
     lines += _table(["policy", "family-weighted success [CI]", versus, energy.heading, roll.heading, pitch.heading], headline_body)
-    lines += ["", HEADLINE_NOTE + f" Over the {rows[0].headline.levels} levels every row ran; costs as below.", ""]
+    h = rows[0].headline
+    counted = f" Counted: {h.levels} levels in {h.cells} of the {h.cells_shown} cells every row ran" + (
+        f" (families: {', '.join(h.families)})" if h.families else "") + "; costs as below, over every cell."
+    lines += ["", HEADLINE_NOTE + counted, ""]
     lines += [f"### What the success cost (`{suite}`)", ""]
     cost_body = [[r.policy, str(r.successes)] + [format_cost(r.costs[c.field], c) for c in COST_COLUMNS] for r in rows]
     lines += _table(["policy", "successes"] + [c.heading for c in COST_COLUMNS], cost_body)
@@ -294,3 +334,49 @@ def readme_headings(reference: str | None) -> list[str]:
     """Headings of :func:`readme_cells`."""
     versus = f"vs `{reference}` (points)" if reference else "vs reference"
     return ["family-weighted success [CI]", versus] + [_column(f).heading for f in README_COSTS]
+
+
+def reading_guide(rows: Sequence[RankingRow], reference: str | None,
+                  records_by_policy: Mapping[str, Sequence[EpisodeRecord]]) -> list[str]:
+    """"How to read it": what this board's numbers show, written from them (Markdown lines)."""
+    if not rows:
+        return []
+    out = ["### How to read it", ""]
+    best = rows[0]
+    out.append(f"- **Success.** `{best.policy}` has the highest headline, {format_share(best.headline.success, unit=' %')}.")
+    if reference is not None:
+        above = [r.policy for r in rows if r.headline.difference is not None and r.headline.difference.low > 0]
+        below = [r.policy for r in rows if r.headline.difference is not None and r.headline.difference.high < 0]
+        tied = [r.policy for r in rows if r.policy != reference and r.policy not in above + below]
+        parts = []
+        if above:
+            parts.append("above the reference with the paired interval of the difference above 0: " + _names(above))
+        if below:
+            parts.append("below it with the interval below 0: " + _names(below))
+        if tied:
+            parts.append("not told apart from it on these levels (the interval holds 0): " + _names(tied))
+        if parts:
+            out.append(f"  Against `{reference}`: " + "; ".join(parts) + ".")
+    energy = [(r.costs.get("energy_j_per_m"), r.policy) for r in rows if r.costs.get("energy_j_per_m") is not None]
+    if energy:
+        cheapest = min(energy, key=lambda e: e[0].estimate)  # type: ignore[union-attr]
+        dearest = max(energy, key=lambda e: e[0].estimate)  # type: ignore[union-attr]
+        line = (f"- **Cost.** Success is bought with flipper work: `{dearest[1]}` spends {dearest[0].estimate:.1f} J per metre "
+                f"driven where it succeeds, `{cheapest[1]}` {cheapest[0].estimate:.1f}")  # type: ignore[union-attr]
+        if cheapest[0].estimate > 0:  # type: ignore[union-attr]
+            line += f" ({dearest[0].estimate / cheapest[0].estimate:.0f} x)"  # type: ignore[union-attr]
+        out.append(line + "; read the cost columns before the success column, and the cost-aware score below for one number.")
+    cells = discriminating_cells(records_by_policy)
+    outcomes: dict[tuple[str, str], set[bool]] = {}
+    for records in records_by_policy.values():
+        for r in records:
+            outcomes.setdefault(cell_key(r), set()).add(bool(r.success))
+    always = sum(1 for seen in outcomes.values() if seen == {True})
+    never = sum(1 for seen in outcomes.values() if seen == {False})
+    out.append(f"- **Cells.** {len(cells)} of the {len(outcomes)} cells discriminate between these rows; every row "
+               f"always succeeds in {always} and never in {never}: those are in the per-cell figure, not in the headline.")
+    return out + [""]
+
+
+def _names(policies: Sequence[str]) -> str:
+    return ", ".join(f"`{p}`" for p in policies)

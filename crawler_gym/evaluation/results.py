@@ -14,6 +14,7 @@ Results file: ``evaluate/results/<policy>__<suite>.json``::
         "env": "5 envs",                  # the env(s) the policy was trained for / evaluated on
         "seeds": [0],                     # run ids (training seeds) in the records' "run" field
         "git_commit": "abc1234", "command": "crawler-gym eval ...",
+        "code_fingerprint": "1a2b3c4d5e6f",  # the hash of the code that ran the episodes (protocol.code_fingerprint)
         "crawler_gym_version": "0.1.0", "created": "2025-01-01T00:00:00+00:00"
       },
       "records": [ {EpisodeRecord.to_dict()}, ... ]
@@ -58,7 +59,7 @@ RESULTS_FORMAT = "crawler_gym.results/1"
 KINDS: tuple[str, ...] = ("reference", "baseline", "agent")
 _SAFE_RE = re.compile(r"[^A-Za-z0-9_.-]+")
 _REQUIRED_METADATA = ("policy", "kind", "suite", "seeds", "command")
-_TEXT_METADATA = ("suite_source", "split", "env", "git_commit", "command", "crawler_gym_version", "created")
+_TEXT_METADATA = ("suite_source", "split", "env", "git_commit", "code_fingerprint", "command", "crawler_gym_version", "created")
 
 
 class ResultsError(ValueError):
@@ -124,6 +125,7 @@ def make_metadata(
 ) -> dict[str, Any]:
     """The metadata block of a results file (``suite_entries``: the ids of all the suite's entries)."""
     from crawler_gym import __version__
+    from crawler_gym.evaluation.protocol import code_fingerprint
 
     if kind not in KINDS:
         raise ValueError(f"kind={kind!r} is not one of {list(KINDS)}")
@@ -138,6 +140,7 @@ def make_metadata(
         "env": env,
         "seeds": [int(s) for s in seeds],
         "git_commit": commit if commit is not None else git_commit(),
+        "code_fingerprint": code_fingerprint(),
         "command": command,
         "crawler_gym_version": __version__,
         "created": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),

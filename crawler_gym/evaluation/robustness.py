@@ -1,0 +1,76 @@
+"""The robustness table: each row's success under each condition of the ``robustness`` suite.
+
+The suite runs the same test levels under every condition (:data:`~crawler_gym.evaluation.suite_design.ROBUSTNESS_CONDITIONS`),
+so a condition's effect is a *paired* difference: per level, success under the condition minus
+success under the nominal one, averaged over the levels, with a percentile bootstrap over levels
+(fixed seed). A record's condition is its cell's suffix (``step-up0.30-a25.sensor_noise``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from crawler_gym.evaluation.metrics import EpisodeRecord
+from crawler_gym.evaluation.suite_design import ROBUSTNESS_CONDITIONS
+
+CONDITIONS: tuple[str, ...] = tuple(name for name, _, _ in ROBUSTNESS_CONDITIONS)
+NOMINAL = "nominal"
+ROBUSTNESS_SEED = 20240601
+ROBUSTNESS_REPS = 5000
+
+
+def split_cell(cell: str) -> tuple[str, str | None]:
+    """(base cell, condition) of a robustness cell; (cell, None) for any other cell."""
+    base, _, suffix = cell.rpartition(".")
+    return (base, suffix) if base and suffix in CONDITIONS else (cell, None)
+
+
+def condition_success(records: Sequence[EpisodeRecord]) -> dict[str, dict[tuple[str, int | None, int], float]]:
+    """condition -> {(base cell, level seed, run): success} for the records that carry a condition."""
+    out: dict[str, dict[tuple[str, int | None, int], float]] = {}
+    for r in records:
+        base, condition = split_cell(r.cell)
+        if condition is not None:
+            out.setdefault(condition, {})[(base, r.level_seed, r.run)] = float(r.success)
+    return out
+
+
+def paired_effect(condition: Mapping[object, float], nominal: Mapping[object, float], reps: int = ROBUSTNESS_REPS,
+                  seed: int = ROBUSTNESS_SEED) -> tuple[float, float, float] | None:
+    """Mean of (condition - nominal) over the levels both ran, with its 95 % bootstrap interval."""
+    levels = sorted(set(condition) & set(nominal), key=str)
+    if not levels:
+        return None
+    diff = np.array([condition[k] - nominal[k] for k in levels])
+    draws = np.random.default_rng(seed).integers(0, diff.size, size=(reps, diff.size))
+    low, high = np.percentile(diff[draws].mean(axis=1), [2.5, 97.5])
+    return float(diff.mean()), float(low), float(high)
+
+
+def render_robustness(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], suite: str) -> list[str]:
+    """The table as Markdown lines; no lines when no record carries a condition."""
+    tables = {p: condition_success(records) for p, records in records_by_policy.items()}
+    if not any(tables.values()):
+        return []
+    shown = [c for c in CONDITIONS if any(c in t for t in tables.values())]
+    lines = [f"### Robustness (`{suite}`)", "",
+             "Success on the same levels under each condition; in brackets the paired difference to `nominal` "
+             "in points with its 95 % bootstrap interval over levels.", "",
+             "| policy | " + " | ".join(shown) + " |", "|---|" + "|".join("---" for _ in shown) + "|"]  # fmt: skip
+    for policy, table in tables.items():
+        cells = []
+        for condition in shown:
+            values = table.get(condition)
+            if not values:
+                cells.append("-")
+                continue
+            text = f"{100 * np.mean(list(values.values())):.1f} %"
+            effect = paired_effect(values, table.get(NOMINAL, {})) if condition != NOMINAL else None
+            if effect is not None:
+                text += f" ({100 * effect[0]:+.1f} [{100 * effect[1]:+.1f}, {100 * effect[2]:+.1f}])"
+            cells.append(text)
+        lines.append(f"| {policy} | " + " | ".join(cells) + " |")
+    descriptions = "; ".join(f"`{name}`: {why}" for name, _, why in ROBUSTNESS_CONDITIONS if name in shown)
+    return lines + ["", f"Conditions: {descriptions}.", ""]

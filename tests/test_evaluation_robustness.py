@@ -1,0 +1,46 @@
+"""The robustness table (paired differences to the nominal condition) and the per-cell figure, on hand-made records."""
+
+from __future__ import annotations
+
+import pytest
+
+from crawler_gym.evaluation import cell_plots, robustness
+from crawler_gym.evaluation.metrics import EpisodeRecord
+from crawler_gym.evaluation.suite_design import GRIDS
+
+
+def _record(policy: str, cell: str, seed: int, success: bool) -> EpisodeRecord:
+    return EpisodeRecord(
+        policy=policy, env_id="CrawlerStep-v0", family="step", difficulty=0.5, level_seed=seed, terrain={},
+        success=success, termination_reason="goal" if success else "tipped_over", truncated=False, progress=1.0,
+        time_to_goal_s=5.0 if success else None, max_abs_roll_rad=0.1, max_abs_pitch_rad=0.1, flipper_collisions=0,
+        energy_j=1.0, energy_source="info_energy", episode_return=0.0, steps=100, duration_s=5.0, suite="robustness",
+        entry_id=f"{cell}-s{seed}", cell=cell,
+    )  # fmt: skip
+
+
+def test_a_condition_is_scored_against_nominal_on_the_same_levels() -> None:
+    cells = [name for name, _ in GRIDS[0].cells()[:10]]
+    nominal = [_record("p", f"{c}.nominal", 7, True) for c in cells]
+    noisy = [_record("p", f"{c}.sensor_noise", 7, i >= 3) for i, c in enumerate(cells)]  # loses 3 of the 10 levels
+    assert robustness.split_cell(f"{cells[0]}.sensor_noise") == (cells[0], "sensor_noise")
+    assert robustness.split_cell("step-up0.30-a25") == ("step-up0.30-a25", None)  # "30-a25" is no condition
+    table = robustness.condition_success(nominal + noisy)
+    mean, low, high = robustness.paired_effect(table["sensor_noise"], table["nominal"])
+    assert mean == pytest.approx(-0.3) and low < mean < high <= 0.0
+    text = "\n".join(robustness.render_robustness({"p": nominal + noisy}, "robustness"))
+    assert "| policy | nominal | sensor_noise |" in text and "| p | 100.0 % | 70.0 % (-30.0 [" in text
+    assert robustness.render_robustness({"p": [_record("p", cells[0], 7, True)]}, "standard") == []
+
+
+def test_the_cell_figure_has_a_panel_per_family_and_policy(tmp_path) -> None:
+    step_cells = [name for name, _ in GRIDS[0].cells()]
+    records = {p: [_record(p, c, k, (k + i) % 2 == 0) for i, c in enumerate(step_cells) for k in range(2)] for p in ("a", "b")}
+    assert cell_plots.has_design_cells(records)
+    figure = cell_plots.cells_figure(records, {("step", step_cells[0])})
+    assert len(figure.axes) == 2  # one family with records x two policies
+    rows, cols, position = cell_plots._layout(GRIDS[0])
+    assert (len(rows), len(cols)) == (8, 4) and position[step_cells[-1]] == (7, 3)
+    assert not cell_plots.has_design_cells({"a": [_record("a", "my-own-cell", 1, True)]})
+    with pytest.raises(ValueError, match="no record belongs to a cell"):
+        cell_plots.cells_figure({"a": [_record("a", "my-own-cell", 1, True)]}, set())
