@@ -25,6 +25,7 @@ def test_a_condition_is_scored_against_nominal_on_the_same_levels() -> None:
     noisy = [_record("p", f"{c}.sensor_noise", 7, i >= 3) for i, c in enumerate(cells)]  # loses 3 of the 10 levels
     assert robustness.split_cell(f"{cells[0]}.sensor_noise") == (cells[0], "sensor_noise")
     assert robustness.split_cell("step-up0.30-a25") == ("step-up0.30-a25", None)  # "30-a25" is no condition
+    assert robustness.split_cell("step-up0.30-a25.friction_0.6") == ("step-up0.30-a25", "friction_0.6")
     table = robustness.condition_success(nominal + noisy)
     mean, low, high = robustness.paired_effect(table["sensor_noise"], table["nominal"])
     assert mean == pytest.approx(-0.3) and low < mean < high <= 0.0
@@ -44,3 +45,20 @@ def test_the_cell_figure_has_a_panel_per_family_and_policy(tmp_path) -> None:
     assert not cell_plots.has_design_cells({"a": [_record("a", "my-own-cell", 1, True)]})
     with pytest.raises(ValueError, match="no record belongs to a cell"):
         cell_plots.cells_figure({"a": [_record("a", "my-own-cell", 1, True)]}, set())
+
+
+def test_a_robustness_suite_gets_its_table_on_the_leaderboard_not_a_headline(tmp_path) -> None:
+    from crawler_gym.evaluation.leaderboard import render_leaderboard
+    from crawler_gym.evaluation.results import make_metadata, results_path, write_results
+
+    cells = [name for name, _ in GRIDS[0].cells()[:4]]
+    for policy in ("geometric", "random"):
+        records = [_record(policy, f"{c}.{condition}", 7, (i + len(policy)) % 3 != 0)
+                   for condition in ("nominal", "friction_0.6") for i, c in enumerate(cells)]  # fmt: skip
+        for r in records:
+            r.suite = "unit-robust"
+        write_results(results_path(tmp_path, policy, "unit-robust"), records,
+                      make_metadata(policy, "baseline", "unit-robust", [0], "cmd", commit="x"))  # fmt: skip
+    text = render_leaderboard(tmp_path, reps=200)
+    assert "### Robustness (`unit-robust`)" in text and "| policy | nominal | friction_0.6 |" in text
+    assert "### Headline" not in text and "### How to read it" not in text

@@ -371,6 +371,11 @@ def render_leaderboard(
         if unchecked:
             lines += ["Coverage not checked (the suite is not built in and the file lists no `suite_entries`): "
                       + ", ".join(f"`{p}`" for p in unchecked) + ".", ""]  # fmt: skip
+        by_policy = {r.policy: r.records for r in ranked if r.records}
+        table = robustness.render_robustness(by_policy, suite)
+        if table:  # a robustness suite: its conditions are the comparison, the other sections mix them
+            lines += table + render_partial(results, suite)
+            continue
         if rows:
             ranking_rows = _ranking_rows(ranked, reference_policy)
             reference_in = _reference_in(ranked, reference_policy)
@@ -379,7 +384,6 @@ def render_leaderboard(
             # LEADERBOARD.md sits in evaluate/, beside the plots folder that `crawler-gym leaderboard` writes by default
             lines += [f"![success against cost](plots/success_vs_cost__{safe_name(suite)}.png)", ""]
             lines += cost_score.render_sensitivity({r.policy: r.records for r in ranked if r.records}, suite)
-            lines += robustness.render_robustness({r.policy: r.records for r in ranked if r.records}, suite)
             if cell_plots.has_design_cells({r.policy: r.records for r in ranked}):
                 lines += [f"### Success by cell (`{suite}`)", "", CELLS_NOTE, "",
                           f"![success by cell](plots/cells__{safe_name(suite)}.png)", ""]  # fmt: skip
@@ -461,16 +465,21 @@ def readme_section(results_dir: str | Path, plots_dir: str = "evaluate/plots", s
         reference = _reference_in(results, REFERENCE_POLICY)
         header = ["policy", "kind", "success [CI]", *ranking.readme_headings(reference), "normalised score [CI]", "tip-overs", "episodes"]
         lines += ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-        for ranked_row in _ranking_rows(results, REFERENCE_POLICY):  # best family-weighted success first
+        ranking_rows = _ranking_rows(results, REFERENCE_POLICY)
+        for ranked_row in ranking_rows:  # best family-weighted success first
             r = rows[ranked_row.policy]
             cells = [r.policy, r.kind, _pct(r.success), *ranking.readme_cells(ranked_row), _score(r),
                      f"{100 * r.tip_over_rate:.1f} %", str(r.episodes)]  # fmt: skip
             lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
         name = safe_name(suite)
-        lines += ["", "Costs: means over the successful episodes, see the leaderboard's notes.", "",
-                  f"![success against cost]({plots_dir}/success_vs_cost__{name}.png)",
-                  f"![success by family]({plots_dir}/success_by_family__{name}.png)",
-                  f"![traversability of steps]({plots_dir}/traversability__{name}.png)"]  # fmt: skip
+        lines += ["", "Costs: means over the successful episodes, see the leaderboard's notes.", ""]
+        lines += _provenance(list(rows.values()))
+        lines += ranking.reading_guide(ranking_rows, reference, {r.policy: r.records for r in results if r.records})
+        lines += [f"![success against cost]({plots_dir}/success_vs_cost__{name}.png)",
+                  f"![success by family]({plots_dir}/success_by_family__{name}.png)"]  # fmt: skip
+        if cell_plots.has_design_cells({r.policy: r.records for r in results}):
+            lines.append(f"![success by cell]({plots_dir}/cells__{name}.png)")
+        lines.append(f"![traversability of steps]({plots_dir}/traversability__{name}.png)")
     else:
         lines.append(f"No results for the `{suite}` suite yet.")
     return "\n".join(lines + [README_END])

@@ -365,7 +365,7 @@ def reading_guide(rows: Sequence[RankingRow], reference: str | None,
                 f"driven where it succeeds, `{cheapest[1]}` {cheapest[0].estimate:.1f}")  # type: ignore[union-attr]
         if cheapest[0].estimate > 0:  # type: ignore[union-attr]
             line += f" ({dearest[0].estimate / cheapest[0].estimate:.0f} x)"  # type: ignore[union-attr]
-        out.append(line + "; read the cost columns before the success column, and the cost-aware score below for one number.")
+        out.append(line + "; read the cost columns beside the success column, and the leaderboard's cost-aware score for one number.")
     cells = discriminating_cells(records_by_policy)
     outcomes: dict[tuple[str, str], set[bool]] = {}
     for records in records_by_policy.values():

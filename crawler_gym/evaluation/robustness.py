@@ -23,8 +23,10 @@ ROBUSTNESS_REPS = 5000
 
 def split_cell(cell: str) -> tuple[str, str | None]:
     """(base cell, condition) of a robustness cell; (cell, None) for any other cell."""
-    base, _, suffix = cell.rpartition(".")
-    return (base, suffix) if base and suffix in CONDITIONS else (cell, None)
+    for condition in CONDITIONS:  # names hold dots themselves ("friction_0.6"): match whole suffixes
+        if cell.endswith(f".{condition}") and len(cell) > len(condition) + 1:
+            return cell[: -len(condition) - 1], condition
+    return cell, None
 
 
 def condition_success(records: Sequence[EpisodeRecord]) -> dict[str, dict[tuple[str, int | None, int], float]]:
