@@ -64,6 +64,7 @@ COST_COLUMNS: tuple[CostColumn, ...] = (
     CostColumn("max_abs_pitch_over_terrain_rad", "max pitch over terrain (deg)", RAD_TO_DEG, 1),
     CostColumn("rms_angular_rate_radps", "angular rate RMS (rad/s)", 1.0, 3),
     CostColumn("rms_flipper_jerk_radps3", "flipper jerk RMS (rad/s^3)", 1.0, 0),
+    CostColumn("stall_time_s", "stall time (s)", 1.0, 1),
 )
 COST_FIELDS_SHOWN: tuple[str, ...] = tuple(c.field for c in COST_COLUMNS)
 
@@ -259,8 +260,8 @@ COST_NOTE = (
     "95 % interval: bootstrap over levels within each family (fixed seed). Energy per metre driven and mean "
     "power are the four flipper drives' mechanical work; wall contact: seconds (and separate events) of a "
     "flipper against a wall per metre driven; max roll / pitch: the episode's largest attitude beyond the "
-    "terrain's own slope, mean over episodes; angular rate and flipper jerk: the episode's RMS. n/a: the "
-    "row's records do not report the cost."
+    "terrain's own slope, mean over episodes; angular rate and flipper jerk: the episode's RMS; stall time: "
+    "seconds in spells of at least 2 s without 5 cm of new progress. n/a: the row's records do not report the cost."
 )
 
 
