@@ -145,21 +145,23 @@ def test_separable_median_keeps_planes_and_straight_edges_and_removes_spikes() -
     np.testing.assert_array_equal(separable_median(spiky, 7), 0.0)
 
 
+@pytest.mark.parametrize("pad_mode", ["edge", "symmetric"])
 @pytest.mark.parametrize("half_width", [1, 3, 7, 12, 16])
-def test_separable_median_is_the_exact_windowed_median(half_width: int) -> None:
-    # The selection network must give the very values np.median of each edge-clamped window gives,
-    # ties included (heights rounded to centimetres repeat a lot).
+def test_separable_median_is_the_exact_windowed_median(half_width: int, pad_mode: str) -> None:
+    # The 1-D filter over all lines laid end to end must give the very values np.median of each
+    # padded window gives, ties included (heights rounded to centimetres repeat a lot).
     rng = np.random.default_rng(half_width)
     h = np.round(rng.normal(0.0, 0.1, size=(2, 37, 29)), 2)
     expected = h
     for axis in (-2, -1):
         pad = [(0, 0)] * 3
         pad[axis] = (half_width, half_width)
-        padded = np.pad(expected, pad, mode="edge")
+        padded = np.pad(expected, pad, mode=pad_mode)
         n = expected.shape[axis]
         windows = np.stack([np.take(padded, np.arange(s, s + n), axis=axis) for s in range(2 * half_width + 1)])
         expected = np.median(windows, axis=0)
-    np.testing.assert_array_equal(separable_median(h, half_width), expected)
+    np.testing.assert_array_equal(separable_median(h, half_width, pad_mode), expected)
+    np.testing.assert_array_equal(separable_median(h.astype(np.float32), half_width, pad_mode), expected.astype(np.float32))
 
 
 def test_smoothed_layer_linear_stages_match_scipy_filters() -> None:
@@ -207,6 +209,26 @@ def test_expansion_margin_covers_an_edge_anywhere_between_cell_centres(edge_frac
         assert -0.003 <= float(lift.min()) and float(lift.max()) <= margin * RES * g + 1e-12
     with pytest.raises(ValueError, match="margin_cells"):
         expansion_layer(h, RES, R, -1.0)
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+@pytest.mark.parametrize("radius_m, margin", [(R, 0.0), (R, 0.5), (R, 1.0), (0.13, 0.0), (0.01, 0.0)])
+def test_expansion_is_exactly_the_max_over_the_disc(dtype, radius_m: float, margin: float) -> None:
+    # The layer is computed a lift at a time on column-span maxima (gridmap._disc_plan): it must give
+    # bit for bit the definition, max over every disc offset d of h(p + d) + lift(d), edge-clamped.
+    from crawler_gym.terrain.gridmap import _disc_offsets
+
+    rng = np.random.default_rng(3)
+    h = np.round(rng.uniform(-0.3, 0.3, size=(2, 23, 17)), 2).astype(dtype)  # ties, as on box terrain
+    offsets, lift = _disc_offsets(RES, radius_m, margin)
+    m = int(np.abs(offsets).max())
+    padded = np.pad(h, ((0, 0), (m, m), (m, m)), mode="edge")
+    expected = np.full(h.shape, -np.inf, dtype)
+    for (di, dj), z in zip(offsets, lift.astype(dtype)):
+        expected = np.maximum(expected, padded[:, m + di : m + di + 23, m + dj : m + dj + 17] + z)
+    got = expansion_layer(h, RES, radius_m, margin)
+    assert got.dtype == dtype
+    np.testing.assert_array_equal(got, expected)
 
 
 def test_layers_work_on_batches() -> None:

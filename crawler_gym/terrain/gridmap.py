@@ -47,7 +47,6 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 from scipy import ndimage
 
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
@@ -160,16 +159,64 @@ def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: f
     h = np.asarray(heights)
     dtype = h.dtype if np.issubdtype(h.dtype, np.floating) else np.float64
     h = h.astype(dtype, copy=False)
-    offsets, lift = _disc_offsets(resolution_m, pulley_radius_m, margin_cells)
-    m = int(np.abs(offsets).max()) if len(offsets) else 0
-    hp = _pad_axis(_pad_axis(h, m, -2, "edge"), m, -1, "edge")
     ni, nj = h.shape[-2:]
-    out = np.full(h.shape, -np.inf, dtype=dtype)
-    shifted = np.empty_like(out)  # one buffer for every offset: no allocation in the loop
-    for (di, dj), z in zip(offsets, lift.astype(dtype)):
-        np.add(hp[..., m + di : m + di + ni, m + dj : m + dj + nj], z, out=shifted)
-        np.maximum(out, shifted, out=out)
+    plan = _disc_plan(resolution_m, pulley_radius_m, margin_cells)
+    m = max(abs(di) for _, rows in plan for di, _ in rows)
+    hp = _pad_axis(h, m, -2, "edge")  # rows only: the column maxima clamp the columns themselves
+    row_max = _column_span_maxima(hp, max(w for _, rows in plan for _, w in rows))
+    out = None
+    for z, rows in plan:
+        views = [row_max[w][..., m + di : m + di + ni, :] for di, w in rows]
+        if len(views) == 1:
+            disc = np.add(views[0], dtype.type(z))
+        else:
+            disc = np.maximum(views[0], views[1])
+            for view in views[2:]:
+                np.maximum(disc, view, out=disc)
+            disc += dtype.type(z)
+        out = disc if out is None else np.maximum(out, disc, out=out)
     return out
+
+
+def _column_span_maxima(h: np.ndarray, widest: int) -> list[np.ndarray]:
+    """[M_0 = h, M_1, ..., M_widest]: M_w[..., j] = max of h[..., j - w : j + w + 1], columns edge-clamped.
+
+    M_w = max(M_{w-1} shifted one column either way), each shift one NumPy call on the flattened
+    array (a 2-D slice that drops a column runs row by row, ~4x slower); the two calls wrap at row
+    ends, so the first and last columns are then redone with their one neighbour (the edge clamp).
+    """
+    out = [np.ascontiguousarray(h)]
+    if h.shape[-1] < 2:
+        return out * (widest + 1)
+    for _ in range(widest):
+        previous = out[-1]
+        wider = previous.copy()
+        flat, flat_previous = wider.reshape(-1), previous.reshape(-1)
+        np.maximum(flat[1:], flat_previous[:-1], out=flat[1:])
+        np.maximum(flat[:-1], flat_previous[1:], out=flat[:-1])
+        np.maximum(previous[..., 0], previous[..., 1], out=wider[..., 0])
+        np.maximum(previous[..., -1], previous[..., -2], out=wider[..., -1])
+        out.append(wider)
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def _disc_plan(resolution_m: float, radius_m: float, margin_cells: float) -> tuple[tuple[float, tuple[tuple[int, int], ...]], ...]:
+    """The disc of :func:`_disc_offsets` as (lift z, ((row offset, half-width of its column span), ...)).
+
+    One entry per distinct lift, the largest (the centre) first; each covers every offset whose own
+    lift is at least z, a filled disc, which is a column span symmetric about 0 on each row. Why that
+    gives the layer exactly: rounding is monotonic, so an offset counted with a lift below its own
+    never beats its own term, and max_d fl(h(p + d) + z) = fl(max_d h(p + d) + z) over the offsets that
+    share a lift z: one addition a lift instead of one an offset, on maxima over column spans.
+    """
+    offsets, lift = _disc_offsets(resolution_m, radius_m, margin_cells)
+    plan = []
+    for z in sorted(set(lift.tolist()), reverse=True):
+        inside = offsets[lift >= z]
+        rows = tuple((int(di), int(np.abs(inside[inside[:, 0] == di, 1]).max())) for di in np.unique(inside[:, 0]))
+        plan.append((z, rows))
+    return tuple(plan)
 
 
 def smoothed_layer(heights: np.ndarray, params: GridMapParams = GridMapParams()) -> np.ndarray:
@@ -182,6 +229,10 @@ def smoothed_layer(heights: np.ndarray, params: GridMapParams = GridMapParams())
     h = np.asarray(heights)
     if not np.issubdtype(h.dtype, np.floating):
         h = h.astype(np.float64)
+    if h.ndim == 3 and h.shape[0] == 1:
+        # A batch of one (the controller's every step) as one patch: 2-D filters and matrix products skip
+        # the batch loops (~10 us of ~100), and give the same values.
+        return smoothed_layer(h[0], params)[None]
     lead = (1,) * (h.ndim - 2)
     out = h
     mode = params.boundary
@@ -217,93 +268,56 @@ def separable_median(heights: np.ndarray, half_width: int, pad_mode: str = "edge
     narrower than k + 1 cells; they differ at corners and on noise, which the box and Gaussian
     stages then smooth anyway.
 
-    Each 1-D pass is a selection network (:func:`_median_network`) applied to the 2k+1 shifted
-    views of the padded array: elementwise minima and maxima of whole arrays, about 3x faster than
-    ``np.partition`` over copied windows for k = 7 (the paper's k1), and exact. Windows wider than
-    31 cells fall back to ``np.partition``.
+    Each 1-D pass is one call of scipy's 1-D median filter on all lines at once: the lines (each
+    padded by k cells of its own edge values, see ``pad_mode``) laid end to end in one 1-D array, so
+    that a window centred on a line's own cells never reaches into the next line. Why: scipy (1.15
+    on) runs a 1-D median as a sliding-window selection in C, about 4x faster on the 64 x 48
+    observation patch than the selection network of whole-array minima and maxima it replaced
+    (one NumPy call per compare-exchange); older scipy takes its general rank filter, slower but the
+    same values. A median only selects, so either is exact.
     """
     out = np.asarray(heights)
     k = int(half_width)
     if k == 0:
         return out.copy()
-    network = _median_network(k) if 2 * k + 1 <= 31 else None
-    for axis in (-2, -1):
-        padded = _pad_axis(out, k, axis, pad_mode)
-        if network is None:
-            windows = np.ascontiguousarray(sliding_window_view(padded, 2 * k + 1, axis=axis))
-            out = np.partition(windows, k, axis=-1)[..., k]
-            continue
-        n = out.shape[axis]
-        wires: list = [padded[..., s : s + n, :] if axis == -2 else padded[..., s : s + n] for s in range(2 * k + 1)]
-        for op, i, j in network:
-            if op == "move":
-                wires[i] = wires[j]
-            else:
-                a, b = wires[i], wires[j]
-                wires[i], wires[j] = np.minimum(a, b), np.maximum(a, b)
-        out = wires[k]
+    for _ in range(2):
+        # Pass 1 filters x, pass 2 y: each writes the filtered axis last (a transposed copy into the
+        # padded buffer), so that two passes give the original layout back.
+        lines = np.swapaxes(out, -1, -2)
+        n = lines.shape[-1]
+        padded = _pad_axis(lines, k, -1, pad_mode)  # a new C-contiguous array
+        filtered = ndimage.median_filter(padded.reshape(-1), size=2 * k + 1, mode="nearest")
+        out = filtered.reshape(padded.shape)[..., k : k + n]
     return out
 
 
 def _pad_axis(a: np.ndarray, width: int, axis: int, mode: str) -> np.ndarray:
     """``np.pad`` of one axis by ``width`` on both sides in mode "edge" or "symmetric", ~10x cheaper.
 
-    Why: ``np.pad`` costs ~60 us on a 64 x 48 patch, a tenth of a whole median pass.
+    Why: ``np.pad`` costs ~60 us on a 64 x 48 patch, more than a whole median pass. The result is
+    written into one buffer (a few us; concatenating repeated parts took twice as long).
     """
     if width == 0:
         return a
+    a = np.asarray(a)
+    axis = axis % a.ndim
     n = a.shape[axis]
-    if mode == "edge":
-        first = np.take(a, [0], axis=axis)
-        last = np.take(a, [n - 1], axis=axis)
-        parts = [np.repeat(first, width, axis=axis), a, np.repeat(last, width, axis=axis)]
-    elif mode == "symmetric" and width <= n:
-        idx = np.arange(width)
-        parts = [np.take(a, idx[::-1], axis=axis), a, np.take(a, n - 1 - idx, axis=axis)]
-    else:
+    if mode not in ("edge", "symmetric") or (mode == "symmetric" and width > n):
         pad = [(0, 0)] * a.ndim
         pad[axis] = (width, width)
         return np.pad(a, pad, mode=mode)
-    return np.concatenate(parts, axis=axis)
-
-
-@functools.lru_cache(maxsize=8)
-def _median_network(half_width: int) -> tuple[tuple[str, int, int], ...]:
-    """Compare-exchange steps that leave the median of 2k+1 inputs on wire k.
-
-    Batcher's odd-even merge sort on the next power of two of wires, the extra wires +inf; then
-    only the comparators the median depends on are kept (a backward pass from wire k) and those
-    with a +inf input become moves. k = 7: 49 compare-exchanges on 15 wires.
-    """
-    n_in = 2 * half_width + 1
-    size = 1 << (n_in - 1).bit_length()
-    network: list[tuple[int, int]] = []
-    p = 1
-    while p < size:
-        k = p
-        while k >= 1:
-            for j in range(k % p, size - k, 2 * k):
-                for i in range(min(k, size - j - k)):
-                    if (i + j) // (2 * p) == (i + j + k) // (2 * p):
-                        network.append((i + j, i + j + k))
-            k //= 2
-        p *= 2
-    needed, kept = {half_width}, []
-    for i, j in reversed(network):
-        if i in needed or j in needed:
-            kept.append((i, j))
-            needed |= {i, j}
-    infinite, steps = set(range(n_in, size)), []
-    for i, j in reversed(kept):
-        if j in infinite:
-            continue  # min(x, inf) = x stays on i, inf stays on j
-        if i in infinite:  # the finite value moves down to i, +inf up to j
-            steps.append(("move", i, j))
-            infinite.discard(i)
-            infinite.add(j)
-            continue
-        steps.append(("cmp", i, j))
-    return tuple(steps)
+    shape = list(a.shape)
+    shape[axis] += 2 * width
+    out = np.empty(shape, a.dtype)
+    lead = (slice(None),) * axis
+    out[lead + (slice(width, width + n),)] = a
+    if mode == "edge":
+        out[lead + (slice(0, width),)] = a[lead + (slice(0, 1),)]
+        out[lead + (slice(width + n, None),)] = a[lead + (slice(n - 1, n),)]
+    else:
+        out[lead + (slice(0, width),)] = np.flip(a[lead + (slice(0, width),)], axis)
+        out[lead + (slice(width + n, None),)] = np.flip(a[lead + (slice(n - width, n),)], axis)
+    return out
 
 
 # Crops --------------------------------------------------------------------------------------
