@@ -8,7 +8,10 @@ Sections (each case measured for ``--seconds``):
 * ``envs``: env steps/s for every id and the split of a step (physics, observation, the rest);
 * ``scaling``: two processes stepping an env at once against one;
 * ``control``: the geometric controller's geometry and ``predict`` (one observation, a batch of 8)
-  as a share of an env step.
+  as a share of an env step;
+* ``training`` (needs the training extra; about a minute): CrawlerMixed-v0's own step rate with the
+  training config's worker processes, PPO's and residual PPO's training rate with the same workers,
+  their ratios, and the reference ``predict`` as a share of an env step.
 
 A line on stderr as each case starts and ends; the table on stdout; the rows and the machine in JSON.
 A section is a function ``(seconds) -> list[Row]`` in :data:`SECTIONS`; :func:`register_section`
@@ -25,7 +28,7 @@ import platform
 from dataclasses import asdict
 from typing import Any
 
-from crawler_gym.bench import control, envs, physics, terrain
+from crawler_gym.bench import control, envs, physics, terrain, training
 from crawler_gym.bench.timing import Row, Section
 from crawler_gym.usage import UsageError, output_file
 
@@ -35,6 +38,7 @@ SECTIONS: dict[str, Section] = {
     "envs": envs.section,
     "scaling": envs.scaling_section,
     "control": control.section,
+    "training": training.section,
 }
 
 __all__ = ["SECTIONS", "Row", "Section", "add_arguments", "register_section", "run"]

@@ -11,6 +11,33 @@ ENV_ID = "CrawlerStep-v0"
 BATCH = 8
 
 
+def predict_us(env_id: str, seconds: float, steps: int = 40) -> float:
+    """Microseconds a ``predict`` of the reference controller on one observation, best of
+    :func:`seconds_per_call`'s rounds over ``steps`` observations of it driving ``env_id`` (level seed 0)."""
+    import gymnasium as gym
+
+    import crawler_gym  # noqa: F401  (registers the ids)
+    from crawler_gym.control import make_policy
+
+    env = gym.make(env_id)
+    policy = make_policy("geometric", env)
+    obs, _ = env.reset(seed=0)
+    observations = []
+    for _ in range(steps):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, _ = env.step(action)
+        observations.append(obs)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    env.close()
+
+    def predict_each() -> None:
+        for o in observations:
+            policy.predict(o)
+
+    return seconds_per_call(predict_each, seconds) / len(observations) * 1e6
+
+
 def section(seconds: float) -> list[Row]:
     import gymnasium as gym
     import numpy as np

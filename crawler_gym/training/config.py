@@ -113,6 +113,7 @@ def _parse_normalize(value: Any, source: str) -> dict[str, Any] | None:
 def _parse_policy_kwargs(value: Any, source: str) -> dict[str, Any]:
     """rl-zoo writes policy_kwargs as a Python expression; evaluate it with only ``dict`` and ``nn`` in scope."""
     if isinstance(value, dict):
+        _check_extractor(value, source)
         return value
     import torch.nn as nn
 
@@ -122,4 +123,41 @@ def _parse_policy_kwargs(value: Any, source: str) -> dict[str, Any]:
         raise ValueError(f"{source}: policy_kwargs={value!r} could not be read: {err}") from err
     if not isinstance(parsed, dict):
         raise ValueError(f"{source}: policy_kwargs={value!r} must evaluate to a dict")
+    _check_extractor(parsed, source)
     return parsed
+
+
+def _check_extractor(policy_kwargs: dict[str, Any], source: str) -> None:
+    """A ``features_extractor_class`` given by name must be one of :data:`~.extractors.EXTRACTORS`,
+    and its ``features_extractor_kwargs`` arguments of it: refused here, not deep inside SB3."""
+    name = policy_kwargs.get("features_extractor_class")
+    if not isinstance(name, str):
+        return  # absent (SB3's default), or a class given by a Python caller
+    from crawler_gym.training.extractors import EXTRACTORS
+
+    if name not in EXTRACTORS:
+        raise ValueError(f"{source}: policy_kwargs features_extractor_class={name!r} is not one of {sorted(EXTRACTORS)}")
+    kwargs = policy_kwargs.get("features_extractor_kwargs", {})
+    if not isinstance(kwargs, dict):
+        raise ValueError(f"{source}: policy_kwargs features_extractor_kwargs={kwargs!r} must be a dict")
+    allowed = set(inspect.signature(EXTRACTORS[name].__init__).parameters) - {"self", "observation_space"}
+    unknown = sorted(set(kwargs) - allowed)
+    if unknown:
+        raise ValueError(f"{source}: features_extractor_kwargs {unknown} are not arguments of {name}; allowed: {sorted(allowed)}")
+
+
+def resolve_policy_kwargs(policy_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The policy_kwargs for SB3: a features extractor named in the YAML replaced by its class.
+
+    Why names: the config is YAML that ``config.yml`` of a run folder repeats, and a class does not
+    survive that; SB3 needs the class, and saves it with the model (so a model loads wherever
+    ``crawler_gym`` imports). rl-zoo evaluates policy_kwargs itself and passes a name through, so a
+    config that names an extractor is for ``crawler-gym train`` only.
+    """
+    name = policy_kwargs.get("features_extractor_class")
+    if not isinstance(name, str):
+        return dict(policy_kwargs)
+    from crawler_gym.training.extractors import EXTRACTORS
+
+    _check_extractor(policy_kwargs, "policy_kwargs")
+    return {**policy_kwargs, "features_extractor_class": EXTRACTORS[name]}

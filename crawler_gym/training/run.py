@@ -9,6 +9,7 @@ Validation uses the ``validation`` level split, never ``test``.
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from dataclasses import asdict, dataclass
@@ -17,8 +18,11 @@ from typing import Any
 
 import yaml
 
-from crawler_gym.training.config import TrainConfig, algorithm_class, load_config
+from crawler_gym.training.config import TrainConfig, algorithm_class, load_config, resolve_policy_kwargs
 from crawler_gym.usage import import_extra, output_dir
+
+
+VEC_ENV_KINDS = ("subproc", "dummy")
 
 
 @dataclass
@@ -36,22 +40,62 @@ class TrainArgs:
     eval_episodes: int = 10
     checkpoint_freq: int = 50_000
     progress_bar: bool = True
-    vec_env: str = "subproc"  # "subproc" or "dummy"
+    vec_env: str = "subproc"  # one of VEC_ENV_KINDS
 
 
-def _make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str):
-    from stable_baselines3.common.env_util import make_vec_env
+def worker_env(env_id: str, **env_kwargs: Any):
+    """An env for one vec-env slot, made where it runs (a SubprocVecEnv worker, or this process).
+
+    One torch thread there too: a worker imports torch with SB3's worker module, and torch's default
+    of a thread per core would contend with the other processes if anything in it ran torch.
+    """
+    import sys
+
+    import gymnasium as gym
+
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(1)
+    return gym.make(f"crawler_gym:{env_id}", **env_kwargs)
+
+
+def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str = "subproc"):
+    """``n_envs`` envs, one worker process each (``kind="subproc"``, spawned) or all in this one ("dummy")."""
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    if kind not in VEC_ENV_KINDS:
+        raise ValueError(f"vec_env={kind!r} is not one of {VEC_ENV_KINDS}")
     use_subproc = kind == "subproc" and n_envs > 1
-    return make_vec_env(
-        f"crawler_gym:{env_id}",
+    return sb3_make_vec_env(
+        functools.partial(worker_env, env_id),
         n_envs=n_envs,
         seed=seed,
         env_kwargs=env_kwargs,
         vec_env_cls=SubprocVecEnv if use_subproc else DummyVecEnv,
         vec_env_kwargs={"start_method": "spawn"} if use_subproc else None,
     )
+
+
+def configure_torch() -> None:
+    """The training process's torch settings, for throughput (neither changes what is computed):
+
+    * one thread: the env workers use the other cores, and torch's thread pool spinning beside them
+      cost a fifth of the throughput (477 against 602 env steps/s, CrawlerMixed-v0, 2 workers, 2 cores);
+    * no argument validation in ``torch.distributions``: SB3 builds a Normal every policy call, and
+      checking its (always finite) parameters was about a tenth of a rollout step's policy call.
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    torch.distributions.Distribution.set_default_validate_args(False)
+
+
+def new_model(cfg: TrainConfig, env: Any, seed: int, tensorboard_log: str | None = None):
+    """The algorithm of ``cfg`` on ``env`` with the config's policy, policy_kwargs and hyperparameters."""
+    return algorithm_class(cfg.algo)(
+        cfg.policy, env, seed=seed, verbose=0, tensorboard_log=tensorboard_log,
+        policy_kwargs=resolve_policy_kwargs(cfg.policy_kwargs), **cfg.hyperparams,
+    )  # fmt: skip
 
 
 def train(args: TrainArgs) -> Path:
@@ -61,7 +105,6 @@ def train(args: TrainArgs) -> Path:
     if args.progress_bar:
         import_extra("tqdm", "the training progress bar (or pass --no-progress-bar)")
         import_extra("rich", "the training progress bar (or pass --no-progress-bar)")
-    import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -77,10 +120,10 @@ def train(args: TrainArgs) -> Path:
     output_dir(run_dir, "--run-dir")
     (run_dir / "args.yml").write_text(yaml.safe_dump(asdict(args), sort_keys=False))
     (run_dir / "config.yml").write_text(yaml.safe_dump(json.loads(json.dumps(asdict(cfg), default=str)), sort_keys=False))
-    torch.set_num_threads(1)  # the envs use the other cores; one torch thread is fastest on 2 cores
+    configure_torch()
 
-    env = _make_vec_env(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env)
-    eval_env = _make_vec_env(args.env_id, 1, args.seed + 10_000, {**env_kwargs, "split": "validation"}, "dummy")
+    env = make_vec_env(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env)
+    eval_env = make_vec_env(args.env_id, 1, args.seed + 10_000, {**env_kwargs, "split": "validation"}, "dummy")
     if cfg.normalize is not None:
         if args.resume:
             env = VecNormalize.load(str(_vecnormalize_beside(args.resume)), env)
@@ -88,14 +131,10 @@ def train(args: TrainArgs) -> Path:
             env = VecNormalize(env, **cfg.normalize)
         eval_env = VecNormalize(eval_env, training=False, norm_obs=env.norm_obs, norm_reward=False)
 
-    cls = algorithm_class(args.algo)
     if args.resume:
-        model = cls.load(args.resume, env=env, tensorboard_log=str(run_dir / "tb"))
+        model = algorithm_class(args.algo).load(args.resume, env=env, tensorboard_log=str(run_dir / "tb"))
     else:
-        model = cls(
-            cfg.policy, env, seed=args.seed, verbose=0, tensorboard_log=str(run_dir / "tb"),
-            policy_kwargs=cfg.policy_kwargs, **cfg.hyperparams,
-        )  # fmt: skip
+        model = new_model(cfg, env, args.seed, tensorboard_log=str(run_dir / "tb"))
 
     callbacks = CallbackList(
         [

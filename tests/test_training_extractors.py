@@ -1,0 +1,108 @@
+"""The height-map CNN features extractor: shapes, selection from the YAML, training, saving, loading."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+import torch  # noqa: E402
+
+import crawler_gym  # noqa: E402,F401  (registers the ids)
+from crawler_gym.contract import PATCH_GRID, PROPRIO_SIZE  # noqa: E402
+from crawler_gym.training.config import load_config, resolve_policy_kwargs  # noqa: E402
+from crawler_gym.training.extractors import EXTRACTORS, HeightmapCNN  # noqa: E402
+
+CNN_KWARGS = "dict(features_extractor_class='HeightmapCNN', features_extractor_kwargs=dict(features_dim=16, channels=[4, 8]), net_arch=[16])"
+
+
+@pytest.fixture(scope="module")
+def space() -> gym.spaces.Dict:
+    env = gym.make("CrawlerStep-v0")
+    space = env.observation_space
+    env.close()
+    return space
+
+
+def test_features_are_the_terrain_code_then_the_proprio_vector(space) -> None:
+    extractor = HeightmapCNN(space)
+    assert extractor.features_dim == 64 + PROPRIO_SIZE
+    torch.manual_seed(0)
+    obs = {"heightmap": torch.randn(3, *PATCH_GRID.shape), "proprio": torch.randn(3, PROPRIO_SIZE)}
+    features = extractor(obs)
+    assert features.shape == (3, 64 + PROPRIO_SIZE)
+    torch.testing.assert_close(features[:, 64:], obs["proprio"])  # proprio passes unchanged
+    assert (features[:, :64] >= 0).all()  # the ReLU'd terrain code
+    # the code depends on the map: another map, another code
+    other = extractor({**obs, "heightmap": obs["heightmap"] + torch.linspace(0, 1, PATCH_GRID.shape[0])[:, None]})
+    assert not torch.allclose(other[:, :64], features[:, :64])
+    # 64 x 48 -> 32 x 24 -> 16 x 12 -> 8 x 6 with three stride-2 layers of 16, 32, 32 channels
+    assert extractor.cnn(obs["heightmap"].unsqueeze(1)).shape == (3, 32 * 8 * 6)
+    assert sum(p.numel() for p in extractor.parameters()) == 416 + 4640 + 9248 + (1536 * 64 + 64)
+
+
+def test_sizes_are_arguments_and_bad_ones_are_refused(space) -> None:
+    small = HeightmapCNN(space, features_dim=8, channels=(4,))
+    assert small.features_dim == 8 + PROPRIO_SIZE
+    assert small.cnn(torch.zeros(2, 1, *PATCH_GRID.shape)).shape == (2, 4 * 32 * 24)
+    with pytest.raises(ValueError, match="channels"):
+        HeightmapCNN(space, channels=())
+    with pytest.raises(ValueError, match="features_dim"):
+        HeightmapCNN(space, features_dim=0)
+    with pytest.raises(ValueError, match="heightmap"):
+        HeightmapCNN(gym.spaces.Dict({"proprio": space["proprio"]}))
+
+
+def _config(tmp_path: Path, policy_kwargs: str) -> Path:
+    entry = {
+        "policy": "MultiInputPolicy", "n_envs": 1, "normalize": "{'norm_obs': True, 'norm_reward': False}",
+        "n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": policy_kwargs,
+    }  # fmt: skip
+    path = tmp_path / "ppo.yml"
+    path.write_text(yaml.safe_dump({"default": entry}))
+    return path
+
+
+def test_the_yaml_names_the_extractor_and_an_unknown_name_is_a_clear_error(tmp_path) -> None:
+    cfg = load_config("ppo", "CrawlerStep-v0", _config(tmp_path, CNN_KWARGS))
+    assert cfg.policy_kwargs["features_extractor_class"] == "HeightmapCNN"  # a name: config.yml repeats it
+    assert resolve_policy_kwargs(cfg.policy_kwargs)["features_extractor_class"] is HeightmapCNN
+    assert set(EXTRACTORS) == {"HeightmapCNN"}
+    with pytest.raises(ValueError, match=r"'HeightMapCNN' is not one of \['HeightmapCNN'\]"):
+        load_config("ppo", "CrawlerStep-v0", _config(tmp_path, "dict(features_extractor_class='HeightMapCNN')"))
+    bad_kwargs = "dict(features_extractor_class='HeightmapCNN', features_extractor_kwargs=dict(depth=3))"
+    with pytest.raises(ValueError, match=r"\['depth'\] are not arguments of HeightmapCNN; allowed: \['channels', 'features_dim'\]"):
+        load_config("ppo", "CrawlerStep-v0", _config(tmp_path, bad_kwargs))
+
+
+@pytest.mark.slow  # 256 PPO steps
+def test_trains_through_crawler_gym_train_then_loads_and_predicts(tmp_path) -> None:
+    from stable_baselines3 import PPO
+
+    from crawler_gym.cli import main
+    from crawler_gym.evaluation.policies import load_policy
+
+    run_dir = tmp_path / "cnn"
+    argv = ["train", "--algo", "ppo", "--env", "CrawlerStep-v0", "--config", str(_config(tmp_path, CNN_KWARGS)),
+            "--timesteps", "256", "--run-dir", str(run_dir), "--eval-freq", "100000", "--eval-episodes", "1",
+            "--checkpoint-freq", "1000", "--no-progress-bar"]  # fmt: skip
+    assert main(argv) == 0
+    assert yaml.safe_load((run_dir / "config.yml").read_text())["policy_kwargs"]["features_extractor_class"] == "HeightmapCNN"
+    model = PPO.load(run_dir / "model.zip")
+    assert model.num_timesteps == 256
+    extractor = model.policy.features_extractor
+    assert isinstance(extractor, HeightmapCNN) and extractor.features_dim == 16 + PROPRIO_SIZE
+    env = gym.make("CrawlerStep-v0")
+    obs, _ = env.reset(seed=3)
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
+    # and through the evaluator's loader, with the run's observation statistics
+    policy = load_policy(str(run_dir / "model.zip"), env)
+    evaluated, _ = policy.predict(obs, deterministic=True)
+    env.close()
+    assert evaluated.shape == env.action_space.shape and np.isfinite(evaluated).all()
