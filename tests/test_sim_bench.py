@@ -116,3 +116,24 @@ def test_the_substep_cost_script_compares_trees_with_one_output_line() -> None:
     line = next(line for line in out.splitlines() if line.startswith("probe "))
     costs = [float(part.split("us/substep")[0].split(":")[-1]) for part in line.split(" | ")]
     assert len(costs) == 2 and all(0 < c < 10_000 for c in costs), line
+
+
+@pytest.mark.slow  # spawns worker processes and trains PPO briefly, both action modes
+def test_training_section_reports_rates_and_consistent_ratios() -> None:
+    pytest.importorskip("stable_baselines3")
+    from crawler_gym.bench import training
+
+    rows = training.section(0.3, env_id="CrawlerStep-v0", n_envs=2, n_steps=32, batch_size=32, n_epochs=1)
+    by_case = {r.case: r for r in rows}
+    env_abs, ppo_abs = by_case["CrawlerStep-v0 x2 workers, absolute: env alone"], by_case["CrawlerStep-v0 x2 workers, absolute: PPO learn"]
+    env_res, ppo_res = by_case["CrawlerStep-v0 x2 workers, residual: env alone"], by_case["CrawlerStep-v0 x2 workers, residual: PPO learn"]
+    for row in rows:
+        assert row.section == "training" and row.rate > 0
+    assert ppo_abs.details["timed_steps"] == training.ROLLOUTS * 32 * 2
+    assert ppo_abs.details["over_env"] == pytest.approx(ppo_abs.rate / env_abs.rate)
+    assert ppo_res.details["over_env"] == pytest.approx(ppo_res.rate / env_res.rate)
+    assert ppo_res.details["over_absolute_env"] == pytest.approx(ppo_res.rate / env_abs.rate)
+    for row in (env_abs, ppo_abs, env_res, ppo_res):
+        assert row.details["cpu_ms_per_step"] > 0  # this process and the workers (Linux /proc)
+    share = by_case["CrawlerStep-v0: reference predict, share of an env step"].details
+    assert share["fraction_of_env_step"] == pytest.approx(share["us_per_predict"] / share["us_per_env_step"])

@@ -41,15 +41,17 @@ def test_features_are_the_terrain_code_then_the_proprio_vector(space) -> None:
     # the code depends on the map: another map, another code
     other = extractor({**obs, "heightmap": obs["heightmap"] + torch.linspace(0, 1, PATCH_GRID.shape[0])[:, None]})
     assert not torch.allclose(other[:, :64], features[:, :64])
-    # 64 x 48 -> 32 x 24 -> 16 x 12 -> 8 x 6 with three stride-2 layers of 16, 32, 32 channels
-    assert extractor.cnn(obs["heightmap"].unsqueeze(1)).shape == (3, 32 * 8 * 6)
-    assert sum(p.numel() for p in extractor.parameters()) == 416 + 4640 + 9248 + (1536 * 64 + 64)
+    # 64 x 48 -> 16 x 12 (4 x 4 patches, 8 channels) -> 8 x 6 (16 channels)
+    assert extractor.cnn(obs["heightmap"].unsqueeze(1)).shape == (3, 16 * 8 * 6)
+    assert sum(p.numel() for p in extractor.parameters()) == (16 * 8 + 8) + (8 * 16 * 9 + 16) + (768 * 64 + 64)
 
 
 def test_sizes_are_arguments_and_bad_ones_are_refused(space) -> None:
     small = HeightmapCNN(space, features_dim=8, channels=(4,))
     assert small.features_dim == 8 + PROPRIO_SIZE
-    assert small.cnn(torch.zeros(2, 1, *PATCH_GRID.shape)).shape == (2, 4 * 32 * 24)
+    assert small.cnn(torch.zeros(2, 1, *PATCH_GRID.shape)).shape == (2, 4 * 16 * 12)
+    deep = HeightmapCNN(space, channels=(8, 16, 32))
+    assert deep.cnn(torch.zeros(2, 1, *PATCH_GRID.shape)).shape == (2, 32 * 4 * 3)
     with pytest.raises(ValueError, match="channels"):
         HeightmapCNN(space, channels=())
     with pytest.raises(ValueError, match="features_dim"):

@@ -65,8 +65,9 @@ def env_rate(env_id: str, n_envs: int, action_mode: str, seconds: float, seed: i
         env.close()
 
 
-def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0) -> dict[str, float]:
-    """PPO's env steps/s over ``ROLLOUTS`` rollouts and their updates, after a warm-up rollout."""
+def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, **hyperparams: Any) -> dict[str, float]:
+    """PPO's env steps/s over ``ROLLOUTS`` rollouts and their updates, after a warm-up rollout;
+    ``hyperparams`` replace the config's (a test's short rollouts)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     from crawler_gym.training.callbacks import CrawlerMetricsCallback
@@ -74,6 +75,7 @@ def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0) -> dict[
     from crawler_gym.training.run import make_vec_env, new_model, configure_torch
 
     cfg = load_config("ppo", env_id)
+    cfg.hyperparams.update(hyperparams)
     configure_torch()
     env = make_vec_env(env_id, n_envs, seed, {**cfg.env_kwargs, "action_mode": action_mode})
     try:
@@ -101,7 +103,8 @@ def predict_share(env_id: str, seconds: float) -> dict[str, float]:
     return {"us_per_predict": us, "us_per_env_step": step_us, "fraction_of_env_step": us / step_us}
 
 
-def section(seconds: float, env_id: str | None = None, n_envs: int | None = None) -> list[Row]:
+def section(seconds: float, env_id: str | None = None, n_envs: int | None = None, **hyperparams: Any) -> list[Row]:
+    """The rows; ``env_id``, ``n_envs`` and PPO ``hyperparams`` default to the training config's."""
     from crawler_gym.training.config import load_config
 
     import_training_extra()
@@ -117,7 +120,7 @@ def section(seconds: float, env_id: str | None = None, n_envs: int | None = None
                         {"n_envs": float(n_envs), "cpu_ms_per_step": env_rates[mode]["cpu_ms_per_step"]}))  # fmt: skip
         case = f"{env_id} x{n_envs} workers, {mode}: PPO learn"
         with progress("training", case):
-            measured = ppo_rate(env_id, n_envs, mode)
+            measured = ppo_rate(env_id, n_envs, mode, **hyperparams)
         rate = measured["steps_per_s"]
         details = {"n_envs": float(n_envs), **measured, "over_env": rate / env_rates[mode]["steps_per_s"],
                    "over_env_cpu": env_rates[mode]["cpu_ms_per_step"] / measured["cpu_ms_per_step"]}  # fmt: skip

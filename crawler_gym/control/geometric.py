@@ -108,9 +108,10 @@ Where the paper is ambiguous, and what we chose
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
   guaranteed); the joints' speed limit in the simulator bounds the motion.
 
-Cost: per observation, the smoothed layer's median filter and NumPy's per-call overhead dominate;
-the controller costs about as much as an env step (``docs/controller.md`` has the figures and what
-would make it cheaper). Not thread-safe: one controller reuses its work arrays between calls.
+Cost: per observation, NumPy's and scipy's per-call overheads dominate (the layers about 60 %, the
+skeleton look-ups most of the rest); a predict costs about half an env step, 1.6x less than before
+the layers' rework, with the same plans (``docs/controller.md`` has the figures and what would make
+it cheaper). Not thread-safe: one controller reuses its work arrays between calls.
 """
 
 from __future__ import annotations

@@ -19,15 +19,19 @@ from torch import nn
 class HeightmapCNN(BaseFeaturesExtractor):
     """A small CNN on ``obs["heightmap"]`` beside ``obs["proprio"]`` as it is.
 
-    Convolutions of stride 2 (kernel 5, then 3; ReLU), one channel count each in ``channels``:
-    64 x 48 -> 32 x 24 -> 16 x 12 -> 8 x 6 with the default three, so that the last cells span about
-    0.3 m of terrain each, a flipper's length; flattened, then one linear layer to ``features_dim``
-    (ReLU). The features are those ``features_dim`` values followed by the proprio vector, so the
-    policy and value heads see the body state unfiltered. About 40k parameters at the defaults,
-    against 200k in a [64] MLP layer on the raw map.
+    A 4 x 4 convolution of stride 4 (patches of 16 cm), then 3 x 3 ones of stride 2, ReLU after each,
+    one channel count each in ``channels``: 64 x 48 -> 16 x 12 -> 8 x 6 with the default two, the
+    last cells about 0.3 m of terrain each, a flipper's length; flattened, then one linear layer to
+    ``features_dim`` (ReLU). The features are those ``features_dim`` values followed by the proprio
+    vector, so the policy and value heads see the body state unfiltered. 50k parameters at the
+    defaults, against 198k in each first [64] layer of the MLP heads on the raw map.
+
+    Cost (PPO MultiInputPolicy [64, 64] heads, one torch thread, one busy-machine run alternating the
+    two): a rollout step's forward of 2 observations 372 us against the MLP's 289, a training step's
+    forward and backward of 256 12.4 ms against 6.4; 16 and 32 channels, 420 us and 19.0 ms.
     """
 
-    def __init__(self, observation_space: spaces.Dict, features_dim: int = 64, channels: Sequence[int] = (16, 32, 32)) -> None:
+    def __init__(self, observation_space: spaces.Dict, features_dim: int = 64, channels: Sequence[int] = (8, 16)) -> None:
         heightmap, proprio = _check_space(observation_space)
         channels = tuple(channels)
         if not channels or any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in channels):
@@ -35,12 +39,11 @@ class HeightmapCNN(BaseFeaturesExtractor):
         if isinstance(features_dim, bool) or not isinstance(features_dim, int) or features_dim < 1:
             raise ValueError(f"HeightmapCNN: features_dim={features_dim!r} must be a positive integer")
         super().__init__(observation_space, features_dim + proprio.shape[0])
-        layers: list[nn.Module] = []
-        previous = 1
-        for i, count in enumerate(channels):
-            kernel = 5 if i == 0 else 3
-            layers += [nn.Conv2d(previous, count, kernel, stride=2, padding=kernel // 2), nn.ReLU()]
-            previous = count
+        # The first layer cuts the map into patches of 4 x 4 cells (16 cm), the later ones halve it with
+        # 3 x 3 kernels: the cheap kind, as PPO runs the extractor every step and thousands of times an update.
+        layers: list[nn.Module] = [nn.Conv2d(1, channels[0], 4, stride=4), nn.ReLU()]
+        for previous, count in zip(channels, channels[1:]):
+            layers += [nn.Conv2d(previous, count, 3, stride=2, padding=1), nn.ReLU()]
         self.cnn = nn.Sequential(*layers, nn.Flatten())
         with torch.no_grad():
             flat = self.cnn(torch.zeros(1, 1, *heightmap.shape)).shape[1]

@@ -1,6 +1,9 @@
 # PPO hyperparameters keyed by env id, rl-zoo format (`rl_zoo3.train --conf-file <this file>` reads it too).
 # Keys other than the zoo's own (n_timesteps, policy, n_envs, normalize, policy_kwargs, env_kwargs)
 # are PPO constructor arguments.
+# A height-map CNN instead of the raw 3,072 map values (crawler-gym train only: rl-zoo would pass the
+# name on to SB3 unresolved; docs/training.md):
+#   policy_kwargs: "dict(features_extractor_class='HeightmapCNN', net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)"
 default: &ppo-defaults
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy
