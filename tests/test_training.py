@@ -90,6 +90,17 @@ def test_resume_continues_the_step_count(tmp_path):
     assert PPO.load(resumed / "model.zip").num_timesteps >= PPO.load(checkpoint).num_timesteps + 128
 
 
+@pytest.mark.slow
+def test_validation_runs_on_several_envs_at_once(tmp_path):
+    # --eval-envs 2: the validation episodes of each run come from two worker envs, as many as asked
+    args = _args(tmp_path, "ppo", "absolute", eval_envs=2)
+    args.vec_env, args.eval_episodes = "subproc", 2
+    run_dir = train(args)
+    evaluations = np.load(run_dir / "evaluations.npz")
+    assert evaluations["results"].shape == (3, 2)  # at 64, 128, 192 steps: PPO's rollouts of 64 pass 160
+    assert yaml.safe_load((run_dir / "args.yml").read_text())["eval_envs"] == 2
+
+
 def test_bad_config_key_and_value_are_clear_errors(tmp_path):
     path = tmp_path / "ppo.yml"
     path.write_text(yaml.safe_dump({"default": {"n_stepz": 64}}))

@@ -8,11 +8,13 @@ In one run, with the training config's env and number of workers (``ppo.yml``: C
   TensorBoard-free callbacks of ``train`` (the crawler metrics; no validation or checkpoints, which
   run every 10k / 50k steps), a ``learn`` of one rollout as warm-up, then ``ROLLOUTS`` rollouts timed
   with their updates;
-* the ratios: PPO over the env's rate in the same mode (what training costs on top of stepping),
-  and residual PPO over the ``absolute`` env (what the reference controller costs too);
+* the ratios: ``over_env``, PPO over the env's rate in the same mode (what training costs on top of
+  stepping), and ``over_absolute_env``, residual PPO over the ``absolute`` env (what the reference
+  controller costs too); ``*_cpu`` the same from the CPU seconds of this process and the workers
+  a step, which other jobs do not inflate (but which add up the workers' parallel time);
 * the reference controller's ``predict`` as a share of an env step, in this one process.
 
-On a shared machine only ratios of one run mean much; the rows carry them.
+On a shared machine only ratios of one run mean much; the rows carry them. docs/training.md has a run.
 """
 
 from __future__ import annotations

@@ -24,6 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", default=None, help="a model or checkpoint .zip to continue from")
     parser.add_argument("--eval-freq", type=int, default=10_000, help="env steps between validation runs")
     parser.add_argument("--eval-episodes", type=int, default=10, help="episodes per validation run")
+    parser.add_argument("--eval-envs", type=int, default=1,
+                        help="validation envs run at once, in worker processes when > 1 (default 1: in this process)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
     parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false", help="no progress bar")  # fmt: skip
 
@@ -34,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.env_id not in crawler_gym.ENV_IDS:
         raise UsageError(f"--env {args.env_id!r} is not one of {list(crawler_gym.ENV_IDS)}")
-    for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq"):
+    for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes", "eval_envs", "checkpoint_freq"):
         value = getattr(args, name)
         if value is not None and value < 1:
             raise UsageError(f"--{name.replace('_', '-')} must be at least 1, got {value}")

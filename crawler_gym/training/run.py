@@ -38,6 +38,7 @@ class TrainArgs:
     resume: str | None = None
     eval_freq: int = 10_000
     eval_episodes: int = 10
+    eval_envs: int = 1  # validation episodes on this many envs at once (worker processes when > 1)
     checkpoint_freq: int = 50_000
     progress_bar: bool = True
     vec_env: str = "subproc"  # one of VEC_ENV_KINDS
@@ -81,8 +82,9 @@ def configure_torch() -> None:
 
     * one thread: the env workers use the other cores, and torch's thread pool spinning beside them
       cost a fifth of the throughput (477 against 602 env steps/s, CrawlerMixed-v0, 2 workers, 2 cores);
-    * no argument validation in ``torch.distributions``: SB3 builds a Normal every policy call, and
-      checking its (always finite) parameters was about a tenth of a rollout step's policy call.
+    * no argument validation in ``torch.distributions`` (for the rest of the process): SB3 builds a
+      Normal every policy call, and checking its parameters, which only raises on bad ones, was about
+      a seventh of a rollout step's forward (319 against 276 us, docs/training.md).
     """
     import torch
 
@@ -123,7 +125,9 @@ def train(args: TrainArgs) -> Path:
     configure_torch()
 
     env = make_vec_env(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env)
-    eval_env = make_vec_env(args.env_id, 1, args.seed + 10_000, {**env_kwargs, "split": "validation"}, "dummy")
+    # One validation env steps in this process while the workers wait; more run in workers of their own
+    # (the episodes then come from several seeded envs, so other validation levels than with one).
+    eval_env = make_vec_env(args.env_id, args.eval_envs, args.seed + 10_000, {**env_kwargs, "split": "validation"}, args.vec_env)
     if cfg.normalize is not None:
         if args.resume:
             env = VecNormalize.load(str(_vecnormalize_beside(args.resume)), env)
