@@ -159,7 +159,7 @@ def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: f
     h = np.asarray(heights)
     dtype = h.dtype if np.issubdtype(h.dtype, np.floating) else np.float64
     h = h.astype(dtype, copy=False)
-    ni, nj = h.shape[-2:]
+    ni = h.shape[-2]
     plan = _disc_plan(resolution_m, pulley_radius_m, margin_cells)
     m = max(abs(di) for _, rows in plan for di, _ in rows)
     hp = _pad_axis(h, m, -2, "edge")  # rows only: the column maxima clamp the columns themselves
@@ -270,11 +270,11 @@ def separable_median(heights: np.ndarray, half_width: int, pad_mode: str = "edge
 
     Each 1-D pass is one call of scipy's 1-D median filter on all lines at once: the lines (each
     padded by k cells of its own edge values, see ``pad_mode``) laid end to end in one 1-D array, so
-    that a window centred on a line's own cells never reaches into the next line. Why: scipy (1.15
-    on) runs a 1-D median as a sliding-window selection in C, about 4x faster on the 64 x 48
+    that a window centred on a line's own cells never reaches into the next line. Why: recent scipy
+    (1.17 here) runs a 1-D median as a sliding-window selection in C, 3-4x faster on the 64 x 48
     observation patch than the selection network of whole-array minima and maxima it replaced
-    (one NumPy call per compare-exchange); older scipy takes its general rank filter, slower but the
-    same values. A median only selects, so either is exact.
+    (one NumPy call per compare-exchange); an older scipy takes its general rank filter, slower but
+    the same values. A median only selects, so either is exact.
     """
     out = np.asarray(heights)
     k = int(half_width)
