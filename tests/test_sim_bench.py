@@ -42,6 +42,16 @@ def test_sections_are_extensible(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert json.loads(out.read_text())["rows"][0]["rate"] == 1234.0
 
 
+def test_the_training_section_runs_only_when_named(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    ran = []
+    fake = {name: (lambda seconds, name=name: ran.append(name) or []) for name in ("physics", "training")}
+    monkeypatch.setattr(bench, "SECTIONS", fake)
+    assert main(["bench", "--out", "-"]) == 0
+    assert ran == ["physics"]
+    assert main(["bench", "--sections", "training", "--out", "-"]) == 0
+    assert ran == ["physics", "training"]
+
+
 def test_bad_arguments_fail_cleanly(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--sections", "nope", "--out", "-"]) == 2
     assert "unknown section" in capsys.readouterr().err

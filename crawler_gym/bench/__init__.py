@@ -9,9 +9,9 @@ Sections (each case measured for ``--seconds``):
 * ``scaling``: two processes stepping an env at once against one;
 * ``control``: the geometric controller's geometry and ``predict`` (one observation, a batch of 8)
   as a share of an env step;
-* ``training`` (needs the training extra; about a minute): CrawlerMixed-v0's own step rate with the
-  training config's worker processes, PPO's and residual PPO's training rate with the same workers,
-  their ratios, and the reference ``predict`` as a share of an env step.
+* ``training`` (needs the training extra; about two minutes, so only when named): CrawlerMixed-v0's
+  own step rate with the training config's worker processes, PPO's and residual PPO's training rate
+  with the same workers, their ratios, and the reference ``predict`` as a share of an env step.
 
 A line on stderr as each case starts and ends; the table on stdout; the rows and the machine in JSON.
 A section is a function ``(seconds) -> list[Row]`` in :data:`SECTIONS`; :func:`register_section`
@@ -41,7 +41,10 @@ SECTIONS: dict[str, Section] = {
     "training": training.section,
 }
 
-__all__ = ["SECTIONS", "Row", "Section", "add_arguments", "register_section", "run"]
+# Run when --sections is not given: all but the long ones that need an extra.
+OPT_IN = ("training",)
+
+__all__ = ["OPT_IN", "SECTIONS", "Row", "Section", "add_arguments", "register_section", "run"]
 
 
 def register_section(name: str, function: Section) -> None:
@@ -88,7 +91,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         default=None,
         metavar="NAME",
-        help=f"sections to run, space- or comma-separated (default: all of {' '.join(SECTIONS)})",
+        help=f"sections to run, space- or comma-separated (default: {' '.join(n for n in SECTIONS if n not in OPT_IN)}; "
+        f"also: {' '.join(OPT_IN)})",
     )
     parser.add_argument("--seconds", type=float, default=3.0, help="measured time per case (default: 3)")
     parser.add_argument("--out", default="bench.json", help="JSON output path, '-' for none (default: bench.json)")
@@ -97,7 +101,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.seconds) and args.seconds > 0):
         raise UsageError(f"--seconds must be a finite number > 0, got {args.seconds}")
-    names = [name for item in args.sections or SECTIONS for name in item.split(",") if name]
+    default = [name for name in SECTIONS if name not in OPT_IN]
+    names = [name for item in args.sections or default for name in item.split(",") if name]
     unknown = [n for n in names if n not in SECTIONS]
     if unknown:
         raise UsageError(f"unknown section(s) {unknown}; available: {list(SECTIONS)}")
