@@ -38,11 +38,21 @@ def _subparsers() -> dict[str, argparse.ArgumentParser]:
     return dict(action.choices)
 
 
+# Subcommands whose options are all flags or default to None (``suites``: --write, --out); their
+# None defaults must still be explained in the help ("default: the package's suites").
+WITHOUT_VALUE_DEFAULTS = {"suites"}
+
+
 @pytest.mark.parametrize("command", list(_SUBCOMMANDS))
 def test_help_shows_every_default(command: str) -> None:
     sub = _subparsers()[command]
     text = " ".join(sub.format_help().split())
     shown = [a for a in sub._actions if a.nargs != 0 and a.default not in (None, argparse.SUPPRESS)]
+    if command in WITHOUT_VALUE_DEFAULTS:
+        assert not shown, command
+        unset = [a for a in sub._actions if a.nargs != 0 and a.default is None and a.option_strings]
+        assert unset and all("default" in (a.help or "") for a in unset), command
+        return
     assert shown, command
     for action in shown:
         assert f"(default: {action.default})" in text or "default" in (action.help or ""), (command, action.dest)

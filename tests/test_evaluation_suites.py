@@ -15,16 +15,16 @@ TEST_RANGE = (2**31, 2**32)
 
 
 def test_standard_suite_shape() -> None:
+    """Benchmark v1: factorial cells (suite_design.py; the grids themselves: tests/test_suite_design.py)
+    of five families, 8 level seeds a cell, every level at difficulty 0.5 with its cell's overrides."""
     suite = load_suite("standard")
-    assert suite.split == "test"
+    assert suite.split == "test" and suite.bucket_edges == (0.0, 1.0)
     per_family = Counter(e.family for e in suite.entries)
-    assert set(per_family) == {"step", "random_steps", "slope", "stairs", "corridor", "corridor_turns"}
-    for family in per_family.keys() - {"corridor_turns"}:
-        entries = [e for e in suite.entries if e.family == family]
-        by_difficulty = Counter(e.difficulty for e in entries)
-        assert by_difficulty == {0.1: 20, 0.3: 20, 0.5: 20, 0.7: 20, 0.9: 20}
-        assert all(not e.terrain for e in entries)
-    assert len({e.level_seed for e in suite.entries}) == len(suite.entries)  # no level repeated
+    assert per_family == {"step": 256, "stairs": 144, "slope": 128, "random_steps": 72, "corridor_turns": 128}
+    cells = Counter(e.cell for e in suite.entries)
+    assert len(cells) == 91 and set(cells.values()) == {8}
+    assert all(e.difficulty == 0.5 and e.terrain and e.cell.startswith(f"{e.family}-") for e in suite.entries)
+    assert len({e.level_seed for e in suite.entries}) == len(suite.entries) == 728  # no level repeated
     assert all(TEST_RANGE[0] <= e.level_seed < TEST_RANGE[1] for e in suite.entries)
 
 
@@ -34,9 +34,9 @@ def test_standard_suite_runs_task_b_as_a_grid_of_corridors_without_a_step() -> N
     widths, angles, counts = ({c[i] for c in cells} for i in range(3))
     assert (len(widths), len(angles), len(counts)) == (4, 2, 2)
     assert set(cells) == {(w, a, n) for w in widths for a in angles for n in counts}  # every combination
-    assert set(cells.values()) == {4}
+    assert set(cells.values()) == {8}
     assert min(widths) <= 0.7 and max(widths) >= 1.2 and angles == {45.0, 90.0}
-    assert all(e.terrain["step_height_m"] == 0.0 and "corridor_wall" in e.tags for e in turns)
+    assert all(e.terrain["step_height_m"] == 0.0 and e.env_id == "CrawlerCorridor-v0" for e in turns)
 
 
 def test_smoke_suite_is_small() -> None:
@@ -63,6 +63,9 @@ def test_paper_suite_scenarios() -> None:
     assert options == {"level_seed": steps[9].level_seed, "terrain": {"height_m": 0.3, "approach_deg": 45.0, "side": "right"}, "difficulty": 0.5}
 
 
+SUITES_CHECKED = ("paper", "smoke", "standard", "validation", "robustness")
+
+
 def test_suite_terrain_overrides_are_valid_generator_parameters() -> None:
     """Every override in the built-in suites is accepted by its env's terrain family's parameter table
     (an entry's ``family`` is its reporting label, e.g. ``corridor_turns``; the env id names the generator)."""
@@ -71,12 +74,12 @@ def test_suite_terrain_overrides_are_valid_generator_parameters() -> None:
     from crawler_gym.terrain.params import resolve_params
 
     checked = 0
-    for name in ("paper", "smoke", "standard"):
+    for name in SUITES_CHECKED:
         for entry in load_suite(name).entries:
             family = ENV_FAMILIES[entry.env_id]
             resolve_params(family, PARAMETER_TABLES[family], np.random.default_rng(entry.level_seed), entry.difficulty, entry.terrain)
             checked += 1
-    assert checked == sum(len(load_suite(name)) for name in ("paper", "smoke", "standard"))
+    assert checked == sum(len(load_suite(name)) for name in SUITES_CHECKED)
 
 
 def _suite(**overrides: Any) -> dict[str, Any]:
