@@ -146,6 +146,9 @@ BAD_ARGUMENTS = [
     ("stuck_time_s", -1, ValueError, r"stuck_time_s=-1 must be a finite number in \(0, inf\)"),
     ("stuck_time_s", float("nan"), ValueError, r"stuck_time_s=nan"),
     ("stuck_time_s", 0.0, ValueError, r"stuck_time_s=0\.0"),
+    ("stuck_time_s", "8", TypeError, r"stuck_time_s='8' \(str\) must be a finite number in \(0, inf\)"),  # None is allowed: never "stuck"
+    ("time_budget_factor", 0.5, ValueError, r"time_budget_factor=0\.5 must be a finite number in \[1, inf\)"),
+    ("time_budget_factor", True, TypeError, r"time_budget_factor=True \(bool\)"),  # more in test_envs_time_budget.py
     ("robot_spec", {"body_length_m": 0.45}, TypeError, r"robot_spec=.* \(dict\) must be a crawler_gym\.robot\.RobotSpec"),
     ("render_size", (0, 120), ValueError, r"render_size\[0\] \(width\)=0 must be an int >= 1"),
     ("render_size", (160, 120.0), TypeError, r"render_size\[1\] \(height\)=120\.0 \(float\) must be an int"),
@@ -190,6 +193,7 @@ NUMPY_ARGUMENTS = {
     "tip_over_penalty": np.float32(20.0),
     "tip_over_deg": np.int64(80),
     "stuck_time_s": np.float32(4.0),
+    "time_budget_factor": np.float64(2.0),
     "render_size": (np.int64(64), np.int32(48)),
 }
 
@@ -202,6 +206,7 @@ def test_numpy_scalars_are_accepted_and_stored_as_python_numbers():
     assert env.render_size == (64, 48) and all(type(v) is int for v in env.render_size)
     assert env.weights.tilt_weight == 2.0 and type(env.weights.tilt_weight) is float
     assert env.termination.tip_over_deg == 80.0 and env.termination.stuck_time_s == 4.0
+    assert env.time_budget_factor == 2.0 and type(env.time_budget_factor) is float
     _, info = env.reset(seed=np.int64(4), options={"level_seed": np.int64(12), "difficulty": np.float32(0.25)})
     assert (info["level_seed"], info["difficulty"]) == (12, 0.25)
     assert info["terrain"]["height_m"] == pytest.approx(0.2)
