@@ -136,17 +136,46 @@ def test_an_approach_out_of_range_raises(bad: float, message: str) -> None:
         generate_terrain("stairs", level_seed=2**31, difficulty=0.5, overrides={"approach_deg": 20.0, "side": "front"})
 
 
-def _drive_geometric(terrain: dict[str, Any], level_seed: int) -> dict[str, Any]:
+def _drive_geometric(cell: str) -> dict[str, Any]:
+    """The reference controller on seed 0 of a standard-suite cell, under the evaluation's episode end."""
     from crawler_gym.control import make_policy
+    from crawler_gym.evaluation.protocol import EpisodeTask, episode_env_kwargs
+    from crawler_gym.evaluation.suites import load_suite
 
-    env = gym.make("CrawlerStairs-v0", split="test", terrain=terrain, stuck_time_s=None, time_budget_factor=2.0, max_episode_steps=10_000)
+    entry = next(e for e in load_suite("standard").entries if e.cell == cell)
+    task = EpisodeTask(policy_spec="geometric", policy_name="geometric", suite="standard", split="test", entry=entry)
+    env = gym.make(entry.env_id, **episode_env_kwargs(task))
     policy = make_policy("geometric", env)
-    obs, info = env.reset(seed=level_seed, options={"level_seed": level_seed, "difficulty": 0.5})
-    state, start = None, True
+    obs, info = env.reset(seed=entry.level_seed, options=entry.reset_options())
+    assert info["terrain"]["approach_deg"] == 20.0 and info["terrain"]["rise_m"] == 0.16
+    state, start, max_roll = None, True, 0.0
     while True:
         action, state = policy.predict(obs, state=state, episode_start=np.array([start]), deterministic=True)
         start = False
         obs, _, terminated, truncated, info = env.step(action)
+        max_roll = max(max_roll, abs(info["roll_rad"]))
         if terminated or truncated:
             env.close()
-            return info
+            return {**info, "max_abs_roll_rad": max_roll}
+
+
+def test_the_reference_controller_drives_down_an_oblique_flight() -> None:
+    """0.16 m rises met at 20 deg, going down (standard cell stairs-down-r0.16-a20, seed 0; all 8 seeds of
+    the cell reach the goal)."""
+    info = _drive_geometric("stairs-down-r0.16-a20")
+    assert info["success"] and info["termination_reason"] == "goal"
+    assert info["time_s"] < info["time_budget_s"] and info["stall_time_s"] == 0.0
+    assert info["max_abs_roll_rad"] < math.radians(25.0)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "benchmark v1 finding: on oblique flights going up the reference controller yaws away from the fall "
+    "line on the first risers and crabs along a riser (yaw about -27 deg against a +20 deg flight) until it "
+    "leaves the level's side: out_of_bounds after 23 s at y = -2 m on this level (seed 0), 3 of the 8 seeds of "
+    "stairs-up-r0.16-a20 and 4 of 8 of stairs-up-r0.16-a40, none of stairs-up-r0.16-a0"))
+def test_the_reference_controller_climbs_an_oblique_flight() -> None:
+    """0.16 m rises met at 20 deg, going up (standard cell stairs-up-r0.16-a20, seed 0)."""
+    info = _drive_geometric("stairs-up-r0.16-a20")
+    assert info["termination_reason"] != "out_of_bounds", info["base_position_m"]  # the failure seen
+    assert info["success"] and info["termination_reason"] == "goal", info["termination_reason"]
+    assert info["time_s"] < info["time_budget_s"]
