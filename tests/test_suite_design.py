@@ -13,7 +13,7 @@ import pytest
 from crawler_gym.cli import main
 from crawler_gym.contract import SPLIT_RANGES
 from crawler_gym.evaluation.suite_design import GENERATED_SUITES, ROBUSTNESS_CONDITIONS, SEEDS_PER_CELL, suite_yaml
-from crawler_gym.evaluation.suites import load_suite, suites_dir
+from crawler_gym.evaluation.suites import SUITE_NAMES, load_suite, suites_dir
 
 # Written out here rather than read from the design, so that a change of the design shows up as a
 # failing test and not only as a different YAML.
@@ -173,7 +173,7 @@ def test_robustness_conditions_make_valid_envs() -> None:
 def test_suites_command_lists_and_writes_them(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["suites"]) == 0
     listed = {row["suite"]: row for row in map(json.loads, capsys.readouterr().out.splitlines())}
-    assert set(GENERATED_SUITES) | {"smoke", "standard", "paper"} <= set(listed)
+    assert set(listed) == set(SUITE_NAMES) == {"smoke", "paper", *GENERATED_SUITES}  # every built-in file, named
     for name in ("standard", "validation"):
         assert listed[name]["episodes"] == 728 and listed[name]["cells_by_family"] == CELLS_PER_FAMILY
     assert listed["standard"]["split"] == "test" and listed["validation"]["split"] == "validation"

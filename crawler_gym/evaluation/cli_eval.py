@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``crawler-gym eval`` options (outputs default to the untracked ``runs/eval/``)."""
     parser.add_argument("--policy", action="append", default=None, metavar="P",
                         help="policy spec (default geometric); repeat for several runs (training seeds) of one policy")
-    parser.add_argument("--suite", default="smoke", help="smoke | standard | paper | validation | path to a suite .yaml")
+    parser.add_argument("--suite", default="smoke", help="smoke | standard | validation | robustness | paper | path to a suite .yaml")
     parser.add_argument("--out", default="runs/eval/results",
                         help="folder for <policy>__<suite>.json (the leaderboard's is evaluate/results)")
     parser.add_argument("--plots-dir", default="runs/eval/plots", help="folder for the PNG plots")

@@ -43,7 +43,7 @@ from typing import Any
 from crawler_gym.contract import SPLITS
 from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, family_of, jsonable
 
-SUITE_NAMES: tuple[str, ...] = ("smoke", "standard", "paper")
+SUITE_NAMES: tuple[str, ...] = ("smoke", "standard", "validation", "robustness", "paper")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SUITE_KEYS = {"name", "description", "split", "bucket_edges", "defaults", "groups", "entries"}
 _DEFAULT_KEYS = {"env_kwargs", "max_episode_steps"}
@@ -117,7 +117,7 @@ def suites_dir() -> Path:
 
 
 def resolve_suite_path(name_or_path: str | Path) -> Path:
-    """A built-in suite name (``smoke``, ``standard``, ``paper``) or a path to a YAML file."""
+    """A built-in suite name (:data:`SUITE_NAMES`) or a path to a YAML file."""
     text = str(name_or_path)
     if text in SUITE_NAMES or (_NAME_RE.match(text) and not text.endswith((".yaml", ".yml")) and "/" not in text):
         path = suites_dir() / f"{text}.yaml"
