@@ -106,8 +106,9 @@ def control_dt_s(env: Any) -> float:
 # of the policy, so the stall heuristic is off and the stall time is recorded. A suite's or the
 # caller's env kwargs override these (the paper's reproduction keeps the stall rule it was run with).
 EVALUATION_ENV_KWARGS: dict[str, Any] = {"stuck_time_s": None, "time_budget_factor": 2.0}
-# The registered TimeLimit must not cut a budget short: the longest course (three corridor turns)
-# takes about 70 s at 0.2 m/s, so its budget is about 140 s; this cap only guards a runaway episode.
+# The registered TimeLimit must not cut a budget short: the longest course of the built-in suites
+# (7.4 m, a random-block field) takes 37 s at 0.2 m/s, so its budget is 74 s (a corridor with three
+# turns of a user's suite about twice that); this cap only guards a runaway episode.
 EVALUATION_MAX_EPISODE_STEPS = 10_000  # 500 s at 20 Hz
 
 
