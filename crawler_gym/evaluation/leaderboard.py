@@ -417,7 +417,7 @@ def _provenance(rows: Sequence[Row]) -> list[str]:
         return []
     if len(codes) == 1 and codes[0] != "unknown":
         return [f"Every row ran under one code fingerprint, `{codes[0]}` (the hash of the episode code, "
-                "`crawler_gym.evaluation.protocol.code_fingerprint`).", ""]  # fmt: skip
+                "`crawler_gym.evaluation.fingerprint.code_fingerprint`).", ""]  # fmt: skip
     by_code = {c: [r.policy for r in rows if r.code == c] for c in codes}
     listed = "; ".join(f"`{c}`: " + ", ".join(f"`{p}`" for p in ps) for c, ps in by_code.items())
     return [f"**Rows ran under {len(codes)} code fingerprints** ({listed}): episodes from different code are not "

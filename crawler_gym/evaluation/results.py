@@ -14,7 +14,7 @@ Results file: ``evaluate/results/<policy>__<suite>.json``::
         "env": "5 envs",                  # the env(s) the policy was trained for / evaluated on
         "seeds": [0],                     # run ids (training seeds) in the records' "run" field
         "git_commit": "abc1234", "command": "crawler-gym eval ...",
-        "code_fingerprint": "1a2b3c4d5e6f",  # the hash of the code that ran the episodes (protocol.code_fingerprint)
+        "code_fingerprint": "1a2b3c4d5e6f",  # the hash of the code that ran the episodes (fingerprint.code_fingerprint)
         "crawler_gym_version": "0.1.0", "created": "2025-01-01T00:00:00+00:00"
       },
       "records": [ {EpisodeRecord.to_dict()}, ... ]
@@ -53,6 +53,7 @@ from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from crawler_gym.evaluation.fingerprint import code_fingerprint
 from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, jsonable
 
 RESULTS_FORMAT = "crawler_gym.results/1"
@@ -125,7 +126,6 @@ def make_metadata(
 ) -> dict[str, Any]:
     """The metadata block of a results file (``suite_entries``: the ids of all the suite's entries)."""
     from crawler_gym import __version__
-    from crawler_gym.evaluation.protocol import code_fingerprint
 
     if kind not in KINDS:
         raise ValueError(f"kind={kind!r} is not one of {list(KINDS)}")
