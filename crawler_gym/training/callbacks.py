@@ -1,7 +1,7 @@
 """TensorBoard scalars for the crawler's task, logged beside SB3's own.
 
-``crawler/success_rate``, ``crawler/tip_over_rate``, ``crawler/progress``, ``crawler/flipper_collisions``
-and ``reward_terms/<term>`` (each term's per-episode sum), averaged over the episodes that ended since
+``crawler/success_rate``, ``crawler/tip_over_rate``, ``crawler/progress``, ``crawler/flipper_collisions``,
+``crawler/difficulty`` (the episodes' difficulty: the curriculum's level when it is on) and ``reward_terms/<term>`` (each term's per-episode sum), averaged over the episodes that ended since
 SB3's last log dump (``logger.record_mean``).
 """
 
@@ -39,5 +39,7 @@ class CrawlerMetricsCallback(BaseCallback):
         log("crawler/tip_over_rate", float(info.get("termination_reason") == "tipped_over"))
         log("crawler/progress", float(info.get("progress", 0.0)))
         log("crawler/flipper_collisions", float(info.get("flipper_collisions", 0)))
+        if info.get("difficulty") is not None:  # the curriculum's level, or the drawn one without it
+            log("crawler/difficulty", float(info["difficulty"]))
         for name, total in term_sums.items():
             log(f"reward_terms/{name}", float(total))

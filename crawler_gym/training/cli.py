@@ -27,6 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--eval-envs", type=int, default=1,
                         help="validation envs run at once, in worker processes when > 1 (default 1: in this process)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
+    parser.add_argument("--curriculum", action="store_true",
+                        help="each training env's difficulty rises on success and falls on an early failure (legged_gym style)")
     parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false", help="no progress bar")  # fmt: skip
 
 

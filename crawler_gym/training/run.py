@@ -42,6 +42,7 @@ class TrainArgs:
     checkpoint_freq: int = 50_000
     progress_bar: bool = True
     vec_env: str = "subproc"  # one of VEC_ENV_KINDS
+    curriculum: bool = False  # training envs follow a difficulty curriculum (training/curriculum.py)
 
 
 def worker_env(env_id: str, **env_kwargs: Any):
@@ -59,8 +60,11 @@ def worker_env(env_id: str, **env_kwargs: Any):
     return gym.make(f"crawler_gym:{env_id}", **env_kwargs)
 
 
-def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str = "subproc"):
-    """``n_envs`` envs, one worker process each (``kind="subproc"``, spawned) or all in this one ("dummy")."""
+def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str = "subproc", curriculum: bool = False):
+    """``n_envs`` envs, one worker process each (``kind="subproc"``, spawned) or all in this one ("dummy");
+    with ``curriculum``, each in a :class:`~crawler_gym.training.curriculum.DifficultyCurriculum`."""
+    from crawler_gym.training.curriculum import DifficultyCurriculum
+
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -74,6 +78,7 @@ def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]
         env_kwargs=env_kwargs,
         vec_env_cls=SubprocVecEnv if use_subproc else DummyVecEnv,
         vec_env_kwargs={"start_method": "spawn"} if use_subproc else None,
+        wrapper_class=DifficultyCurriculum if curriculum else None,
     )
 
 
@@ -124,7 +129,7 @@ def train(args: TrainArgs) -> Path:
     (run_dir / "config.yml").write_text(yaml.safe_dump(json.loads(json.dumps(asdict(cfg), default=str)), sort_keys=False))
     configure_torch()
 
-    env = make_vec_env(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env)
+    env = make_vec_env(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env, curriculum=args.curriculum)
     # One validation env steps in this process while the workers wait; more run in workers of their own
     # (the episodes then come from several seeded envs, so other validation levels than with one).
     eval_env = make_vec_env(args.env_id, args.eval_envs, args.seed + 10_000, {**env_kwargs, "split": "validation"}, args.vec_env)
