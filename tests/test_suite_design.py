@@ -12,6 +12,7 @@ import pytest
 
 from crawler_gym.cli import main
 from crawler_gym.contract import SPLIT_RANGES
+from crawler_gym.evaluation import suite_design
 from crawler_gym.evaluation.suite_design import GENERATED_SUITES, ROBUSTNESS_CONDITIONS, SEEDS_PER_CELL, suite_yaml
 from crawler_gym.evaluation.suites import SUITE_NAMES, load_suite, suites_dir
 
@@ -23,7 +24,7 @@ AXES = {  # family: {terrain parameter: its levels}
     "step": {"height_m": (-0.4, -0.3, -0.2, -0.1, 0.1, 0.2, 0.3, 0.4), "approach_deg": (0.0, 25.0, 50.0, 75.0)},
     "stairs": {"direction": ("up", "down"), "rise_m": (0.10, 0.16, 0.22), "approach_deg": (0.0, 20.0, 40.0)},
     "slope": {"incline_deg": (10.0, 20.0, 28.0, 35.0), "approach_deg": (0.0, 30.0, 60.0, 80.0)},
-    "random_steps": {"max_height_m": (0.1, 0.2, 0.3), "fill_fraction": (0.3, 0.6, 0.9)},
+    "random_steps": {"max_height_m": (0.1, 0.2, 0.3), "fill_fraction": (0.5, 0.7, 0.9)},
     "corridor_turns": {"width_m": (0.7, 0.8, 1.0, 1.2), "num_turns": (1, 2), "turn_deg": (45.0, 90.0)},
 }
 ENV_IDS = {"step": "CrawlerStep-v0", "stairs": "CrawlerStairs-v0", "slope": "CrawlerSlope-v0",
@@ -184,3 +185,25 @@ def test_suites_command_lists_and_writes_them(tmp_path: Path, capsys: pytest.Cap
     for name in GENERATED_SUITES:
         assert (tmp_path / f"{name}.yaml").read_text() == (suites_dir() / f"{name}.yaml").read_text()
     assert f"wrote {tmp_path / 'standard.yaml'}" in capsys.readouterr().out
+
+
+def test_every_cell_lies_in_the_training_distribution() -> None:
+    """Held-out levels differ from training ones by their seeds, not their kind: each grid value is one
+    the family samples (its sample range, or its difficulty-scaled span)."""
+    from crawler_gym.terrain import parameter_table
+
+    for grid in suite_design.GRIDS:
+        table = {p.name: p for p in parameter_table("corridor" if grid.family == "corridor_turns" else grid.family)}
+        for axis in grid.axes:
+            param = table[axis.param]
+            for value in axis.values:
+                if param.kind == "choice":
+                    assert value in param.choices
+                    continue
+                if param.easy is not None:
+                    low, high = sorted((param.easy, param.hard))
+                    if axis.param == "height_m":  # |height| is scaled, the sign drawn
+                        value = abs(value)
+                else:
+                    low, high = param.sample_range if param.sample_range is not None else (param.low, param.high)
+                assert low - 1e-9 <= value <= high + 1e-9, (grid.family, axis.param, value, (low, high))

@@ -20,6 +20,10 @@ episodes. With 5 seeds a cell (455 episodes) the reference took 3 min 8 s on 2 c
 ``--workers 2``; 8 seeds keep the slowest policy well inside the benchmark's bound of 20 minutes
 a policy while narrowing a cell's success to steps of 1/8.
 
+Every cell lies inside what the training envs draw (``difficulty=None`` draws each scaled parameter
+on its own), so that the held-out levels differ from the training ones by their seeds, not by their
+kind: the stairs' approach is scaled 0-40 deg, and the blocks' fill fraction is drawn in [0.5, 0.9].
+
 Seed rule (fixed here, written into each file): ``level_seed = split_base + 100_000 * family_index
 + 100 * cell_index + k`` with ``k`` the seed index; ``split_base`` is 2**31 for ``standard`` (the
 test split) and 2**30 for ``validation`` (the same cells on other levels, for development).
@@ -91,7 +95,7 @@ GRIDS: tuple[FamilyGrid, ...] = (
         Axis("direction", ("up", "down"), ""), Axis("rise_m", (0.10, 0.16, 0.22), "r"), Axis("approach_deg", (0.0, 20.0, 40.0), "a"))),
     FamilyGrid("slope", "CrawlerSlope-v0", (Axis("incline_deg", (10.0, 20.0, 28.0, 35.0), "i"), Axis("approach_deg", (0.0, 30.0, 60.0, 80.0), "a"))),
     FamilyGrid("random_steps", "CrawlerRandomSteps-v0", (
-        Axis("max_height_m", (0.1, 0.2, 0.3), "h"), Axis("fill_fraction", (0.3, 0.6, 0.9), "f"))),
+        Axis("max_height_m", (0.1, 0.2, 0.3), "h"), Axis("fill_fraction", (0.5, 0.7, 0.9), "f"))),
     FamilyGrid("corridor_turns", "CrawlerCorridor-v0", (
         Axis("width_m", (0.7, 0.8, 1.0, 1.2), "w"), Axis("num_turns", (1, 2), "n"), Axis("turn_deg", (45.0, 90.0), "t")),
         fixed=(("step_height_m", 0.0),)),
