@@ -79,8 +79,7 @@ def test_expansion_margin_frees_the_stairs_dead_point():
     for margin in (0.0, 1.0):
         env = gym.make("CrawlerStairs-v0", split="validation", difficulty=0.3, robot_spec=smooth_belt)
         policy = make_policy("geometric", env, expansion_margin_cells=margin)
-        # met head-on, as it was found (the stairs' approach, appended later, is scaled by difficulty)
-        obs, info = env.reset(seed=0, options={"level_seed": 1073771927, "terrain": {"approach_deg": 0.0}})
+        obs, info = env.reset(seed=0, options={"level_seed": 1073771927})
         done = False
         while not done:
             obs, _, terminated, truncated, info = env.step(policy.predict(obs, deterministic=True)[0])

@@ -35,9 +35,7 @@ def _paper_step(approach_deg: float, seed_index: int, **env_kwargs) -> tuple[str
 # of the first model climbs it, and the 55 deg level that stalled beside it (docs/traction.md).
 STALLS = {
     # validation stairs, 0.14 m rise: with the paper's h_F the front flipper tips press the riser
-    # (met head-on, as it was found: the stairs' approach, appended later, is scaled by difficulty)
-    "stairs_dead_point": ("CrawlerStairs-v0", 1073771927, {"split": "validation", "difficulty": 0.3},
-                          {"terrain": {"approach_deg": 0.0}}, DEFAULT_SPEC),
+    "stairs_dead_point": ("CrawlerStairs-v0", 1073771927, {"split": "validation", "difficulty": 0.3}, {}, DEFAULT_SPEC),
     # the paper's task (a): 0.30 m step at 50 deg, hull and one track on the step's edge
     "step_50deg": (*_paper_step(50.0, 3, yaw_rate_loop=False), FIRST_HULL_SPEC),
 }

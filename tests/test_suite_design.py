@@ -189,12 +189,16 @@ def test_suites_command_lists_and_writes_them(tmp_path: Path, capsys: pytest.Cap
 
 def test_every_cell_lies_in_the_training_distribution() -> None:
     """Held-out levels differ from training ones by their seeds, not their kind: each grid value is one
-    the family samples (its sample range, or its difficulty-scaled span)."""
+    the family samples (its sample range, or its difficulty-scaled span), but for the one held-out kind
+    suite_design.py names (oblique stairs: CrawlerStairs-v0 samples head-on flights)."""
     from crawler_gym.terrain import parameter_table
 
     for grid in suite_design.GRIDS:
         table = {p.name: p for p in parameter_table("corridor" if grid.family == "corridor_turns" else grid.family)}
         for axis in grid.axes:
+            if (grid.family, axis.param) == ("stairs", "approach_deg"):
+                assert table["approach_deg"].sample_range == (0.0, 0.0)  # head-on in training: held out
+                continue
             param = table[axis.param]
             for value in axis.values:
                 if param.kind == "choice":

@@ -56,31 +56,19 @@ def _old_params(level_seed: int, difficulty: float | None, overrides: dict[str, 
 LEVELS = [(seed, d) for seed in (0, 7, 123_456, 2**30 + 5, 2**31 + 100_000 + 400) for d in (None, 0.0, 0.5, 1.0)]
 
 
-@pytest.mark.parametrize("overrides", [{"approach_deg": 0.0}, {"approach_deg": 0.0, "side": "left", "rise_m": 0.16}])
+@pytest.mark.parametrize("overrides", [{}, {"approach_deg": 0.0}, {"approach_deg": 0.0, "side": "left", "rise_m": 0.16}])
 def test_head_on_flights_are_the_flights_of_before(overrides: dict[str, Any]) -> None:
     """Same level seed, same flight: the new parameters are drawn after the old ones, and approach 0
     takes the head-on builder (exactly the same boxes)."""
     for seed, difficulty in LEVELS:
         terrain = generate_terrain("stairs", level_seed=seed, difficulty=difficulty, overrides=overrides)
         old = _old_params(seed, difficulty, {k: v for k, v in overrides.items() if k not in ("approach_deg", "side")})
-        assert terrain.params["approach_deg"] == 0.0
+        assert terrain.params["approach_deg"] == 0.0  # sampled flights are met head-on
         assert {k: v for k, v in terrain.params.items() if k not in ("family", "approach_deg", "side")} == old
         boxes, course, bounds, start_z = _old_head_on_build(old)
         np.testing.assert_array_equal(terrain.boxes, np.array(boxes).reshape(-1, 10))
         np.testing.assert_array_equal(terrain.course_xy_m, course)
         assert terrain.bounds_xy_m == bounds and terrain.start_ground_z_m == start_z
-
-
-def test_sampled_flights_keep_their_old_parameters_and_turn_with_difficulty() -> None:
-    """Without an override the flight is the one of before (rise, run, count, direction, run-up), met at
-    an approach the difficulty sets, 0 deg at d = 0 to 40 deg at d = 1 (within the jitter of 0.1)."""
-    for seed, difficulty in LEVELS:
-        terrain = generate_terrain("stairs", level_seed=seed, difficulty=difficulty)
-        assert {k: v for k, v in terrain.params.items() if k not in ("family", "approach_deg", "side")} == _old_params(seed, difficulty, {})
-        if difficulty is not None:
-            low, high = max(0.0, difficulty - 0.1), min(1.0, difficulty + 0.1)
-            assert 40.0 * low - 1e-9 <= terrain.params["approach_deg"] <= 40.0 * high + 1e-9
-    assert generate_terrain("stairs", level_seed=5, difficulty=0.0).params["approach_deg"] <= 4.0 + 1e-9
 
 
 def _centre_line_heights(terrain, xs: np.ndarray, y: float = 0.0) -> np.ndarray:

@@ -20,9 +20,14 @@ episodes. With 5 seeds a cell (455 episodes) the reference took 3 min 8 s on 2 c
 ``--workers 2``; 8 seeds keep the slowest policy well inside the benchmark's bound of 20 minutes
 a policy while narrowing a cell's success to steps of 1/8.
 
-Every cell lies inside what the training envs draw (``difficulty=None`` draws each scaled parameter
-on its own), so that the held-out levels differ from the training ones by their seeds, not by their
-kind: the stairs' approach is scaled 0-40 deg, and the blocks' fill fraction is drawn in [0.5, 0.9].
+Every cell but one axis lies inside what the training envs draw (``difficulty=None`` draws each
+scaled parameter on its own), so that held-out levels differ from training ones by their seeds, not
+their kind; the blocks' fill fraction, for one, is drawn in [0.5, 0.9], so the grid's is too. The
+exception is the stairs' approach (20 and 40 deg): ``CrawlerStairs-v0`` samples head-on flights, and
+sampling oblique ones changes that env's levels and, measured, takes the reference from above
+``fixed`` to level with it on the mixed env's 200 acceptance levels (148 each; synced 168), because
+the reference crabs along the risers of oblique flights going up (tests/test_terrain_stairs_oblique.py).
+Oblique stairs are therefore a held-out kind for now, to be sampled by a versioned env.
 
 Seed rule (fixed here, written into each file): ``level_seed = split_base + 100_000 * family_index
 + 100 * cell_index + k`` with ``k`` the seed index; ``split_base`` is 2**31 for ``standard`` (the

@@ -4,10 +4,9 @@ Up: each tread is a box from the ground; the top landing reaches to the end of t
 Down: the robot starts on a landing ``num_steps * rise_m`` high. Sampled flights are no steeper
 than MAX_PITCH_DEG (the run is lengthened when needed); explicit overrides are taken as given.
 ``approach_deg`` turns the flight's edges against the heading (``run_m`` is measured along the
-flight's fall line); the difficulty sets it from head-on (0) to 40 deg, the standard suite's widest
-stairs cell, so that training levels cover the test cells. The two approach parameters come last in
-the table: a level seed draws the same rise, run, count, direction and run-up it drew before they
-existed, now met at an angle.
+flight's fall line); sampled flights are met head-on, an oblique one is asked for by override (the
+standard suite's stairs cells). The two approach parameters come last in the table so that a level
+seed draws the same flight it drew before they existed.
 """
 
 from __future__ import annotations
@@ -33,7 +32,7 @@ PARAMS = (
     Param("direction", "-", "up or down the flight", kind="choice", choices=("up", "down")),
     START_DISTANCE,
     Param("approach_deg", "deg", "angle between the heading and the flight's fall line, 0 = head-on",
-          low=0.0, high=45.0, easy=0.0, hard=40.0),
+          low=0.0, high=45.0, sample_range=(0.0, 0.0)),
     SIDE,
 )
 
