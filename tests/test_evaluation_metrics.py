@@ -291,9 +291,15 @@ def test_records_written_before_the_costs_still_load_with_none_costs() -> None:
 def test_every_maintained_results_file_loads() -> None:
     from crawler_gym.evaluation.leaderboard import load_results_dir
 
+    from crawler_gym.contract import POLICY_NAMES
+    from crawler_gym.evaluation.suites import load_suite
+
     results = load_results_dir(Path(__file__).resolve().parents[1] / "evaluate" / "results")
-    assert len(results) >= 7 and all(len(r.records) >= 500 for r in results)
+    rows = {(r.suite, r.policy) for r in results}
+    # every built-in policy has its row on the leaderboard's suites, and every file is complete
+    assert {(suite, p) for suite in ("standard", "robustness") for p in POLICY_NAMES} <= rows
     for r in results:
+        assert not r.coverage.partial and len(r.records) == len(load_suite(r.suite)) * len(r.metadata["seeds"])
         assert {s.episodes for s in aggregate(r.records, by=())} == {len(r.records)}
 
 

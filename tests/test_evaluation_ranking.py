@@ -137,4 +137,5 @@ def test_the_reading_guide_states_what_the_numbers_show() -> None:
     text = "\n".join(ranking.reading_guide(ranking.ranking_rows(by_policy, "ref"), "ref", by_policy))
     assert "`better` has the highest headline, 100.0 %" in text
     assert "above the reference with the paired interval of the difference above 0: `better`" in text
-    assert "`better` spends 40.0 J per metre driven where it succeeds, `ref` 2.0 (20 x)" in text
+    assert "`better`'s successes cost 40.0 J of flipper work per metre against 2.0 (20.0 x)" in text
+    assert "5.7 deg of largest roll beyond the terrain against 5.7 for `ref`'s" in text

@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
 def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
     """Per suite: success by family for every ranked policy, success against cost, success by cell (factorial
     suites) and the traversability maps of the step levels."""
-    from crawler_gym.evaluation import cell_plots, cost_plots, plots, ranking
+    from crawler_gym.evaluation import cell_plots, cost_plots, plots, ranking, robustness
     from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY, ranked_results, safe_name
 
     by_suite: dict[str, dict[str, list]] = {}
@@ -69,6 +69,8 @@ def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
     written: list[Path] = []
     folder = Path(plots_dir)
     for suite, by_policy in sorted(by_suite.items()):
+        if any(robustness.condition_success(records) for records in by_policy.values()):
+            continue  # a robustness suite: the leaderboard shows its condition table, no figure
         ordered = dict(sorted(by_policy.items(), key=lambda kv: _policy_order(kv[0])))
         written.append(plots.save_figure(plots.success_by_family(ordered), folder / f"success_by_family__{safe_name(suite)}.png"))
         reference = REFERENCE_POLICY if REFERENCE_POLICY in ordered else None

@@ -34,6 +34,7 @@ with its sensitivity to its constants (:mod:`crawler_gym.evaluation.cost_score`)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -358,11 +359,15 @@ def render_leaderboard(
         edges = _suite_edges(suite, results)
         ranked = ranked_results(results)
         rows, used = compute_rows(ranked, edges, reference_policy, reps=reps)
+        by_policy = {r.policy: r.records for r in ranked if r.records}
+        robustness_table = robustness.render_robustness({r.policy: by_policy[r.policy] for r in rows}, suite)
+        if robustness_table:  # one level a cell: the score's level bootstrap has nothing to resample
+            rows, used = [dataclasses.replace(r, score=None, score_method="") for r in rows], ()
         table = render_rows(rows) if rows else ["No complete results on this suite: the files below are partial."]
         lines += [f"## Suite `{suite}`", ""] + table + [""]
         if used:
             lines += [f"Score over {len(used)} cells.", ""]
-        elif not any(r.policy == reference_policy for r in ranked):
+        elif not any(r.policy == reference_policy for r in ranked) and not robustness_table:
             partial_reference = any(r.policy == reference_policy for r in results)
             lines += [f"No normalised score: results for `{reference_policy}` on this suite are needed"
                       + (" (its file is partial, see below)." if partial_reference else "."), ""]  # fmt: skip
@@ -371,10 +376,8 @@ def render_leaderboard(
         if unchecked:
             lines += ["Coverage not checked (the suite is not built in and the file lists no `suite_entries`): "
                       + ", ".join(f"`{p}`" for p in unchecked) + ".", ""]  # fmt: skip
-        by_policy = {r.policy: r.records for r in ranked if r.records}
-        table = robustness.render_robustness(by_policy, suite)
-        if table:  # a robustness suite: its conditions are the comparison, the other sections mix them
-            lines += table + render_partial(results, suite)
+        if robustness_table:  # a robustness suite: its conditions are the comparison, the other sections mix them
+            lines += robustness_table + render_partial(results, suite)
             continue
         if rows:
             ranking_rows = _ranking_rows(ranked, reference_policy)

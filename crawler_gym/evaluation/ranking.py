@@ -358,15 +358,13 @@ def reading_guide(rows: Sequence[RankingRow], reference: str | None,
             parts.append("not told apart from it on these levels (the interval holds 0): " + _names(tied))
         if parts:
             out.append(f"  Against `{reference}`: " + "; ".join(parts) + ".")
-    energy = [(r.costs.get("energy_j_per_m"), r.policy) for r in rows if r.costs.get("energy_j_per_m") is not None]
-    if energy:
-        cheapest = min(energy, key=lambda e: e[0].estimate)  # type: ignore[union-attr]
-        dearest = max(energy, key=lambda e: e[0].estimate)  # type: ignore[union-attr]
-        line = (f"- **Cost.** Success is bought with flipper work: `{dearest[1]}` spends {dearest[0].estimate:.1f} J per metre "
-                f"driven where it succeeds, `{cheapest[1]}` {cheapest[0].estimate:.1f}")  # type: ignore[union-attr]
-        if cheapest[0].estimate > 0:  # type: ignore[union-attr]
-            line += f" ({dearest[0].estimate / cheapest[0].estimate:.0f} x)"  # type: ignore[union-attr]
-        out.append(line + "; read the cost columns beside the success column, and the leaderboard's cost-aware score for one number.")
+    by_name = {r.policy: r for r in rows}
+    versus = by_name.get(reference) if reference is not None and best.policy != reference else None
+    if versus is None and len(rows) > 1:
+        versus = rows[1]
+    if versus is not None:
+        out.append("- **Cost.** " + _cost_comparison(best, versus) + "; read the cost columns beside the success "
+                   "column, and the leaderboard's cost-aware score for one number.")
     cells = discriminating_cells(records_by_policy)
     outcomes: dict[tuple[str, str], set[bool]] = {}
     for records in records_by_policy.values():
@@ -377,6 +375,21 @@ def reading_guide(rows: Sequence[RankingRow], reference: str | None,
     out.append(f"- **Cells.** {len(cells)} of the {len(outcomes)} cells discriminate between these rows; every row "
                f"always succeeds in {always} and never in {never}: those are in the per-cell figure, not in the headline.")
     return out + [""]
+
+
+def _cost_comparison(first: RankingRow, other: RankingRow) -> str:
+    """What ``first``'s successes cost against ``other``'s: energy per metre and roll beyond the terrain."""
+    parts = []
+    energy, roll = first.costs.get("energy_j_per_m"), first.costs.get("max_abs_roll_over_terrain_rad")
+    energy_o, roll_o = other.costs.get("energy_j_per_m"), other.costs.get("max_abs_roll_over_terrain_rad")
+    if energy is not None and energy_o is not None:
+        ratio = f" ({energy.estimate / energy_o.estimate:.1f} x)" if energy_o.estimate > 0 else ""
+        parts.append(f"{energy.estimate:.1f} J of flipper work per metre against {energy_o.estimate:.1f}{ratio}")
+    if roll is not None and roll_o is not None:
+        parts.append(f"{RAD_TO_DEG * roll.estimate:.1f} deg of largest roll beyond the terrain against {RAD_TO_DEG * roll_o.estimate:.1f}")
+    if not parts:
+        return f"the records of `{first.policy}` or `{other.policy}` carry no costs"
+    return f"`{first.policy}`'s successes cost " + " and ".join(parts) + f" for `{other.policy}`'s"
 
 
 def _names(policies: Sequence[str]) -> str:
