@@ -150,3 +150,30 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
     for seed in (0, 1, 2):
         assert f"--seed {seed} --timesteps 100000" in card and f"runs/ppo-absolute-CrawlerMixed-v0-s{seed}" in card
     assert "Not evaluated yet" in card and "tensorboard.png" in card
+
+
+def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):
+    """A baseline's card gives its v1 headline, difference to the reference and costs, from the leaderboard's files."""
+    import json
+
+    from crawler_gym.training.cards import evaluation_lines
+
+    committed = REPO / "evaluate" / "results"
+    for suite in ("standard", "robustness"):
+        data = json.loads((committed / f"geometric__{suite}.json").read_text())
+        (tmp_path / f"geometric__{suite}.json").write_text(json.dumps(data))
+        # a stand-in agent: the reference's episodes, failing every other stairs level
+        data["metadata"].update(policy="agent-x", kind="agent", policy_specs=["agent-x"])
+        for i, record in enumerate(data["records"]):
+            record["policy"] = "agent-x"
+            if record["family"] == "stairs" and i % 2:
+                record.update(success=False, termination_reason=None, truncated=True, time_to_goal_s=None)
+        (tmp_path / f"agent-x__{suite}.json").write_text(json.dumps(data))
+    text = "\n".join(evaluation_lines("agent-x", tmp_path, validation_dir=tmp_path)["lines"])
+    assert "| policy | family-weighted success [CI] | vs `geometric` (points) |" in text
+    # the first agent-x line after the provenance table's (which names its kind) is its headline row
+    headline = next(line for line in text.splitlines() if line.startswith("| agent-x | ") and " | agent | " not in line)
+    difference = float(headline.split(" | ")[2].split(" [")[0])
+    assert difference < 0  # it lost stairs levels the reference won, and nothing else changed
+    assert "### Robustness (`robustness`)" in text and "| agent-x | " in text.split("### Robustness")[1]
+    assert evaluation_lines("nobody", tmp_path) is None

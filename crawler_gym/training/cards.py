@@ -111,7 +111,7 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         *(
             f"crawler-gym train --algo {a['algo']} --env {a['env_id']} --action-mode {a['action_mode']} "
             f"--seed {a['seed']} --timesteps {a['timesteps']} --eval-freq {a['eval_freq']} "
-            f"--eval-episodes {a['eval_episodes']}"
+            f"--eval-episodes {a['eval_episodes']}" + (" --curriculum" if a.get("curriculum") else "")
             for a in args
         ),
         f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(f"runs/{run_name(a)}" for a in args),
@@ -146,20 +146,49 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
     return "\n".join(lines) + "\n"
 
 
-def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results")) -> dict[str, Any] | None:
-    """The card's evaluation section, from this baseline's row of the leaderboard."""
-    from crawler_gym.evaluation.leaderboard import compute_rows, load_results_dir, ranked_results, render_rows
+VALIDATION_DIR = Path("runs/eval-validation")  # where `crawler-gym eval --suite validation --out ...` put a model's validation results
+
+
+def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), validation_dir: Path = VALIDATION_DIR) -> dict[str, Any] | None:
+    """The card's evaluation section on the benchmark's protocol: this baseline's leaderboard rows
+    (standard: the headline over the discriminating cells, its difference to the reference and the
+    costs; robustness when run) beside the reference's, and its validation results when present."""
+    from crawler_gym.evaluation import ranking, robustness
+    from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY, compute_rows, load_results_dir, ranked_results, render_rows
 
     path = results_dir / f"{name}__standard.json"
     if not path.exists():
         return None
-    standard = [r for r in ranked_results(load_results_dir(results_dir)) if r.suite == "standard"]
+    ranked = ranked_results(load_results_dir(results_dir))
+    standard = [r for r in ranked if r.suite == "standard"]
     rows, _ = compute_rows(standard)
-    mine = [r for r in rows if r.policy == name]
-    reference = [r for r in rows if r.kind == "reference"]
-    lines = [f"Standard suite (test split), from `{path}`, with the reference controller's row:", "", *render_rows(mine + reference)]
-    if mine and mine[0].improvement is not None and reference:
-        lines += ["", f"Probability of improvement over `{reference[0].policy}` per task (rliable): {mine[0].improvement:.2f}."]
+    shown = [r for r in rows if r.policy == name] + [r for r in rows if r.kind == "reference"]
+    lines = [f"Standard suite (test split), from `{path}`, with the reference controller's row:", "", *render_rows(shown), ""]
+    by_policy = {r.policy: r.records for r in standard if r.records}
+    reference = REFERENCE_POLICY if REFERENCE_POLICY in by_policy else None
+    headline = {r.policy: r for r in ranking.ranking_rows(by_policy, reference)}
+    lines += ["| policy | " + " | ".join(ranking.readme_headings(reference)) + " |",
+              "|---|" + "|".join("---" for _ in ranking.readme_headings(reference)) + "|"]  # fmt: skip
+    lines += [f"| {p} | " + " | ".join(ranking.readme_cells(headline[p])) + " |" for p in (name, reference) if p in headline]
+    lines += ["", "Headline: family-weighted success over the cells where the leaderboard's rows differ (docs/benchmark.md); "
+              "costs: means over the successful episodes."]  # fmt: skip
+    if shown and shown[0].improvement is not None and reference:
+        lines += ["", f"Probability of improvement over `{reference}` per cell (rliable): {shown[0].improvement:.2f}."]
+    robust = {r.policy: r.records for r in ranked if r.suite == "robustness" and r.policy in (name, reference)}
+    if name in robust:
+        lines += ["", *robustness.render_robustness(robust, "robustness")]
+    validation = validation_dir / f"{name}__validation.json"
+    if validation.exists():
+        from crawler_gym.evaluation.results import read_results
+        from crawler_gym.evaluation.stats import wilson_interval
+
+        records = read_results(validation).records
+        families = list(dict.fromkeys(r.family for r in records))
+        cells = [f"{sum(r.success for r in records if r.family == f)}/{sum(r.family == f for r in records)}" for f in families]
+        total = wilson_interval(sum(r.success for r in records), len(records))
+        lines += ["", f"Validation suite (validation split, `{validation}`): {100 * total.estimate:.1f} % "
+                  f"[{100 * total.low:.1f}, {100 * total.high:.1f}] of {len(records)} episodes; "
+                  + ", ".join(f"{f} {c}" for f, c in zip(families, cells)) + "."]  # fmt: skip
     return {"lines": lines}
 
 
