@@ -345,9 +345,10 @@ def render_leaderboard(
         "resamples test levels instead. Tip-overs: share of episodes. Flipper collisions: flipper-wall contacts an episode.",
         "",
         "Submit a row: `crawler-gym eval --policy <model.zip | package.module:factory> --suite standard --name <name>` "
-        "(repeat `--policy` for each training seed), then `crawler-gym leaderboard`, and commit "
-        "`evaluate/results/<name>__standard.json` with this file. An SB3 zip runs pickled code when loaded: "
-        "evaluate only model files you trust.",
+        "(repeat `--policy` for each training seed) and the same with `--suite robustness`, then `crawler-gym leaderboard`, "
+        "and commit `evaluate/results/<name>__standard.json` and `<name>__robustness.json` with this file. The protocol, "
+        "the suites and the ranking: docs/benchmark.md. An SB3 zip runs pickled code when loaded: evaluate only model "
+        "files you trust.",
         "",
     ]
     if not by_suite:
