@@ -10,6 +10,7 @@ the default controller and four variants. ``tools/geometric_reference.py`` wrote
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -18,14 +19,14 @@ import pytest
 from crawler_gym.control.geometric import GeometricController
 
 DATA = np.load(Path(__file__).parent / "data" / "geometric_reference.npz")
-VARIANTS = {
-    "default": {},
-    "margin1": {"expansion_margin_cells": 1.0},
-    "joint": {"skeleton_plane": "joint"},
-    "nointerp": {"interpolate": False},
-    "levelroll": {"level_roll": True},
-}
-FIELDS = ("next_xy_m", "next_yaw_rad", "target_z_m", "target_roll_rad", "target_pitch_rad", "flipper_angles_rad")
+# The recorder (tools/geometric_reference.py) names the controllers it recorded and their fields:
+# the test checks exactly those, and that the file holds them.
+_spec = importlib.util.spec_from_file_location("geometric_reference", Path(__file__).parents[1] / "tools" / "geometric_reference.py")
+_recorder = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_recorder)
+VARIANTS = _recorder.VARIANTS
+FIELDS = tuple(f for f in _recorder.FIELDS if f != "contact_found")
+assert {key.split("/")[0] for key in DATA.files if "/" in key} == {*VARIANTS, "layers"}  # and the grid-map layers
 
 
 def test_the_recorded_observations_span_the_joint_range() -> None:
