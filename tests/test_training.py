@@ -91,6 +91,33 @@ def test_resume_continues_the_step_count(tmp_path):
 
 
 @pytest.mark.slow
+def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_path):
+    # A run cut short and resumed from an earlier checkpoint keeps its curve up to that checkpoint,
+    # the first command's args.yml, and one segments.json entry per stretch that summary.json sums.
+    import json
+
+    run_dir = train(_args(tmp_path, "ppo", "absolute"))  # PPO's rollouts of 64: 192 steps, checkpoints at 64, 128, 192
+    first_curve = np.load(run_dir / "evaluations.npz")["timesteps"].tolist()
+    assert first_curve == [64, 128, 192]
+    resumed = train(_args(tmp_path, "ppo", "absolute", timesteps=128, resume=str(run_dir / "checkpoints" / "model_128_steps.zip")))
+    assert resumed == run_dir
+    assert np.load(run_dir / "evaluations.npz")["timesteps"].tolist() == [64, 128, 192, 256]
+    assert yaml.safe_load((run_dir / "args.yml").read_text())["resume"] is None
+    segments = json.loads((run_dir / "segments.json").read_text())
+    assert [(s["from_steps"], s["to_steps"], s["finished"]) for s in segments] == [(0, 192, True), (128, 256, True)]
+    assert segments[1]["args"]["resume"].endswith("model_128_steps.zip")
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["timesteps"] == 256 and summary["segments"] == 2
+    assert summary["wall_s"] == pytest.approx(sum(s["wall_s"] for s in segments))
+    # the model card lists both commands, each with the steps it trained
+    from crawler_gym.training.cards import train_commands
+
+    first, second = train_commands(run_dir, yaml.safe_load((run_dir / "args.yml").read_text()))
+    assert "--resume" not in first and first.endswith("# steps 0 to 192")
+    assert "--resume " in second and "model_128_steps.zip" in second and second.endswith("# steps 128 to 256")
+
+
+@pytest.mark.slow
 def test_validation_runs_on_several_envs_at_once(tmp_path):
     # --eval-envs 2: the validation episodes of each run come from two worker envs, as many as asked
     args = _args(tmp_path, "ppo", "absolute", eval_envs=2)

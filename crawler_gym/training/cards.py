@@ -27,7 +27,7 @@ CURVE_TAGS = (
     ("crawler/progress", "training progress (course fraction)"),
     ("eval/mean_reward", "validation return"),
 )
-RUN_FILES = ("vecnormalize.pkl", "config.yml", "args.yml", "summary.json", "evaluations.npz")
+RUN_FILES = ("vecnormalize.pkl", "config.yml", "args.yml", "summary.json", "segments.json", "evaluations.npz")
 
 
 def export_model(run_dir: Path, out_dir: Path) -> Path:
@@ -108,13 +108,8 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         "",
         "## How it was made",
         "```bash",
-        *(
-            f"crawler-gym train --algo {a['algo']} --env {a['env_id']} --action-mode {a['action_mode']} "
-            f"--seed {a['seed']} --timesteps {a['timesteps']} --eval-freq {a['eval_freq']} "
-            f"--eval-episodes {a['eval_episodes']}" + (" --curriculum" if a.get("curriculum") else "")
-            for a in args
-        ),
-        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(f"runs/{run_name(a)}" for a in args),
+        *(command for run, a in zip(runs, args) for command in train_commands(run, a)),
+        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(a.get("run_dir") or f"runs/{run_name(a)}" for a in args),
         "```",
         f"Hyperparameters: `seed*/config.yml` (from `crawler_gym/data/train/{first['algo']}.yml`); the files beside each model "
         "are what `crawler-gym eval` needs to load it (normalisation, action mode).",
@@ -190,6 +185,33 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), va
                   f"[{100 * total.low:.1f}, {100 * total.high:.1f}] of {len(records)} episodes; "
                   + ", ".join(f"{f} {c}" for f, c in zip(families, cells)) + "."]  # fmt: skip
     return {"lines": lines}
+
+
+def train_commands(run_dir: Path, args: dict[str, Any]) -> list[str]:
+    """The commands that trained a run: the first, then one per resume (``segments.json``), each with
+    the steps it took the run to, since a run cut short resumes from a checkpoint."""
+    from crawler_gym.training.ledger import read_segments
+
+    segments = read_segments(run_dir)
+    if len(segments) < 2:
+        return [_train_command(args)]
+    return [f"{_train_command(s['args'])}  # steps {s['from_steps']:,} to {s['to_steps']:,}" for s in segments]
+
+
+def _train_command(a: dict[str, Any]) -> str:
+    command = (
+        f"crawler-gym train --algo {a['algo']} --env {a['env_id']} --action-mode {a['action_mode']} "
+        f"--seed {a['seed']} --timesteps {a['timesteps']} --eval-freq {a['eval_freq']} --eval-episodes {a['eval_episodes']}"
+    )
+    if a.get("curriculum"):
+        command += " --curriculum"
+    if a.get("config_path"):
+        command += f" --config {a['config_path']}"
+    if a.get("run_dir"):
+        command += f" --run-dir {a['run_dir']}"
+    if a.get("resume"):
+        command += f" --resume {a['resume']}"
+    return command
 
 
 def run_name(args: dict[str, Any]) -> str:

@@ -3,15 +3,20 @@
 A run folder (``runs/<algo>-<action_mode>-<env>-s<seed>/`` unless given) holds:
 ``config.yml`` (the hyperparameters used), ``args.yml`` (the command's arguments), ``model.zip``,
 ``vecnormalize.pkl`` (observation statistics, when normalising), ``evaluations.npz`` (periodic
-validation results), ``checkpoints/``, ``tb/`` (TensorBoard) and ``best_model.zip``.
+validation results), ``segments.json`` (each stretch of training and its wall time), ``summary.json``,
+``checkpoints/``, ``tb/`` (TensorBoard) and ``best_model.zip``.
 Validation uses the ``validation`` level split, never ``test``.
+
+A run resumed from a checkpoint (``--resume``) continues the same folder: its evaluations, best model
+and wall time carry on (``training/ledger.py``), and its envs are seeded with ``seed + steps done`` so
+that it draws new levels instead of replaying the first stretch's. It is therefore not step-for-step
+the run that an uninterrupted command would have made.
 """
 
 from __future__ import annotations
 
 import functools
 import json
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -112,10 +117,11 @@ def train(args: TrainArgs) -> Path:
     if args.progress_bar:
         import_extra("tqdm", "the training progress bar (or pass --no-progress-bar)")
         import_extra("rich", "the training progress bar (or pass --no-progress-bar)")
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     from crawler_gym.training.callbacks import CrawlerMetricsCallback
+    from crawler_gym.training.ledger import ContinuingEvalCallback, SegmentLedgerCallback, run_totals
 
     cfg: TrainConfig = load_config(args.algo, args.env_id, args.config_path)
     n_envs = args.n_envs or cfg.n_envs
@@ -125,11 +131,13 @@ def train(args: TrainArgs) -> Path:
     if args.resume is None and (run_dir / "model.zip").exists():
         raise FileExistsError(f"{run_dir} already holds a trained model; pass --resume or another --run-dir")
     output_dir(run_dir, "--run-dir")
-    (run_dir / "args.yml").write_text(yaml.safe_dump(asdict(args), sort_keys=False))
+    if args.resume is None or not (run_dir / "args.yml").exists():  # a resume keeps the first command's; segments.json has each
+        (run_dir / "args.yml").write_text(yaml.safe_dump(asdict(args), sort_keys=False))
     (run_dir / "config.yml").write_text(yaml.safe_dump(json.loads(json.dumps(asdict(cfg), default=str)), sort_keys=False))
     configure_torch()
 
-    env = make_vec_env(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env, curriculum=args.curriculum)
+    steps_done = _steps_of(args.resume) if args.resume else 0
+    env = make_vec_env(args.env_id, n_envs, args.seed + steps_done, env_kwargs, args.vec_env, curriculum=args.curriculum)
     # One validation env steps in this process while the workers wait; more run in workers of their own
     # (the episodes then come from several seeded envs, so other validation levels than with one).
     eval_env = make_vec_env(args.env_id, args.eval_envs, args.seed + 10_000, {**env_kwargs, "split": "validation"}, args.vec_env)
@@ -152,26 +160,32 @@ def train(args: TrainArgs) -> Path:
                 save_freq=max(args.checkpoint_freq // n_envs, 1), save_path=str(run_dir / "checkpoints"),
                 name_prefix="model", save_vecnormalize=cfg.normalize is not None,
             ),
-            EvalCallback(
+            SegmentLedgerCallback(run_dir, asdict(args), every=args.checkpoint_freq),
+            ContinuingEvalCallback(
                 eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(args.eval_freq // n_envs, 1),
                 log_path=str(run_dir), best_model_save_path=str(run_dir), deterministic=True, verbose=0,
             ),
         ]
     )  # fmt: skip
-    started = time.perf_counter()
     model.learn(
         total_timesteps=timesteps, callback=callbacks, progress_bar=args.progress_bar,
         reset_num_timesteps=args.resume is None, tb_log_name="run",
     )  # fmt: skip
-    wall_s = time.perf_counter() - started
     model.save(run_dir / "model.zip")
     if cfg.normalize is not None:
         env.save(str(run_dir / "vecnormalize.pkl"))
-    summary = {"timesteps": int(model.num_timesteps), "wall_s": wall_s, "env_steps_per_s": timesteps / wall_s}
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    (run_dir / "summary.json").write_text(json.dumps(run_totals(run_dir), indent=2))
     env.close()
     eval_env.close()
     return run_dir
+
+
+def _steps_of(model_path: str) -> int:
+    """The env steps a saved model had trained (SB3 stores them in the zip's ``data``)."""
+    import zipfile
+
+    with zipfile.ZipFile(model_path) as archive:
+        return int(json.loads(archive.read("data"))["num_timesteps"])
 
 
 def _vecnormalize_beside(model_path: str) -> Path:
