@@ -147,6 +147,15 @@ def test_committed_configs_parse():
     for algo in ("ppo", "sac"):
         cfg = load_config(algo, "CrawlerMixed-v0")
         assert cfg.policy == "MultiInputPolicy" and cfg.n_timesteps > 0
+    # the experiment configs differ from the default only where their comment says
+    from crawler_gym.training.config import resolve_policy_kwargs
+    from crawler_gym.training.extractors import HeightmapCNN
+
+    cnn = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-heightmap-cnn.yml"))
+    default = load_config("ppo", "CrawlerMixed-v0")
+    assert cnn.hyperparams == default.hyperparams and cnn.n_envs == default.n_envs and cnn.normalize == default.normalize
+    assert resolve_policy_kwargs(cnn.policy_kwargs)["features_extractor_class"] is HeightmapCNN
+    assert {k: v for k, v in cnn.policy_kwargs.items() if not k.startswith("features_extractor")} == default.policy_kwargs
 
 
 @pytest.mark.slow
