@@ -1,4 +1,4 @@
-"""The height-map CNN features extractor: shapes, selection from the YAML, training, saving, loading."""
+"""The height-map features extractors (CNN, pooling): shapes, selection from the YAML, training, saving, loading."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import torch  # noqa: E402
 import crawler_gym  # noqa: E402,F401  (registers the ids)
 from crawler_gym.contract import PATCH_GRID, PROPRIO_SIZE  # noqa: E402
 from crawler_gym.training.config import load_config, resolve_policy_kwargs  # noqa: E402
-from crawler_gym.training.extractors import EXTRACTORS, HeightmapCNN  # noqa: E402
+from crawler_gym.training.extractors import EXTRACTORS, HeightmapCNN, HeightmapPool  # noqa: E402
 
 CNN_KWARGS = "dict(features_extractor_class='HeightmapCNN', features_extractor_kwargs=dict(features_dim=16, channels=[4, 8]), net_arch=[16])"
 
@@ -60,6 +60,28 @@ def test_sizes_are_arguments_and_bad_ones_are_refused(space) -> None:
         HeightmapCNN(gym.spaces.Dict({"proprio": space["proprio"]}))
 
 
+def test_pooling_keeps_each_squares_mean_and_its_highest_cell(space) -> None:
+    extractor = HeightmapPool(space)
+    rows, cols = PATCH_GRID.shape
+    squares = (rows // 4) * (cols // 4)
+    assert extractor.features_dim == 2 * squares + PROPRIO_SIZE and not list(extractor.parameters())
+    heightmap = torch.zeros(2, rows, cols)
+    heightmap[0, 5, 9] = 0.32  # one tall cell in square (1, 2) of the first map: a step's edge
+    heightmap[1, :, : cols // 2] = 0.1  # the second map: a 0.1 m ledge over its left half
+    proprio = torch.arange(2 * PROPRIO_SIZE, dtype=torch.float32).reshape(2, PROPRIO_SIZE)
+    features = extractor({"heightmap": heightmap, "proprio": proprio})
+    mean, high = features[:, :squares].reshape(2, rows // 4, cols // 4), features[:, squares : 2 * squares].reshape(2, rows // 4, cols // 4)
+    assert mean[0, 1, 2].item() == pytest.approx(0.32 / 16) and high[0, 1, 2].item() == pytest.approx(0.32)
+    assert mean[0].sum().item() == pytest.approx(0.32 / 16) and high[0].sum().item() == pytest.approx(0.32)
+    torch.testing.assert_close(mean[1, :, : cols // 8], torch.full((rows // 4, cols // 8), 0.1))
+    torch.testing.assert_close(mean[1, :, cols // 8 :], torch.zeros(rows // 4, cols // 8))
+    torch.testing.assert_close(features[:, 2 * squares :], proprio)
+    assert HeightmapPool(space, cell=8).features_dim == 2 * (rows // 8) * (cols // 8) + PROPRIO_SIZE
+    for bad in (0, 5, 2.0):
+        with pytest.raises(ValueError, match=f"cell={bad!r}"):
+            HeightmapPool(space, cell=bad)
+
+
 def _config(tmp_path: Path, policy_kwargs: str) -> Path:
     entry = {
         "policy": "MultiInputPolicy", "n_envs": 1, "normalize": "{'norm_obs': True, 'norm_reward': False}",
@@ -74,8 +96,8 @@ def test_the_yaml_names_the_extractor_and_an_unknown_name_is_a_clear_error(tmp_p
     cfg = load_config("ppo", "CrawlerStep-v0", _config(tmp_path, CNN_KWARGS))
     assert cfg.policy_kwargs["features_extractor_class"] == "HeightmapCNN"  # a name: config.yml repeats it
     assert resolve_policy_kwargs(cfg.policy_kwargs)["features_extractor_class"] is HeightmapCNN
-    assert set(EXTRACTORS) == {"HeightmapCNN"}
-    with pytest.raises(ValueError, match=r"'HeightMapCNN' is not one of \['HeightmapCNN'\]"):
+    assert set(EXTRACTORS) == {"HeightmapCNN", "HeightmapPool"}
+    with pytest.raises(ValueError, match=r"'HeightMapCNN' is not one of \['HeightmapCNN', 'HeightmapPool'\]"):
         load_config("ppo", "CrawlerStep-v0", _config(tmp_path, "dict(features_extractor_class='HeightMapCNN')"))
     bad_kwargs = "dict(features_extractor_class='HeightmapCNN', features_extractor_kwargs=dict(depth=3))"
     with pytest.raises(ValueError, match=r"\['depth'\] are not arguments of HeightmapCNN; allowed: \['channels', 'features_dim'\]"):

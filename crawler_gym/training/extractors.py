@@ -2,7 +2,8 @@
 
 ``policy_kwargs: "dict(features_extractor_class='HeightmapCNN', features_extractor_kwargs=dict(features_dim=64))"``
 picks one (:data:`EXTRACTORS` lists the names; :func:`crawler_gym.training.config.load_config`
-refuses others). Without it SB3's ``CombinedExtractor`` feeds the policy the 64 x 48 height map as
+refuses others): :class:`HeightmapCNN` learns its encoding, :class:`HeightmapPool` pools the map
+without parameters. Without either, SB3's ``CombinedExtractor`` feeds the policy the 64 x 48 height map as
 3,072 raw inputs of its first layer.
 """
 
@@ -54,14 +55,37 @@ class HeightmapCNN(BaseFeaturesExtractor):
         return torch.cat([terrain, observations["proprio"]], dim=1)
 
 
-def _check_space(space: spaces.Space) -> tuple[spaces.Box, spaces.Box]:
+class HeightmapPool(BaseFeaturesExtractor):
+    """``obs["heightmap"]`` pooled over ``cell`` x ``cell`` squares, the mean and the maximum of each
+    (the maximum keeps a step's top edge, which a mean would smear), beside ``obs["proprio"]``.
+
+    No parameters: it shrinks the map's 3,072 inputs to the heads' first layers to 2 x 192 at the
+    default ``cell=4`` (16 cm squares), for agents whose updates run the first layers many times a
+    step on this machine's CPU (SAC: actor, two critics and their targets on batches of 256).
+    """
+
+    def __init__(self, observation_space: spaces.Dict, cell: int = 4) -> None:
+        heightmap, proprio = _check_space(observation_space, "HeightmapPool")
+        rows, cols = heightmap.shape
+        if isinstance(cell, bool) or not isinstance(cell, int) or cell < 1 or rows % cell or cols % cell:
+            raise ValueError(f"HeightmapPool: cell={cell!r} must be a positive integer dividing the map's {rows} x {cols} cells")
+        super().__init__(observation_space, 2 * (rows // cell) * (cols // cell) + proprio.shape[0])
+        self.mean = nn.Sequential(nn.AvgPool2d(cell), nn.Flatten())
+        self.max = nn.Sequential(nn.MaxPool2d(cell), nn.Flatten())
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        heightmap = observations["heightmap"].unsqueeze(1)
+        return torch.cat([self.mean(heightmap), self.max(heightmap), observations["proprio"]], dim=1)
+
+
+def _check_space(space: spaces.Space, name: str = "HeightmapCNN") -> tuple[spaces.Box, spaces.Box]:
     """The (heightmap, proprio) boxes of the crawler's observation space, or a clear error."""
     if not isinstance(space, spaces.Dict) or not {"heightmap", "proprio"} <= set(space.spaces):
-        raise ValueError(f"HeightmapCNN needs a Dict observation with 'heightmap' and 'proprio' (crawler_gym.contract), got {space}")
+        raise ValueError(f"{name} needs a Dict observation with 'heightmap' and 'proprio' (crawler_gym.contract), got {space}")
     heightmap, proprio = space["heightmap"], space["proprio"]
     if len(heightmap.shape) != 2 or len(proprio.shape) != 1:
-        raise ValueError(f"HeightmapCNN needs a 2-D heightmap and a 1-D proprio, got {heightmap.shape} and {proprio.shape}")
+        raise ValueError(f"{name} needs a 2-D heightmap and a 1-D proprio, got {heightmap.shape} and {proprio.shape}")
     return heightmap, proprio
 
 
-EXTRACTORS: dict[str, type[BaseFeaturesExtractor]] = {"HeightmapCNN": HeightmapCNN}
+EXTRACTORS: dict[str, type[BaseFeaturesExtractor]] = {"HeightmapCNN": HeightmapCNN, "HeightmapPool": HeightmapPool}
