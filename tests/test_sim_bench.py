@@ -133,7 +133,8 @@ def test_training_section_reports_rates_and_consistent_ratios() -> None:
     pytest.importorskip("stable_baselines3")
     from crawler_gym.bench import training
 
-    rows = training.section(0.3, env_id="CrawlerStep-v0", n_envs=2, n_steps=32, batch_size=32, n_epochs=1)
+    sac = {"steps": 64, "learning_starts": 32, "batch_size": 32, "buffer_size": 1000}
+    rows = training.section(0.3, env_id="CrawlerStep-v0", n_envs=2, sac=sac, n_steps=32, batch_size=32, n_epochs=1)
     by_case = {r.case: r for r in rows}
     env_abs, ppo_abs = by_case["CrawlerStep-v0 x2 workers, absolute: env alone"], by_case["CrawlerStep-v0 x2 workers, absolute: PPO learn"]
     env_res, ppo_res = by_case["CrawlerStep-v0 x2 workers, residual: env alone"], by_case["CrawlerStep-v0 x2 workers, residual: PPO learn"]
@@ -143,7 +144,9 @@ def test_training_section_reports_rates_and_consistent_ratios() -> None:
     assert ppo_abs.details["over_env"] == pytest.approx(ppo_abs.rate / env_abs.rate)
     assert ppo_res.details["over_env"] == pytest.approx(ppo_res.rate / env_res.rate)
     assert ppo_res.details["over_absolute_env"] == pytest.approx(ppo_res.rate / env_abs.rate)
-    for row in (env_abs, ppo_abs, env_res, ppo_res):
+    sac_abs = by_case["CrawlerStep-v0 x2 workers, absolute: SAC learn"]
+    assert sac_abs.details["timed_steps"] == 64 and sac_abs.details["over_env"] == pytest.approx(sac_abs.rate / env_abs.rate)
+    for row in (env_abs, ppo_abs, env_res, ppo_res, sac_abs):
         assert row.details["cpu_ms_per_step"] > 0  # this process and the workers (Linux /proc)
     share = by_case["CrawlerStep-v0: reference predict, share of an env step"].details
     assert share["fraction_of_env_step"] == pytest.approx(share["us_per_predict"] / share["us_per_env_step"])

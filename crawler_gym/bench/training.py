@@ -12,6 +12,8 @@ In one run, with the training config's env and number of workers (``ppo.yml``: C
   stepping), and ``over_absolute_env``, residual PPO over the ``absolute`` env (what the reference
   controller costs too); ``*_cpu`` the same from the CPU seconds of this process and the workers
   a step, which other jobs do not inflate (but which add up the workers' parallel time);
+* SAC's training rate (``sac.yml``, absolute actions, the same workers): a ``learn`` past
+  ``learning_starts`` as warm-up, then ``SAC_STEPS`` env steps timed with their updates;
 * the reference controller's ``predict`` as a share of an env step, in this one process.
 
 On a shared machine only ratios of one run mean much; the rows carry them. docs/training.md has a run.
@@ -29,6 +31,7 @@ from crawler_gym.bench.timing import Row, progress
 
 ROLLOUTS = 2  # timed rollouts (n_steps x n_envs env steps each) after a one-rollout warm-up
 MODES = ("absolute", "residual")
+SAC_STEPS = 2048  # timed SAC env steps (512 updates at sac.yml's 4 every 8 steps of 2 envs)
 
 
 def _cpu_s(vec_env: Any) -> float:
@@ -95,6 +98,32 @@ def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, **hyperp
         env.close()
 
 
+def sac_rate(env_id: str, n_envs: int, seed: int = 0, steps: int = SAC_STEPS, **hyperparams: Any) -> dict[str, float]:
+    """SAC's env steps/s over ``steps`` env steps with their updates, after warming up past
+    ``learning_starts`` (so that every timed step learns); ``hyperparams`` replace the config's."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from crawler_gym.training.config import load_config
+    from crawler_gym.training.run import configure_torch, make_vec_env, new_model
+
+    cfg = load_config("sac", env_id)
+    cfg.hyperparams.update(hyperparams)
+    configure_torch()
+    env = make_vec_env(env_id, n_envs, seed, {**cfg.env_kwargs, "action_mode": "absolute"})
+    try:
+        if cfg.normalize is not None:
+            env = VecNormalize(env, **cfg.normalize)
+        model = new_model(cfg, env, seed)
+        model.learn(int(cfg.hyperparams.get("learning_starts", 100)) + 256)
+        start, cpu = time.perf_counter(), _cpu_s(env)
+        model.learn(steps, reset_num_timesteps=False)
+        wall_s = time.perf_counter() - start
+        return {"steps_per_s": steps / wall_s, "cpu_ms_per_step": (_cpu_s(env) - cpu) / steps * 1e3,
+                "timed_steps": float(steps), "wall_s": wall_s}  # fmt: skip
+    finally:
+        env.close()
+
+
 def predict_share(env_id: str, seconds: float) -> dict[str, float]:
     """The reference controller's ``predict`` (one observation) over an ``absolute`` env step, here."""
     from crawler_gym.bench.control import predict_us
@@ -105,8 +134,9 @@ def predict_share(env_id: str, seconds: float) -> dict[str, float]:
     return {"us_per_predict": us, "us_per_env_step": step_us, "fraction_of_env_step": us / step_us}
 
 
-def section(seconds: float, env_id: str | None = None, n_envs: int | None = None, **hyperparams: Any) -> list[Row]:
-    """The rows; ``env_id``, ``n_envs`` and PPO ``hyperparams`` default to the training config's."""
+def section(seconds: float, env_id: str | None = None, n_envs: int | None = None, sac: dict[str, Any] | None = None,
+            **hyperparams: Any) -> list[Row]:
+    """The rows; ``env_id``, ``n_envs``, PPO ``hyperparams`` and ``sac`` (SAC's, and ``steps``) default to the training config's."""
     from crawler_gym.training.config import load_config
 
     import_training_extra()
@@ -131,6 +161,13 @@ def section(seconds: float, env_id: str | None = None, n_envs: int | None = None
             details["over_absolute_env_cpu"] = env_rates["absolute"]["cpu_ms_per_step"] / measured["cpu_ms_per_step"]
         del details["steps_per_s"]
         rows.append(Row("training", case, rate, "env steps/s", details))
+    case = f"{env_id} x{n_envs} workers, absolute: SAC learn"
+    with progress("training", case):
+        measured = sac_rate(env_id, n_envs, **(sac or {}))
+    rate = measured.pop("steps_per_s")
+    rows.append(Row("training", case, rate, "env steps/s", {"n_envs": float(n_envs), **measured,
+                    "over_env": rate / env_rates["absolute"]["steps_per_s"],
+                    "over_env_cpu": env_rates["absolute"]["cpu_ms_per_step"] / measured["cpu_ms_per_step"]}))  # fmt: skip
     case = f"{env_id}: reference predict, share of an env step"
     with progress("training", case):
         share = predict_share(env_id, seconds)
