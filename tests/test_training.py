@@ -173,18 +173,26 @@ def test_rl_zoo_trains_a_crawler_env(tmp_path):
 def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch):
     # Model hashes key the evaluation cache and the leaderboard's commands: refreshing a card after
     # new results must not re-save them.
-    import shutil
+    import json
 
     from crawler_gym.training.cards import main as cards_main
 
-    shutil.copytree(REPO / "baselines" / "ppo", tmp_path / "ppo")
+    for seed in (0, 1):
+        folder = tmp_path / "ppo" / f"seed{seed}"
+        folder.mkdir(parents=True)
+        args = {**vars(_args(tmp_path, "ppo", "absolute", timesteps=1000)), "seed": seed, "run_dir": f"runs/v1/ppo-s{seed}"}
+        (folder / "args.yml").write_text(yaml.safe_dump(args))
+        (folder / "summary.json").write_text(json.dumps({"timesteps": 1024, "wall_s": 60.0, "env_steps_per_s": 17.1}))
+        (folder / "model.zip").write_bytes(b"stand-in model %d" % seed)
     before = {p.parent.name: p.read_bytes() for p in (tmp_path / "ppo").glob("seed*/model.zip")}
     monkeypatch.chdir(tmp_path)  # no evaluate/results here: the card says how to evaluate
     assert cards_main(["--name", "ppo", "--out", str(tmp_path), "--card-only"]) == 0
     card = (tmp_path / "ppo" / "MODEL_CARD.md").read_text()
-    assert len(before) == 3 and {p.parent.name: p.read_bytes() for p in (tmp_path / "ppo").glob("seed*/model.zip")} == before
-    for seed in (0, 1, 2):
-        assert f"--seed {seed} --timesteps 100000" in card and f"runs/ppo-absolute-CrawlerMixed-v0-s{seed}" in card
+    assert {p.parent.name: p.read_bytes() for p in (tmp_path / "ppo").glob("seed*/model.zip")} == before
+    for seed in (0, 1):
+        assert f"--seed {seed} --timesteps 1000" in card and f"--run-dir runs/v1/ppo-s{seed}" in card
+        assert f"| {seed} | 1,024 | 1.0 min | 17 |" in card
+    assert "--runs runs/v1/ppo-s0 runs/v1/ppo-s1" in card
     assert "Not evaluated yet" in card and "tensorboard.png" in card
 
 
