@@ -221,3 +221,29 @@ def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):
     assert difference < 0  # it lost stairs levels the reference won, and nothing else changed
     assert "### Robustness (`robustness`)" in text and "| agent-x | " in text.split("### Robustness")[1]
     assert evaluation_lines("nobody", tmp_path) is None
+
+
+def test_the_card_compares_training_variants_on_validation(tmp_path):
+    """comparisons.yml's variants get a table beside the reference, from their validation results."""
+    import json
+
+    from crawler_gym.training.cards import comparison_lines
+
+    # the reference's standard-suite episodes stand in for its validation results (a results file is
+    # checked against the suite it names, so they keep naming theirs)
+    data = json.loads((REPO / "evaluate" / "results" / "geometric__standard.json").read_text())
+    (tmp_path / "geometric__validation.json").write_text(json.dumps(data))
+    data["metadata"].update(policy="cnn-300k", kind="agent", policy_specs=["cnn-300k"])
+    for i, record in enumerate(data["records"]):
+        record["policy"] = "cnn-300k"
+        if record["family"] == "step" and i % 2:
+            record.update(success=False, termination_reason="tipped_over", truncated=False, time_to_goal_s=None)
+    (tmp_path / "cnn-300k__validation.json").write_text(json.dumps(data))
+    lines = comparison_lines("Encoder", {"cnn-300k": "HeightmapCNN, 300k steps"}, tmp_path)
+    assert lines[0] == "## Encoder"
+    rows = {line.split(" | ")[1].strip("`"): line for line in lines if line.startswith("| ") and " | `" in line}
+    assert set(rows) == {"geometric", "cnn-300k"} and rows["cnn-300k"].startswith("| HeightmapCNN, 300k steps |")
+    difference = float(rows["cnn-300k"].split(" | ")[4].split(" [")[0])
+    assert difference < 0  # it tips over on step levels the reference passes, nothing else changed
+    with pytest.raises(FileNotFoundError, match="mlp-300k__validation.json is missing: crawler-gym eval"):
+        comparison_lines("Encoder", {"mlp-300k": "MLP"}, tmp_path)

@@ -1,6 +1,9 @@
 """Turn training run folders into a committed baseline: small model files, a training curve and a
 model card (``python -m crawler_gym.training.cards --name ppo --runs runs/ppo-...-s0 ...``).
 
+A ``comparisons.yml`` in the baseline's folder (``{section title: {validation results name: what
+it is}}``) adds tables of training variants (an encoder, a curriculum) on the validation suite.
+
 ``--card-only`` rewrites just the card of a committed baseline from its own ``seed*/`` files (after
 new evaluation results, say), leaving the models, whose hashes key the evaluation cache, untouched.
 
@@ -98,7 +101,8 @@ def plot_curves(runs: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]], title
     return path
 
 
-def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, results: dict[str, Any] | None) -> str:
+def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, results: dict[str, Any] | None,
+          comparisons: list[str] | None = None) -> str:
     """The card's text; ``runs`` are folders holding each seed's ``args.yml`` and ``summary.json``."""
     args = [yaml.safe_load((r / "args.yml").read_text()) for r in runs]
     summaries = [json.loads((r / "summary.json").read_text()) for r in runs]
@@ -138,10 +142,49 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         lines.append("Not evaluated yet: `crawler-gym eval --policy <each model.zip> --name " + name + " --suite standard`.")
     else:
         lines += results["lines"]
+    if comparisons:
+        lines += ["", *comparisons]
     return "\n".join(lines) + "\n"
 
 
+def _comparisons(out: Path) -> list[str] | None:
+    """The card's validation comparisons named in ``out/comparisons.yml`` (sections: title -> {results name: what it is})."""
+    path = out / COMPARISONS_FILE
+    if not path.exists():
+        return None
+    sections = yaml.safe_load(path.read_text())
+    return [line for title, variants in sections.items() for line in comparison_lines(title, variants)]
+
+
 VALIDATION_DIR = Path("runs/eval-validation")  # where `crawler-gym eval --suite validation --out ...` put a model's validation results
+COMPARISONS_FILE = "comparisons.yml"  # baselines/<name>/: the design choices its card compares on validation
+
+
+def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path = VALIDATION_DIR) -> list[str]:
+    """A card section comparing training variants on the validation suite with the reference:
+    ``variants`` maps each results name (``<name>__validation.json``) to what it is. The headline
+    counts the cells where these rows differ, as the leaderboard's does."""
+    from crawler_gym.evaluation import ranking
+    from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY
+    from crawler_gym.evaluation.results import read_results
+    from crawler_gym.evaluation.stats import wilson_interval
+
+    records = {}
+    for name in (REFERENCE_POLICY, *variants):
+        path = validation_dir / f"{name}__validation.json"
+        if not path.exists():
+            raise FileNotFoundError(f"{path} is missing: crawler-gym eval --policy <its model> --name {name} --suite validation --out {validation_dir}")
+        records[name] = read_results(path).records
+    rows = {r.policy: r for r in ranking.ranking_rows(records, REFERENCE_POLICY)}
+    headings = ["variant", "policy", "success, all episodes [CI]", *ranking.readme_headings(REFERENCE_POLICY)]
+    lines = [f"## {title}", "", "| " + " | ".join(headings) + " |", "|" + "|".join("---" for _ in headings) + "|"]
+    for name, what in {REFERENCE_POLICY: "the reference controller", **variants}.items():
+        total = wilson_interval(sum(r.success for r in records[name]), len(records[name]))
+        share = f"{100 * total.estimate:.1f} % [{100 * total.low:.1f}, {100 * total.high:.1f}]"
+        lines.append(f"| {what} | `{name}` | {share} | " + " | ".join(ranking.readme_cells(rows[name])) + " |")
+    cells = next(iter(rows.values())).headline
+    return lines + ["", f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row; "
+                    f"the headline counts the {cells.cells} of its {cells.cells_shown} cells where these rows differ; costs over the successes.", ""]  # fmt: skip
 
 
 def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), validation_dir: Path = VALIDATION_DIR) -> dict[str, Any] | None:
@@ -226,7 +269,7 @@ def refresh_card(name: str, out_root: Path = Path("baselines")) -> Path:
     if not seeds:
         raise FileNotFoundError(f"no seed*/ folders with args.yml and model.zip under {out}")
     card = out / "MODEL_CARD.md"
-    card.write_text(_card(name, seeds, [s / "model.zip" for s in seeds], out / "curves.png", evaluation_lines(name)))
+    card.write_text(_card(name, seeds, [s / "model.zip" for s in seeds], out / "curves.png", evaluation_lines(name), _comparisons(out)))
     return card
 
 
@@ -235,7 +278,7 @@ def build(name: str, runs: list[Path], out_root: Path = Path("baselines")) -> Pa
     exported = [export_model(run, out / f"seed{yaml.safe_load((run / 'args.yml').read_text())['seed']}") for run in runs]
     curve = plot_curves({run.name.rsplit("-", 1)[-1]: read_scalars(run) for run in runs}, name, out / "curves.png")
     card = out / "MODEL_CARD.md"
-    card.write_text(_card(name, runs, exported, curve, evaluation_lines(name)))
+    card.write_text(_card(name, runs, exported, curve, evaluation_lines(name), _comparisons(out)))
     return card
 
 
