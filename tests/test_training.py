@@ -156,6 +156,10 @@ def test_committed_configs_parse():
     assert cnn.hyperparams == default.hyperparams and cnn.n_envs == default.n_envs and cnn.normalize == default.normalize
     assert resolve_policy_kwargs(cnn.policy_kwargs)["features_extractor_class"] is HeightmapCNN
     assert {k: v for k, v in cnn.policy_kwargs.items() if not k.startswith("features_extractor")} == default.policy_kwargs
+    cost_aware = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware.yml"))
+    assert (cost_aware.hyperparams, cost_aware.policy_kwargs) == (default.hyperparams, default.policy_kwargs)
+    assert cost_aware.env_kwargs == {"effort_weight": 0.1, "jerk_weight": 0.1, "roll_threshold_deg": 10.0}
+    assert sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml")) == ["ppo-cost-aware.yml", "ppo-heightmap-cnn.yml"]
 
 
 @pytest.mark.slow
