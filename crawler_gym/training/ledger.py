@@ -86,12 +86,13 @@ def read_segments(run_dir: Path) -> list[dict[str, Any]]:
 
 
 def run_totals(run_dir: Path) -> dict[str, Any]:
-    """Steps and wall time of all of a run's stretches of training; a resumed stretch's steps count from its checkpoint."""
+    """The model's steps (where the last stretch ended) and the wall time and rate of all of a run's
+    stretches of training; a resumed stretch's steps count from its checkpoint."""
     segments = read_segments(run_dir)
     trained = sum(s["to_steps"] - s["from_steps"] for s in segments)
     wall_s = sum(s["wall_s"] for s in segments)
     return {
-        "timesteps": max((s["to_steps"] for s in segments), default=0),
+        "timesteps": segments[-1]["to_steps"] if segments else 0,
         "wall_s": wall_s,
         "env_steps_per_s": trained / wall_s if wall_s > 0 else 0.0,
         "segments": len(segments),
