@@ -197,6 +197,7 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
         assert f"--seed {seed} --timesteps 1000" in card and f"--run-dir runs/v1/ppo-s{seed}" in card
         assert f"| {seed} | 1,024 | 1.0 min | 17 |" in card
     assert "--runs runs/v1/ppo-s0 runs/v1/ppo-s1" in card
+    assert f"(from `{tmp_path / 'ppo.yml'}`)" in card and f"--config {tmp_path / 'ppo.yml'}" in card  # the config its command named
     assert "Not evaluated yet" in card and "tensorboard.png" in card
 
 

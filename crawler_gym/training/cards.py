@@ -107,6 +107,7 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
     args = [yaml.safe_load((r / "args.yml").read_text()) for r in runs]
     summaries = [json.loads((r / "summary.json").read_text()) for r in runs]
     first = args[0]
+    config_file = first.get("config_path") or f"crawler_gym/data/train/{first['algo']}.yml"
     lines = [
         f"# {name}: {first['algo'].upper()} ({first['action_mode']} actions) on {first['env_id']}",
         "",
@@ -115,7 +116,7 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         *(command for run, a in zip(runs, args) for command in train_commands(run, a)),
         f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(a.get("run_dir") or f"runs/{run_name(a)}" for a in args),
         "```",
-        f"Hyperparameters: `seed*/config.yml` (from `crawler_gym/data/train/{first['algo']}.yml`); the files beside each model "
+        f"Hyperparameters: `seed*/config.yml` (from `{config_file}`); the files beside each model "
         "are what `crawler-gym eval` needs to load it (normalisation, action mode).",
         "",
         "| seed | env steps | wall time | env steps/s | model |",
@@ -179,8 +180,7 @@ def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path 
     headings = ["variant", "policy", "success, all episodes [CI]", *ranking.readme_headings(REFERENCE_POLICY)]
     lines = [f"## {title}", "", "| " + " | ".join(headings) + " |", "|" + "|".join("---" for _ in headings) + "|"]
     for name, what in {REFERENCE_POLICY: "the reference controller", **variants}.items():
-        total = wilson_interval(sum(r.success for r in records[name]), len(records[name]))
-        share = f"{100 * total.estimate:.1f} % [{100 * total.low:.1f}, {100 * total.high:.1f}]"
+        share = ranking.format_share(wilson_interval(sum(r.success for r in records[name]), len(records[name])), unit=" %")
         lines.append(f"| {what} | `{name}` | {share} | " + " | ".join(ranking.readme_cells(rows[name])) + " |")
     cells = next(iter(rows.values())).headline
     return lines + ["", f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row; "
