@@ -159,7 +159,12 @@ def test_committed_configs_parse():
     cost_aware = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware.yml"))
     assert (cost_aware.hyperparams, cost_aware.policy_kwargs) == (default.hyperparams, default.policy_kwargs)
     assert cost_aware.env_kwargs == {"effort_weight": 0.1, "jerk_weight": 0.1, "roll_threshold_deg": 10.0}
-    assert sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml")) == ["ppo-cost-aware.yml", "ppo-heightmap-cnn.yml"]
+    sac_cost_aware = load_config("sac", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "sac-cost-aware.yml"))
+    sac = load_config("sac", "CrawlerMixed-v0")
+    assert (sac_cost_aware.hyperparams, sac_cost_aware.policy_kwargs, sac_cost_aware.normalize) == (sac.hyperparams, sac.policy_kwargs, sac.normalize)
+    assert sac_cost_aware.env_kwargs == cost_aware.env_kwargs
+    experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
+    assert experiments == ["ppo-cost-aware.yml", "ppo-heightmap-cnn.yml", "sac-cost-aware.yml"]
 
 
 @pytest.mark.slow
@@ -172,6 +177,21 @@ def test_rl_zoo_trains_a_crawler_env(tmp_path):
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
     assert list(tmp_path.rglob("CrawlerStep-v0.zip"))
+
+
+@pytest.mark.slow
+def test_export_keeps_a_seed_exported_from_the_same_training(tmp_path):
+    # Evaluations are cached by the model's hash: exporting the seeds again (a card built after the
+    # next seed finished) must not re-save the ones already there; a run trained further must be.
+    from crawler_gym.training.cards import export_model
+
+    run_dir = train(_args(tmp_path, "ppo", "absolute"))
+    out = tmp_path / "baseline" / "seed0"
+    first = export_model(run_dir, out).read_bytes()
+    assert list((out / "tb").rglob("events.out.tfevents.*"))  # the curves can be redrawn from the export
+    assert export_model(run_dir, out).read_bytes() == first
+    train(_args(tmp_path, "ppo", "absolute", timesteps=64, resume=str(run_dir / "model.zip")))
+    assert export_model(run_dir, out).read_bytes() != first
 
 
 def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch):
@@ -198,7 +218,7 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
         assert f"| {seed} | 1,024 | 1.0 min | 17 |" in card
     assert "--runs runs/v1/ppo-s0 runs/v1/ppo-s1" in card
     assert f"(from `{tmp_path / 'ppo.yml'}`)" in card and f"--config {tmp_path / 'ppo.yml'}" in card  # the config its command named
-    assert "Not evaluated yet" in card and "tensorboard.png" in card
+    assert "Not evaluated yet" in card and "tensorboard --logdir baselines/ppo" in card
 
 
 def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):

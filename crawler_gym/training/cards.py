@@ -9,12 +9,16 @@ new evaluation results, say), leaving the models, whose hashes key the evaluatio
 
 The models are re-saved with a fresh optimizer (Adam's moment estimates are two thirds of a zip
 and are not needed to evaluate or fine-tune), so each is about a third of the run's ``model.zip``.
+A seed already exported from the same training (its ``summary.json`` unchanged) is not re-saved:
+a zip's bytes change with every save, and evaluations already run on it would be cached in vain.
+Each seed keeps its TensorBoard log (``tb/``), so the curves can be redrawn from the committed files.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import shutil
 from pathlib import Path
@@ -31,12 +35,16 @@ CURVE_TAGS = (
     ("eval/mean_reward", "validation return"),
 )
 RUN_FILES = ("vecnormalize.pkl", "config.yml", "args.yml", "summary.json", "segments.json", "evaluations.npz")
+RUN_FOLDERS = ("tb",)  # TensorBoard events: the curves and every scalar of the run
 
 
 def export_model(run_dir: Path, out_dir: Path) -> Path:
     """Copy a run's model without its optimizer state, plus the files needed to load and reproduce it."""
     from crawler_gym.training.config import algorithm_class
 
+    exported, summary = out_dir / "model.zip", out_dir / "summary.json"
+    if exported.exists() and summary.exists() and summary.read_bytes() == (run_dir / "summary.json").read_bytes():
+        return exported  # this training's export is there already; re-saving would change the zip's hash
     args = yaml.safe_load((run_dir / "args.yml").read_text())
     cls = algorithm_class(args["algo"])  # an SB3 BaseAlgorithm subclass
     model = cls.load(run_dir / "model.zip", device="cpu")
@@ -50,7 +58,10 @@ def export_model(run_dir: Path, out_dir: Path) -> Path:
     for name in RUN_FILES:
         if (run_dir / name).exists():
             shutil.copy2(run_dir / name, out_dir / name)
-    return out_dir / "model.zip"
+    for name in RUN_FOLDERS:
+        if (run_dir / name).is_dir():
+            shutil.copytree(run_dir / name, out_dir / name, dirs_exist_ok=True)
+    return exported
 
 
 def read_scalars(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -127,15 +138,14 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
             for a, s, m in zip(args, summaries, exported)
         ),
         "",
-        f"Hardware: {platform.processor() or platform.machine()}, 2 cores, no GPU "
+        f"Hardware: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, no GPU "
         f"(the machine was shared with other jobs, so wall times are upper bounds); Python {platform.python_version()}.",
         "",
         "## Training curves",
         f"![training curves]({curve.name})",
         "",
         "Every scalar of these runs, SB3's and the env's (success, tip-over and flipper-collision rates, "
-        "progress, each reward term), as TensorBoard shows them (`tensorboard --logdir runs`): "
-        "[../tensorboard.png](../tensorboard.png).",
+        f"progress, each reward term): `tensorboard --logdir baselines/{name}` (each seed's `tb/`).",
         "",
         "## Evaluation",
     ]
@@ -157,7 +167,7 @@ def _comparisons(out: Path) -> list[str] | None:
     return [line for title, variants in sections.items() for line in comparison_lines(title, variants)]
 
 
-VALIDATION_DIR = Path("runs/eval-validation")  # where `crawler-gym eval --suite validation --out ...` put a model's validation results
+VALIDATION_DIR = Path("evaluate/validation")  # committed validation results (`crawler-gym eval --suite validation --out evaluate/validation`); the leaderboard never reads them
 COMPARISONS_FILE = "comparisons.yml"  # baselines/<name>/: the design choices its card compares on validation
 
 
@@ -263,11 +273,13 @@ def run_name(args: dict[str, Any]) -> str:
 
 
 def refresh_card(name: str, out_root: Path = Path("baselines")) -> Path:
-    """Rewrite ``out_root/name/MODEL_CARD.md`` from the committed ``seed*/`` folders; models untouched."""
+    """Rewrite ``out_root/name/MODEL_CARD.md`` (and its curves, from each seed's ``tb/``) from the committed ``seed*/`` folders; models untouched."""
     out = out_root / name
     seeds = sorted(p for p in out.glob("seed*") if (p / "args.yml").exists() and (p / "model.zip").exists())
     if not seeds:
         raise FileNotFoundError(f"no seed*/ folders with args.yml and model.zip under {out}")
+    if any((s / "tb").is_dir() for s in seeds):
+        plot_curves({s.name: read_scalars(s) for s in seeds}, name, out / "curves.png")
     card = out / "MODEL_CARD.md"
     card.write_text(_card(name, seeds, [s / "model.zip" for s in seeds], out / "curves.png", evaluation_lines(name), _comparisons(out)))
     return card
