@@ -163,8 +163,10 @@ def test_committed_configs_parse():
     sac = load_config("sac", "CrawlerMixed-v0")
     assert (sac_cost_aware.hyperparams, sac_cost_aware.policy_kwargs, sac_cost_aware.normalize) == (sac.hyperparams, sac.policy_kwargs, sac.normalize)
     assert sac_cost_aware.env_kwargs == cost_aware.env_kwargs
+    cost_aware_cnn = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-cnn.yml"))
+    assert (cost_aware_cnn.hyperparams, cost_aware_cnn.policy_kwargs, cost_aware_cnn.env_kwargs) == (default.hyperparams, cnn.policy_kwargs, cost_aware.env_kwargs)
     experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
-    assert experiments == ["ppo-cost-aware.yml", "ppo-heightmap-cnn.yml", "sac-cost-aware.yml"]
+    assert experiments == ["ppo-cost-aware-cnn.yml", "ppo-cost-aware.yml", "ppo-heightmap-cnn.yml", "sac-cost-aware.yml"]
 
 
 @pytest.mark.slow
