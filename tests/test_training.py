@@ -165,8 +165,11 @@ def test_committed_configs_parse():
     assert sac_cost_aware.env_kwargs == cost_aware.env_kwargs
     cost_aware_cnn = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-cnn.yml"))
     assert (cost_aware_cnn.hyperparams, cost_aware_cnn.policy_kwargs, cost_aware_cnn.env_kwargs) == (default.hyperparams, cnn.policy_kwargs, cost_aware.env_kwargs)
+    small_std = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-small-std.yml"))
+    assert (small_std.hyperparams, small_std.env_kwargs) == (default.hyperparams, cost_aware.env_kwargs)
+    assert small_std.policy_kwargs == {**default.policy_kwargs, "log_std_init": -2.0} and default.policy_kwargs["log_std_init"] == -1.0
     experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
-    assert experiments == ["ppo-cost-aware-cnn.yml", "ppo-cost-aware.yml", "ppo-heightmap-cnn.yml", "sac-cost-aware.yml"]
+    assert experiments == ["ppo-cost-aware-cnn.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml", "ppo-heightmap-cnn.yml", "sac-cost-aware.yml"]
 
 
 @pytest.mark.slow
