@@ -24,9 +24,10 @@ TINY = {
 
 
 def _tiny_config(tmp_path: Path, algo: str) -> Path:
-    # Episodes cut at 32 steps so that several end within a short run and the episode scalars appear.
+    # Episodes cut at 32 steps so that several end within a short run and the episode scalars appear;
+    # the committed config's normalisation (SAC's normalises only some observation keys).
     entry = {
-        "policy": "MultiInputPolicy", "n_envs": 1, "normalize": "{'norm_obs': True, 'norm_reward': False}",
+        "policy": "MultiInputPolicy", "n_envs": 1, "normalize": repr(load_config(algo, "CrawlerMixed-v0").normalize),
         "env_kwargs": {"max_episode_steps": 32},
     }  # fmt: skip
     path = tmp_path / f"{algo}.yml"

@@ -146,7 +146,9 @@ def train(args: TrainArgs) -> Path:
             env = VecNormalize.load(str(_vecnormalize_beside(args.resume)), env)
         else:
             env = VecNormalize(env, **cfg.normalize)
-        eval_env = VecNormalize(eval_env, training=False, norm_obs=env.norm_obs, norm_reward=False)
+        # The same observation keys as the training env's: SB3 copies its statistics over before each
+        # validation run, and they hold only the keys it normalises (SAC's config leaves the map raw).
+        eval_env = VecNormalize(eval_env, training=False, norm_obs=env.norm_obs, norm_obs_keys=env.norm_obs_keys, norm_reward=False)
 
     if args.resume:
         model = algorithm_class(args.algo).load(args.resume, env=env, tensorboard_log=str(run_dir / "tb"))
