@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -82,6 +83,18 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 0
     board.write_text(text + "edited\n")
     assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 1
+
+    # --versus: the same headline with another row in the reference's place; it writes nothing
+    capsys.readouterr()
+    assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--versus", "random"])) == 0
+    rows = [re.split(r"\s{2,}", line.strip()) for line in capsys.readouterr().out.splitlines() if line.startswith("  ")]
+    table = {name: (float(success.split()[0]), difference) for name, success, difference in rows}
+    assert table["level"][1] == "+0.0 [+0.0, +0.0]"  # the same policy as random: the same episodes
+    (geometric, difference), random = table["geometric"], table["random"][0]
+    assert geometric > random and float(difference.split()[0]) == pytest.approx(geometric - random, abs=0.051)
+    assert board.read_text() == text + "edited\n"
+    with pytest.raises(ValueError, match=r"--versus 'nobody' is no row of .*; the rows: geometric, level, random"):
+        cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--versus", "nobody"]))
 
 
 def test_eval_keeps_another_policys_results_file(tmp_path: Path) -> None:

@@ -23,12 +23,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-plots", action="store_true", help="write only the Markdown")
     parser.add_argument("--readme", default="README.md", help="README whose marked leaderboard section is updated ('-': none)")
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if --out differs from what the results give")
+    parser.add_argument(
+        "--versus", metavar="POLICY",
+        help="write nothing; print every row's headline and its paired difference to POLICY (a row's name, e.g. "
+        "residual-random) instead of to the reference, over the same cells as the leaderboard",
+    )  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
     """Render (or check) the leaderboard; 0 on success, 1 if --check finds it stale (bad results raise)."""
     from crawler_gym.evaluation.leaderboard import load_results_dir, render_leaderboard
 
+    if args.versus is not None:
+        return print_versus(args.results_dir, args.versus)
     text = render_leaderboard(args.results_dir)
     out = Path(args.out)
     if args.check:
@@ -56,21 +63,38 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def print_versus(results_dir: str | Path, versus: str) -> int:
+    """Each suite's headline table with ``versus`` in the reference's place: the same discriminating cells
+    and paired level bootstrap as the leaderboard, so "does agent A beat baseline B" has a command."""
+    from crawler_gym.evaluation import ranking
+    from crawler_gym.evaluation.leaderboard import load_results_dir
+
+    suites = _headline_suites(load_results_dir(results_dir))
+    names = sorted({policy for by_policy in suites.values() for policy in by_policy})
+    if versus not in names:
+        raise ValueError(f"--versus {versus!r} is no row of {results_dir}; the rows: {', '.join(names) or 'none'}")
+    for suite, by_policy in suites.items():
+        if versus not in by_policy:
+            continue
+        rows = ranking.ranking_rows(by_policy, versus)
+        print(f"suite {suite!r}: family-weighted success over {rows[0].headline.cells} discriminating cells, "
+              f"paired difference to {versus!r} in points [95 % interval]")  # fmt: skip
+        width = max(len(row.policy) for row in rows)
+        for row in rows:
+            success, difference = ranking.headline_text(row.headline)
+            print(f"  {row.policy:<{width}}  {success:<22}  {difference}")
+    return 0
+
+
 def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
     """Per suite: success by family for every ranked policy, success against cost, success by cell (factorial
     suites) and the traversability maps of the step levels."""
-    from crawler_gym.evaluation import cell_plots, cost_plots, plots, ranking, robustness
-    from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY, ranked_results, safe_name
+    from crawler_gym.evaluation import cell_plots, cost_plots, plots, ranking
+    from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY, safe_name
 
-    by_suite: dict[str, dict[str, list]] = {}
-    for result in ranked_results(results):  # a partial file is not drawn beside complete ones
-        if result.records:
-            by_suite.setdefault(result.suite, {})[result.policy] = result.records
     written: list[Path] = []
     folder = Path(plots_dir)
-    for suite, by_policy in sorted(by_suite.items()):
-        if any(robustness.condition_success(records) for records in by_policy.values()):
-            continue  # a robustness suite: the leaderboard shows its condition table, no figure
+    for suite, by_policy in _headline_suites(results).items():
         ordered = dict(sorted(by_policy.items(), key=lambda kv: _policy_order(kv[0])))
         written.append(plots.save_figure(plots.success_by_family(ordered), folder / f"success_by_family__{safe_name(suite)}.png"))
         reference = REFERENCE_POLICY if REFERENCE_POLICY in ordered else None
@@ -83,6 +107,22 @@ def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
         if with_steps:
             written.append(plots.save_figure(plots.traversability_maps(with_steps), folder / f"traversability__{safe_name(suite)}.png"))
     return written
+
+
+def _headline_suites(results: list) -> dict[str, dict[str, list]]:
+    """Per suite with a headline (a robustness suite has its condition table instead), each ranked
+    policy's records; a partial file is not ranked beside complete ones."""
+    from crawler_gym.evaluation import robustness
+    from crawler_gym.evaluation.leaderboard import ranked_results
+
+    by_suite: dict[str, dict[str, list]] = {}
+    for result in ranked_results(results):
+        if result.records:
+            by_suite.setdefault(result.suite, {})[result.policy] = result.records
+    return {
+        suite: by_policy for suite, by_policy in sorted(by_suite.items())
+        if not any(robustness.condition_success(records) for records in by_policy.values())
+    }  # fmt: skip
 
 
 def _policy_order(policy: str) -> tuple[int, str]:
