@@ -63,6 +63,34 @@ def test_short_run_writes_a_complete_run_folder(tmp_path, algo, mode):
             "reward_terms/progress", "reward_terms/tilt"} <= tags
 
 
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_updates_get_the_free_cores_and_collection_one_thread(monkeypatch, algo):
+    # The workers wait during an update, so torch may use their cores then, and only then.
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from crawler_gym.training.callbacks import UpdateThreadsCallback
+
+    seen: dict[str, set[int]] = {"collect": set(), "update": set()}
+
+    class Record(BaseCallback):
+        def _on_step(self) -> bool:
+            seen["collect"].add(torch.get_num_threads())
+            return True
+
+    if algo == "ppo":
+        model = PPO("MultiInputPolicy", "CrawlerStep-v0", n_steps=32, batch_size=32, n_epochs=1, seed=0)
+    else:
+        model = SAC("MultiInputPolicy", "CrawlerStep-v0", learning_starts=16, batch_size=16, buffer_size=200, train_freq=8, seed=0)
+    train = model.train
+    monkeypatch.setattr(model, "train", lambda *a, **k: (seen["update"].add(torch.get_num_threads()), train(*a, **k)))
+    torch.set_num_threads(1)
+    model.learn(96, callback=[UpdateThreadsCallback(update_threads=3), Record()])
+    assert seen == {"collect": {1}, "update": {3}} and torch.get_num_threads() == 1
+    model.env.close()
+
+
 @pytest.mark.slow
 def test_saved_model_reloads_with_identical_actions(tmp_path):
     import gymnasium as gym

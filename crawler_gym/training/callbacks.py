@@ -1,4 +1,6 @@
-"""TensorBoard scalars for the crawler's task, logged beside SB3's own.
+"""The training callbacks: the crawler's TensorBoard scalars, and torch's threads for the updates.
+
+TensorBoard scalars, logged beside SB3's own:
 
 ``crawler/success_rate``, ``crawler/tip_over_rate``, ``crawler/progress``, ``crawler/flipper_collisions``,
 ``crawler/difficulty`` (the episodes' difficulty: the curriculum's level when it is on) and ``reward_terms/<term>`` (each term's per-episode sum), averaged over the episodes that ended since
@@ -7,9 +9,11 @@ SB3's last log dump (``logger.record_mean``).
 
 from __future__ import annotations
 
+import os
 from collections import defaultdict
 
 import numpy as np
+import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 
@@ -43,3 +47,35 @@ class CrawlerMetricsCallback(BaseCallback):
             log("crawler/difficulty", float(info["difficulty"]))
         for name, total in term_sums.items():
             log(f"reward_terms/{name}", float(total))
+
+
+def free_cores() -> int:
+    """The cores this process may run on (its CPU affinity, which a container or ``taskset`` narrows)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+class UpdateThreadsCallback(BaseCallback):
+    """Torch gets ``update_threads`` threads for the gradient updates and one while collecting.
+
+    The env workers wait while the algorithm updates (PPO after each rollout, SAC every
+    ``train_freq`` steps), so the update may use their cores; while they step, a second torch thread
+    only competes with them (``configure_torch``). Measured on 2 cores with 2 workers, trainings
+    paused, alternating in one process (docs/training.md): PPO 1,152 against 1,069-1,107 env steps/s,
+    SAC 254-282 against 210-216.
+    """
+
+    def __init__(self, update_threads: int | None = None, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.update_threads = update_threads or free_cores()
+
+    def _on_rollout_end(self) -> None:  # SB3 calls it right before ``train()``
+        torch.set_num_threads(self.update_threads)
+
+    def _on_rollout_start(self) -> None:
+        torch.set_num_threads(1)
+
+    def _on_training_end(self) -> None:
+        torch.set_num_threads(1)
+
+    def _on_step(self) -> bool:
+        return True

@@ -92,6 +92,7 @@ def configure_torch() -> None:
 
     * one thread: the env workers use the other cores, and torch's thread pool spinning beside them
       cost a fifth of the throughput (477 against 602 env steps/s, CrawlerMixed-v0, 2 workers, 2 cores);
+      the updates, while the workers wait, get the free cores (``UpdateThreadsCallback``);
     * no argument validation in ``torch.distributions`` (for the rest of the process): SB3 builds a
       Normal every policy call, and checking its parameters, which only raises on bad ones, was about
       a seventh of a rollout step's forward (319 against 276 us, docs/training.md).
@@ -120,7 +121,7 @@ def train(args: TrainArgs) -> Path:
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from crawler_gym.training.callbacks import CrawlerMetricsCallback
+    from crawler_gym.training.callbacks import CrawlerMetricsCallback, UpdateThreadsCallback
     from crawler_gym.training.ledger import ContinuingEvalCallback, SegmentLedgerCallback, run_totals
 
     cfg: TrainConfig = load_config(args.algo, args.env_id, args.config_path)
@@ -158,6 +159,7 @@ def train(args: TrainArgs) -> Path:
     callbacks = CallbackList(
         [
             CrawlerMetricsCallback(),
+            UpdateThreadsCallback(),
             CheckpointCallback(
                 save_freq=max(args.checkpoint_freq // n_envs, 1), save_path=str(run_dir / "checkpoints"),
                 name_prefix="model", save_vecnormalize=cfg.normalize is not None,
