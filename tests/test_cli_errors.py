@@ -104,6 +104,7 @@ def test_train_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], corr
     _fails(capsys, ["train", "--algo", "ppo", "--env", "CrawlerLava-v0"], "CrawlerLava-v0")
     _fails(capsys, ["train", "--algo", "ppo", "--timesteps", "0", *base], "--timesteps")
     _fails(capsys, ["train", "--algo", "ppo", "--eval-envs", "0", *base], "--eval-envs")
+    _fails(capsys, ["train", "--algo", "ppo", "--update-threads", "0", *base], "--update-threads")
     _fails(capsys, ["train", "--algo", "ppo", "--resume", str(corrupt_zips[0]), *base], corrupt_zips[0].name)
     _fails(capsys, ["train", "--algo", "ppo", "--env", "CrawlerStep-v0", "--run-dir", str(a_file)], "--run-dir", str(a_file))
     pytest.importorskip("stable_baselines3")  # the config is read with the algorithm's arguments

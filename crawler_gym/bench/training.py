@@ -5,7 +5,7 @@ In one run, with the training config's env and number of workers (``ppo.yml``: C
 * the env's own rate: the workers (spawned SubprocVecEnv, as ``crawler-gym train`` makes them)
   stepping random actions, ``absolute`` and ``residual`` action modes;
 * PPO's training rate with the same workers, each mode: the config's model, VecNormalize and
-  TensorBoard-free callbacks of ``train`` (the crawler metrics, the update threads; no validation or checkpoints, which
+  TensorBoard-free callbacks of ``train`` (the crawler metrics; no validation or checkpoints, which
   run every 10k / 50k steps), a ``learn`` of one rollout as warm-up, then ``ROLLOUTS`` rollouts timed
   with their updates;
 * the ratios: ``over_env``, PPO over the env's rate in the same mode (what training costs on top of
@@ -75,7 +75,7 @@ def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, **hyperp
     ``hyperparams`` replace the config's (a test's short rollouts)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from crawler_gym.training.callbacks import CrawlerMetricsCallback, UpdateThreadsCallback
+    from crawler_gym.training.callbacks import CrawlerMetricsCallback
     from crawler_gym.training.config import load_config
     from crawler_gym.training.run import make_vec_env, new_model, configure_torch
 
@@ -88,9 +88,9 @@ def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, **hyperp
             env = VecNormalize(env, **cfg.normalize)
         model = new_model(cfg, env, seed)
         rollout = model.n_steps * n_envs
-        model.learn(rollout, callback=[CrawlerMetricsCallback(), UpdateThreadsCallback()])
+        model.learn(rollout, callback=CrawlerMetricsCallback())
         start, cpu = time.perf_counter(), _cpu_s(env)
-        model.learn(ROLLOUTS * rollout, callback=[CrawlerMetricsCallback(), UpdateThreadsCallback()], reset_num_timesteps=False)
+        model.learn(ROLLOUTS * rollout, callback=CrawlerMetricsCallback(), reset_num_timesteps=False)
         wall_s, steps = time.perf_counter() - start, ROLLOUTS * rollout
         return {"steps_per_s": steps / wall_s, "cpu_ms_per_step": (_cpu_s(env) - cpu) / steps * 1e3,
                 "timed_steps": float(steps), "wall_s": wall_s}  # fmt: skip
@@ -103,7 +103,6 @@ def sac_rate(env_id: str, n_envs: int, seed: int = 0, steps: int = SAC_STEPS, **
     ``learning_starts`` (so that every timed step learns); ``hyperparams`` replace the config's."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from crawler_gym.training.callbacks import UpdateThreadsCallback
     from crawler_gym.training.config import load_config
     from crawler_gym.training.run import configure_torch, make_vec_env, new_model
 
@@ -115,9 +114,9 @@ def sac_rate(env_id: str, n_envs: int, seed: int = 0, steps: int = SAC_STEPS, **
         if cfg.normalize is not None:
             env = VecNormalize(env, **cfg.normalize)
         model = new_model(cfg, env, seed)
-        model.learn(int(cfg.hyperparams.get("learning_starts", 100)) + 256, callback=UpdateThreadsCallback())
+        model.learn(int(cfg.hyperparams.get("learning_starts", 100)) + 256)
         start, cpu = time.perf_counter(), _cpu_s(env)
-        model.learn(steps, reset_num_timesteps=False, callback=UpdateThreadsCallback())
+        model.learn(steps, reset_num_timesteps=False)
         wall_s = time.perf_counter() - start
         return {"steps_per_s": steps / wall_s, "cpu_ms_per_step": (_cpu_s(env) - cpu) / steps * 1e3,
                 "timed_steps": float(steps), "wall_s": wall_s}  # fmt: skip

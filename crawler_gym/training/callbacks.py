@@ -9,7 +9,6 @@ SB3's last log dump (``logger.record_mean``).
 
 from __future__ import annotations
 
-import os
 from collections import defaultdict
 
 import numpy as np
@@ -49,11 +48,6 @@ class CrawlerMetricsCallback(BaseCallback):
             log(f"reward_terms/{name}", float(total))
 
 
-def free_cores() -> int:
-    """The cores this process may run on (its CPU affinity, which a container or ``taskset`` narrows)."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
 class UpdateThreadsCallback(BaseCallback):
     """Torch gets ``update_threads`` threads for the gradient updates and one while collecting.
 
@@ -61,12 +55,13 @@ class UpdateThreadsCallback(BaseCallback):
     ``train_freq`` steps), so the update may use their cores; while they step, a second torch thread
     only competes with them (``configure_torch``). Measured on 2 cores with 2 workers, trainings
     paused, alternating in one process (docs/training.md): PPO 1,152 against 1,069-1,107 env steps/s,
-    SAC 254-282 against 210-216.
+    SAC 254-282 against 210-216. Opt-in (``crawler-gym train --update-threads``): two SAC trainings
+    side by side on 2 cores with 2 update threads each ran at about 20 env steps/s each.
     """
 
-    def __init__(self, update_threads: int | None = None, verbose: int = 0) -> None:
+    def __init__(self, update_threads: int, verbose: int = 0) -> None:
         super().__init__(verbose)
-        self.update_threads = update_threads or free_cores()
+        self.update_threads = update_threads
 
     def _on_rollout_end(self) -> None:  # SB3 calls it right before ``train()``
         torch.set_num_threads(self.update_threads)

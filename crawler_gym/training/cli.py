@@ -29,6 +29,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
     parser.add_argument("--curriculum", action="store_true",
                         help="each training env's difficulty rises on success and falls on an early failure (legged_gym style)")
+    parser.add_argument("--update-threads", type=int, default=1,
+                        help="torch threads for the gradient updates, while the env workers wait (default 1). The "
+                        "machine's core count speeds up one training alone (2 cores: PPO +5 %%, SAC +20-30 %%); "
+                        "trainings side by side then oversubscribe the cores and slow down several-fold")
     parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false", help="no progress bar")  # fmt: skip
 
 
@@ -38,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.env_id not in crawler_gym.ENV_IDS:
         raise UsageError(f"--env {args.env_id!r} is not one of {list(crawler_gym.ENV_IDS)}")
-    for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes", "eval_envs", "checkpoint_freq"):
+    for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes", "eval_envs", "checkpoint_freq", "update_threads"):
         value = getattr(args, name)
         if value is not None and value < 1:
             raise UsageError(f"--{name.replace('_', '-')} must be at least 1, got {value}")

@@ -48,6 +48,7 @@ class TrainArgs:
     progress_bar: bool = True
     vec_env: str = "subproc"  # one of VEC_ENV_KINDS
     curriculum: bool = False  # training envs follow a difficulty curriculum (training/curriculum.py)
+    update_threads: int = 1  # torch threads for the gradient updates (UpdateThreadsCallback); collection keeps one
 
 
 def worker_env(env_id: str, **env_kwargs: Any):
@@ -92,7 +93,7 @@ def configure_torch() -> None:
 
     * one thread: the env workers use the other cores, and torch's thread pool spinning beside them
       cost a fifth of the throughput (477 against 602 env steps/s, CrawlerMixed-v0, 2 workers, 2 cores);
-      the updates, while the workers wait, get the free cores (``UpdateThreadsCallback``);
+      ``--update-threads`` gives the updates more, while the workers wait (``UpdateThreadsCallback``);
     * no argument validation in ``torch.distributions`` (for the rest of the process): SB3 builds a
       Normal every policy call, and checking its parameters, which only raises on bad ones, was about
       a seventh of a rollout step's forward (319 against 276 us, docs/training.md).
@@ -159,7 +160,7 @@ def train(args: TrainArgs) -> Path:
     callbacks = CallbackList(
         [
             CrawlerMetricsCallback(),
-            UpdateThreadsCallback(),
+            *([UpdateThreadsCallback(args.update_threads)] if args.update_threads > 1 else []),
             CheckpointCallback(
                 save_freq=max(args.checkpoint_freq // n_envs, 1), save_path=str(run_dir / "checkpoints"),
                 name_prefix="model", save_vecnormalize=cfg.normalize is not None,
