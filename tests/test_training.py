@@ -310,3 +310,19 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
     assert difference < 0  # it tips over on step levels the reference passes, nothing else changed
     with pytest.raises(FileNotFoundError, match="mlp-300k__validation.json is missing: crawler-gym eval"):
         comparison_lines("Encoder", {"mlp-300k": "MLP"}, tmp_path)
+
+
+def test_the_card_repeats_the_update_threads_of_a_run():
+    # A card's training command reproduces the run, its wall time included: --update-threads when it was set.
+    import argparse
+
+    from crawler_gym.training import cli
+    from crawler_gym.training.cards import _train_command
+
+    a = {"algo": "sac", "env_id": "CrawlerMixed-v0", "action_mode": "absolute", "seed": 2, "timesteps": 300000,
+         "eval_freq": 50000, "eval_episodes": 10}  # fmt: skip
+    assert "--update-threads" not in _train_command(a) + _train_command({**a, "update_threads": 1})
+    parser = argparse.ArgumentParser()
+    cli.add_arguments(parser)
+    parsed = parser.parse_args(_train_command({**a, "update_threads": 2}).split()[2:])
+    assert (parsed.update_threads, parsed.seed, parsed.algo) == (2, 2, "sac")

@@ -258,6 +258,8 @@ def _train_command(a: dict[str, Any]) -> str:
     )
     if a.get("curriculum"):
         command += " --curriculum"
+    if a.get("update_threads", 1) > 1:  # speed only, but the card's wall times depend on it
+        command += f" --update-threads {a['update_threads']}"
     if a.get("config_path"):
         command += f" --config {a['config_path']}"
     if a.get("run_dir"):
