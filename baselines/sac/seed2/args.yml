@@ -1,0 +1,17 @@
+algo: sac
+env_id: CrawlerMixed-v0
+seed: 2
+timesteps: 300000
+action_mode: absolute
+n_envs: null
+run_dir: runs/v1/sac-sde-s2
+config_path: crawler_gym/data/train/experiments/sac-cost-aware-sde.yml
+resume: null
+eval_freq: 50000
+eval_episodes: 10
+eval_envs: 1
+checkpoint_freq: 50000
+progress_bar: false
+vec_env: subproc
+curriculum: false
+update_threads: 2
