@@ -200,9 +200,12 @@ def test_committed_configs_parse():
     sac_sde = load_config("sac", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "sac-cost-aware-sde.yml"))
     assert sac_sde.hyperparams == {**sac.hyperparams, "use_sde": True, "use_sde_at_warmup": True} and "use_sde" not in sac.hyperparams
     assert (sac_sde.policy_kwargs, sac_sde.normalize, sac_sde.env_kwargs) == (sac.policy_kwargs, sac.normalize, cost_aware.env_kwargs)
+    penalty = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-penalty.yml"))
+    assert (penalty.hyperparams, penalty.policy_kwargs, penalty.env_kwargs) == (default.hyperparams, small_std.policy_kwargs, cost_aware.env_kwargs)
+    assert penalty.env_wrapper == [("crawler_gym.training.wrappers.ResidualPenalty", {"weight": 2.0})] and default.env_wrapper == []
     experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
     assert experiments == ["ppo-cost-aware-cnn.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml", "ppo-heightmap-cnn.yml",
-                           "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
+                           "ppo-residual-penalty.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
 
 
 @pytest.mark.slow

@@ -2,8 +2,9 @@
 
 The built-in ones are package data (``crawler_gym/data/train/ppo.yml``, ``sac.yml``); the same file
 is read by ``python -m rl_zoo3.train --conf-file crawler_gym/data/train/ppo.yml``. Keys are the zoo's
-own (``n_timesteps``, ``policy``, ``n_envs``, ``normalize``, ``policy_kwargs``, ``env_kwargs``) and
-the algorithm's constructor arguments; anything else is an error naming the key and what is allowed.
+own (``n_timesteps``, ``policy``, ``n_envs``, ``normalize``, ``policy_kwargs``, ``env_kwargs``,
+``env_wrapper``: training-only wrappers of :mod:`crawler_gym.training.wrappers`) and the algorithm's
+constructor arguments; anything else is an error naming the key and what is allowed.
 """
 
 from __future__ import annotations
@@ -16,10 +17,11 @@ from typing import Any
 
 import yaml
 
+from crawler_gym.training.wrappers import parse_env_wrapper
 from crawler_gym.usage import import_extra
 
 ALGORITHMS = ("ppo", "sac")
-ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "policy_kwargs", "env_kwargs")
+ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "policy_kwargs", "env_kwargs", "env_wrapper")
 # Package data, so that an installed wheel finds them as well as a checkout.
 DEFAULT_CONFIG_DIR = Path(__file__).resolve().parent.parent / "data" / "train"
 
@@ -34,6 +36,7 @@ class TrainConfig:
     normalize: dict[str, Any] | None
     policy_kwargs: dict[str, Any]
     env_kwargs: dict[str, Any]
+    env_wrapper: list[tuple[str, dict[str, Any]]] = field(default_factory=list)  # (import path, kwargs), innermost first
     hyperparams: dict[str, Any] = field(default_factory=dict)
     source: str = ""
 
@@ -84,6 +87,7 @@ def parse_entry(cls, algo: str, env_id: str, entry: dict[str, Any], source: str 
         normalize=_parse_normalize(entry.pop("normalize", False), source),
         policy_kwargs=_parse_policy_kwargs(entry.pop("policy_kwargs", {}), source),
         env_kwargs=dict(entry.pop("env_kwargs", {}) or {}),
+        env_wrapper=parse_env_wrapper(entry.pop("env_wrapper", None), source),
         hyperparams=entry,
         source=source,
     )

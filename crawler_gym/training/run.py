@@ -66,11 +66,22 @@ def worker_env(env_id: str, **env_kwargs: Any):
     return gym.make(f"crawler_gym:{env_id}", **env_kwargs)
 
 
-def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str = "subproc", curriculum: bool = False):
-    """``n_envs`` envs, one worker process each (``kind="subproc"``, spawned) or all in this one ("dummy");
-    with ``curriculum``, each in a :class:`~crawler_gym.training.curriculum.DifficultyCurriculum`."""
+def wrap_env(env: Any, env_wrapper: tuple[tuple[str, dict[str, Any]], ...] = (), curriculum: bool = False):
+    """``env`` in the config's training wrappers, then (outermost) the difficulty curriculum."""
     from crawler_gym.training.curriculum import DifficultyCurriculum
+    from crawler_gym.training.wrappers import apply_wrappers
 
+    env = apply_wrappers(env, list(env_wrapper))
+    return DifficultyCurriculum(env) if curriculum else env
+
+
+def make_vec_env(
+    env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str = "subproc", curriculum: bool = False,
+    env_wrapper: list[tuple[str, dict[str, Any]]] | None = None,
+):  # fmt: skip
+    """``n_envs`` envs, one worker process each (``kind="subproc"``, spawned) or all in this one ("dummy");
+    each in the config's ``env_wrapper`` wrappers and, with ``curriculum``, a
+    :class:`~crawler_gym.training.curriculum.DifficultyCurriculum`."""
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -84,8 +95,9 @@ def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]
         env_kwargs=env_kwargs,
         vec_env_cls=SubprocVecEnv if use_subproc else DummyVecEnv,
         vec_env_kwargs={"start_method": "spawn"} if use_subproc else None,
-        wrapper_class=DifficultyCurriculum if curriculum else None,
-    )
+        wrapper_class=functools.partial(wrap_env, env_wrapper=tuple(env_wrapper or ()), curriculum=curriculum)
+        if env_wrapper or curriculum else None,
+    )  # fmt: skip
 
 
 def configure_torch() -> None:
@@ -139,10 +151,15 @@ def train(args: TrainArgs) -> Path:
     configure_torch()
 
     steps_done = _steps_of(args.resume) if args.resume else 0
-    env = make_vec_env(args.env_id, n_envs, args.seed + steps_done, env_kwargs, args.vec_env, curriculum=args.curriculum)
+    env = make_vec_env(
+        args.env_id, n_envs, args.seed + steps_done, env_kwargs, args.vec_env, curriculum=args.curriculum, env_wrapper=cfg.env_wrapper,
+    )  # fmt: skip
     # One validation env steps in this process while the workers wait; more run in workers of their own
     # (the episodes then come from several seeded envs, so other validation levels than with one).
-    eval_env = make_vec_env(args.env_id, args.eval_envs, args.seed + 10_000, {**env_kwargs, "split": "validation"}, args.vec_env)
+    # The training wrappers too (as rl-zoo does), so that its rewards are the training's; never the curriculum.
+    eval_env = make_vec_env(
+        args.env_id, args.eval_envs, args.seed + 10_000, {**env_kwargs, "split": "validation"}, args.vec_env, env_wrapper=cfg.env_wrapper,
+    )  # fmt: skip
     if cfg.normalize is not None:
         if args.resume:
             env = VecNormalize.load(str(_vecnormalize_beside(args.resume)), env)
