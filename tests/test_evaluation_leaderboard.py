@@ -139,12 +139,15 @@ def test_rows_scores_sorting_and_improvement(tmp_path: Path) -> None:
     # tip-overs: failures at odd i; geometric step01 none, step09 5 of 10, slope (6..9): 7, 9 -> 7 of 30
     assert by["geometric"].tip_over_rate == pytest.approx(7 / 30)
     assert by["geometric"].flipper_collisions == pytest.approx(3 / 30)
-    # Step 0.9 fails in every episode of every row: it discriminates nothing, so the score and the
-    # probability of improvement leave it out (the score's ratio is the same either way: a column of
-    # zeros scales the policy's mean and the reference's alike).
-    # P(ppo > geometric): step01 runs (.6, .8, 1) vs 1 -> 1/6; slope (.3, .6, .9) vs .6 -> 1/2
-    assert by["ppo"].improvement == pytest.approx((1 / 6 + 0.5) / 2)
-    assert used == (("slope", "0.4-0.6"), ("step", "0.0-0.2"))
+    # Every task counts, step 0.9 too, where every episode of every row fails: a tie there is a
+    # probability of improvement of 1/2, whichever other rows are on the board.
+    # P(ppo > geometric): step01 runs (.6, .8, 1) vs 1 -> 1/6; slope (.3, .6, .9) vs .6 -> 1/2; step09 -> 1/2
+    assert by["ppo"].improvement == pytest.approx((1 / 6 + 0.5 + 0.5) / 3)
+    assert used == (("slope", "0.4-0.6"), ("step", "0.0-0.2"), ("step", "0.8-1.0"))
+    # A row's numbers are its own and the reference's: without `random` on the board, ppo's are the same.
+    alone, _ = compute_rows([r for r in load_results_dir(tmp_path) if r.policy != "random"], reps=4000)
+    ppo_alone = next(r for r in alone if r.policy == "ppo")
+    assert (ppo_alone.score, ppo_alone.improvement) == (by["ppo"].score, by["ppo"].improvement)
 
 
 def test_render_leaderboard(tmp_path: Path) -> None:
@@ -158,7 +161,7 @@ def test_render_leaderboard(tmp_path: Path) -> None:
     assert "| ppo | agent | 2 envs | 46.7 % [" in text
     assert "0.88 [" in table[1] and "(levels)" in table[0]
     assert "`crawler-gym eval --policy ppo`" in table[1] and "`abc1234`" in table[1]
-    assert "Score over 2 cells." in text  # step 0.9: every row fails every level there
+    assert "Score over 3 cells." in text  # step 0.9 too, where every row fails every level
     # Every file here was written in this process: one code fingerprint, named once.
     assert f"Every row ran under one code fingerprint, `{code_fingerprint()}`" in text
     assert "### How to read it" in text and "`geometric` has the highest headline" in text

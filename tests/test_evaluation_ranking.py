@@ -107,7 +107,7 @@ def _in_cell(records: list[EpisodeRecord], cell_of) -> list[EpisodeRecord]:
     return records
 
 
-def test_cells_where_every_row_has_one_outcome_are_left_out_of_the_headline() -> None:
+def test_the_headline_counts_every_cell_and_a_new_row_moves_no_other_pair() -> None:
     # step: cell "easy" (levels 0-9) won by both everywhere, "hard" (10-19) split; stairs: all lost by both.
     def cell(r: EpisodeRecord) -> str:
         return f"{r.family}-{'easy' if r.family == 'step' and int(r.entry_id.split('-')[1]) < 10 else 'hard'}"
@@ -118,14 +118,20 @@ def test_cells_where_every_row_has_one_outcome_are_left_out_of_the_headline() ->
     assert ranking.discriminating_cells(by_policy) == {("step", "step-hard")}
     rows = {r.policy: r for r in ranking.ranking_rows(by_policy, "ref")}
     ref_row, other_row = rows["ref"].headline, rows["other"].headline
-    # only the step family's hard cell counts: 5 of 10 against 3 of 10
-    assert ref_row.success.estimate == pytest.approx(0.5) and other_row.success.estimate == pytest.approx(0.3)
-    assert other_row.difference.estimate == pytest.approx(-0.2)
-    assert (other_row.levels, other_row.cells, other_row.cells_shown, other_row.families) == (10, 1, 3, ("step",))
-    # Counting every cell only compresses the gap: (15/20 + 0) / 2 against (13/20 + 0) / 2.
-    every = ranking.paired_headlines(by_policy, "ref", reps=200)
-    assert every["other"].difference.estimate == pytest.approx(-0.05)
-    # No cell discriminates (a row compared with its twin): every level is counted, and the rows tie.
+    # every cell, each family once: (15/20 + 0/8) / 2 against (13/20 + 0/8) / 2
+    assert ref_row.success.estimate == pytest.approx(0.375) and other_row.success.estimate == pytest.approx(0.325)
+    assert other_row.difference.estimate == pytest.approx(-0.05)
+    assert (other_row.levels, other_row.cells, other_row.cells_shown, other_row.families) == (28, 3, 3, ("stairs", "step"))
+    # A third row that fails the easy step cell and wins the stairs: both cells now discriminate, and
+    # neither the difference of `other` to `ref` nor its interval moves (counting only discriminating
+    # cells, it moved from -0.20 to -0.05: the easy step cell and the stairs family came in).
+    third = _in_cell(_policy("third", {"step": [False] * 10 + [True] * 10, "stairs": [True] * 8}), cell)
+    with_third = {r.policy: r for r in ranking.ranking_rows({**by_policy, "third": third}, "ref")}
+    assert with_third["other"].headline.difference == other_row.difference
+    assert with_third["other"].headline.success == other_row.success
+    # A chosen subset of cells is still counted when asked for; none at all counts every level.
+    hard = ranking.paired_headlines(by_policy, "ref", reps=200, cells={("step", "step-hard")})
+    assert hard["other"].difference.estimate == pytest.approx(-0.2) and hard["other"].cells == 1
     twins = ranking.paired_headlines({"ref": ref, "twin": ref}, "ref", reps=200, cells=set())
     assert twins["twin"].levels == 28 and twins["twin"].difference.estimate == 0.0
 

@@ -4,7 +4,7 @@ Rows of the figure are the families of :data:`~crawler_gym.evaluation.suite_desi
 the policies. In a panel, the last axis of the family's grid runs across (the approach angle, the
 fill fraction, the turn angle) and the other axes down (height, direction x rise, width x turns);
 each square shows the successes out of the cell's levels, pale where every row had the same
-outcome on every level (cells left out of the headline).
+outcome on every level (cells that move no row against another).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def cells_figure(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], discr
                 ax.set_title(policy, fontsize=10)
             if j == 0:
                 ax.set_ylabel(grid.family, fontsize=10)
-    fig.suptitle("success by cell (successes / levels)\npale: every row had the same outcome there (not in the headline)", fontsize=10)
+    fig.suptitle("success by cell (successes / levels)\npale: every row had the same outcome there (it moves no row against another)", fontsize=10)
     return fig
 
 

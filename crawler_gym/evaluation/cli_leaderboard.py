@@ -64,8 +64,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def print_versus(results_dir: str | Path, versus: str) -> int:
-    """Each suite's headline table with ``versus`` in the reference's place: the same discriminating cells
-    and paired level bootstrap as the leaderboard, so "does agent A beat baseline B" has a command."""
+    """Each suite's headline table with ``versus`` in the reference's place: the same cells and paired
+    level bootstrap as the leaderboard, so "does agent A beat baseline B" has a command."""
     from crawler_gym.evaluation import ranking
     from crawler_gym.evaluation.leaderboard import load_results_dir
 
@@ -77,7 +77,7 @@ def print_versus(results_dir: str | Path, versus: str) -> int:
         if versus not in by_policy:
             continue
         rows = ranking.ranking_rows(by_policy, versus)
-        print(f"suite {suite!r}: family-weighted success over {rows[0].headline.cells} discriminating cells, "
+        print(f"suite {suite!r}: family-weighted success over {rows[0].headline.cells} cells, "
               f"paired difference to {versus!r} in points [95 % interval]")  # fmt: skip
         width = max(len(row.policy) for row in rows)
         for row in rows:

@@ -6,8 +6,8 @@ its seeds) is listed under the table with what it lacks, and is never the refere
 Scoring (the leaderboard's columns)
 -----------------------------------
 * **success [CI]**: all episodes of the suite pooled, Wilson 95 % interval.
-* **normalised score [CI]**: tasks are the suite's cells that discriminate (the headline's, see
-  :mod:`crawler_gym.evaluation.ranking`; (family, difficulty bucket) for records without cells). The score is
+* **normalised score [CI]**: tasks are the suite's cells ((family, difficulty bucket) for records
+  without cells), all of them, as the headline counts (:mod:`crawler_gym.evaluation.ranking`). The score is
   the policy's mean success rate over the (runs x tasks) matrix divided by the reference's
   (``geometric``) mean over the same tasks: 1 = reaches the goal as often as the reference, 0 =
   never. The 95 % interval is rliable's stratified bootstrap over runs when a policy has >= 2 runs
@@ -196,18 +196,12 @@ def compute_rows(
 ) -> tuple[list[Row], tuple[Task, ...]]:
     """Rows for one suite's results, sorted by normalised score, then success; and the tasks scored.
 
-    The normalised score and the probability of improvement count the discriminating cells only
-    (:func:`crawler_gym.evaluation.ranking.discriminating_cells`, as the headline does); success,
-    progress and the rest count every episode.
+    Every column counts every episode: a row's numbers depend on its records and the reference's,
+    never on which other rows are on the board (:mod:`crawler_gym.evaluation.ranking` says why).
     """
     by_policy = {r.policy: r for r in results}
-    counted = ranking.discriminating_cells({r.policy: r.records for r in results})
-
-    def scored(records: Sequence[EpisodeRecord]) -> list[EpisodeRecord]:
-        return [r for r in records if ranking.cell_key(r) in counted] or list(records)
-
     reference = by_policy.get(reference_policy)
-    reference_rates = task_success_rates(scored(reference.records), edges) if reference else {}
+    reference_rates = task_success_rates(reference.records, edges) if reference else {}
     used: tuple[Task, ...] = ()
     rows: list[Row] = []
     for result in results:
@@ -220,7 +214,7 @@ def compute_rows(
         method = ""
         improvement: float | None = None
         if reference_rates:
-            scores = normalised_scores(scored(records), reference_rates, edges)
+            scores = normalised_scores(records, reference_rates, edges)
             if scores.matrix.size:
                 rng = np.random.default_rng(seed)
                 if len(scores.runs) >= 2:
@@ -229,7 +223,7 @@ def compute_rows(
                     score, method = level_bootstrap_interval(scores, rng, reps), "levels"
                 used = used or scores.tasks
         if reference is not None:
-            improvement = _improvement_over(scored(records), scored(reference.records), edges)
+            improvement = _improvement_over(records, reference.records, edges)
         family_success: dict[str, Interval] = {}
         for family in dict.fromkeys(r.family for r in records):
             fam = [r for r in records if r.family == family]
@@ -339,8 +333,8 @@ def render_leaderboard(
         "Episode outcome (benchmark v1): success = the goal reached without tipping over within the level's time budget, "
         "2 x its course length / the commanded speed; a stall does not end an episode, its time is recorded.",
         "",
-        f"Success: Wilson 95 % interval over all episodes. Normalised score: success rate per discriminating cell "
-        f"(see the headline's note), mean over runs x cells, divided by `{reference_policy}`'s mean (1 = as often as the reference), with a "
+        f"Success: Wilson 95 % interval over all episodes. Normalised score: success rate per cell, "
+        f"mean over runs x cells, divided by `{reference_policy}`'s mean (1 = as often as the reference), with a "
         "stratified-bootstrap 95 % interval over training seeds (rliable); \"(levels)\": one seed, the interval "
         "resamples test levels instead. Tip-overs: share of episodes. Flipper collisions: flipper-wall contacts an episode.",
         "",
@@ -410,7 +404,7 @@ def render_leaderboard(
 
 CELLS_NOTE = (
     "Each square is one cell of the suite's factorial grid (suite_design.py), its number the successes out of its "
-    "levels; pale squares: cells where every row had the same outcome on every level (left out of the headline)."
+    "levels; pale squares: cells where every row had the same outcome on every level (they move no row against another)."
 )
 
 

@@ -1,22 +1,29 @@
 """The leaderboard's headline and cost columns: what a policy's success cost, and success with each family weighted once.
 
-Headline: family-weighted success over the cells that discriminate
-------------------------------------------------------------------
+Headline: family-weighted success over every cell
+-------------------------------------------------
 The standard suite is a factorial grid of *cells* (:mod:`crawler_gym.evaluation.suite_design`):
 32 step cells but 9 of random blocks, so pooling every episode would weigh a family by its cell
-count. The headline is the mean over families of each family's success rate (each family once).
+count. The headline is the mean over families of each family's success rate (each family once),
+over every cell that all ranked rows ran.
 
-It counts only the *discriminating* cells (:func:`discriminating_cells`): those where not every
-episode of every ranked row had the same outcome. A cell that every row always climbs (a 10 deg
-slope) or never does adds the same number to every row's rate; it moves no row against another
-and only compresses the differences, so it is shown in the per-cell figure and left out here.
-Which cells discriminate depends on the rows on the board: a new row can add cells (never remove
-one), and the note under the table says how many were counted. A family with no discriminating
-cell drops out of the headline. Its interval is a *paired, level-stratified*
-bootstrap: each replicate resamples the levels of every family with replacement, and the same
-drawn levels score every policy. The difference to the reference is taken inside each replicate,
-so the level-to-level variation the policies share (a hard level is hard for all) cancels, and
-an interval of the difference that excludes 0 says the test levels support the ordering.
+Why every cell, and not only the cells that discriminate (where not every episode of every row had
+the same outcome; benchmark v1 counted only those until the SAC row came): a cell that every row
+always passes adds nothing to the difference of two rows, but leaving it out shrinks its family's
+denominator, and by how much depends on the *other* rows on the board. A new row that fails cells
+the others always pass brings them back and reweighs the families of every difference. Measured on
+the standard suite: adding the SAC row grew the counted stairs cells from 9 to 15, moved
+``residual-random`` against the reference from -11.1 [-15.4, -6.7] to -2.7 [-6.3, +0.7] points
+and ``ppo`` against ``residual-random`` from +2.7 to -5.7: verdicts that a submission by someone
+else must not change. Over every cell, the difference of two rows depends on those two rows alone
+(a test adds a row and checks it); the cells where every row shares one outcome are still named in
+the reading guide and veiled in the per-cell figure (:func:`discriminating_cells`).
+
+Its interval is a *paired, level-stratified* bootstrap: each replicate resamples the levels of
+every family with replacement, and the same drawn levels score every policy. The difference to the
+reference is taken inside each replicate, so the level-to-level variation the policies share (a
+hard level is hard for all) cancels, and an interval of the difference that excludes 0 says the
+test levels support the ordering.
 
 Costs: what the success cost
 ----------------------------
@@ -156,8 +163,8 @@ class Headline:
     success: Interval
     difference: Interval | None  # policy - reference; None without a reference
     levels: int  # levels shared by every policy in the counted cells, over all families
-    cells: int = 0  # the counted (discriminating) cells
-    cells_shown: int = 0  # every cell the policies share
+    cells: int = 0  # the counted cells
+    cells_shown: int = 0  # every cell the policies share (the counted ones unless ``cells`` chose some)
     families: tuple[str, ...] = ()  # the families in the headline
 
 
@@ -247,9 +254,8 @@ def headline_text(headline: Headline) -> tuple[str, str]:
 
 HEADLINE_NOTE = (
     "Family-weighted success: the mean of the families' success rates (each family once, whatever its "
-    "number of cells), over the cells that discriminate: those where not every episode of every row had the "
-    "same outcome (a cell all rows always or never pass adds the same to each row and moves none against "
-    "another; it is in the per-cell figure). Its 95 % interval and that of the difference to the reference "
+    "number of cells), over every cell all rows ran, so that the difference of two rows depends on them alone "
+    "and not on which other rows are on the board (docs/benchmark.md). Its 95 % interval and that of the difference to the reference "
     "(in points) come from one paired bootstrap: each replicate resamples the levels within every family and "
     "scores every policy on the same drawn levels (fixed seed)."
 )
@@ -282,8 +288,7 @@ def ranking_rows(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], refer
     """Every policy's row, best family-weighted success first (ties by name)."""
     if not records_by_policy:
         return []
-    cells = discriminating_cells(records_by_policy)
-    headlines = paired_headlines(records_by_policy, reference if reference in records_by_policy else None, cells=cells)
+    headlines = paired_headlines(records_by_policy, reference if reference in records_by_policy else None)
     rows = [
         RankingRow(p, headlines[p], success_costs(records, reps=COST_REPS), sum(r.success for r in records))
         for p, records in records_by_policy.items()
@@ -314,7 +319,7 @@ def render_ranking(rows: Sequence[RankingRow], reference: str | None, suite: str
     lines = [f"### Headline: success with each family weighted once (`{suite}`)", ""]
     lines += _table(["policy", "family-weighted success [CI]", versus, energy.heading, roll.heading, pitch.heading], headline_body)
     h = rows[0].headline
-    counted = f" Counted: {h.levels} levels in {h.cells} of the {h.cells_shown} cells every row ran" + (
+    counted = f" Counted: {h.levels} levels in the {h.cells} cells every row ran" + (
         f" (families: {', '.join(h.families)})" if h.families else "") + "; costs as below, over every cell."
     lines += ["", HEADLINE_NOTE + counted, ""]
     lines += [f"### What the success cost (`{suite}`)", ""]
@@ -373,7 +378,7 @@ def reading_guide(rows: Sequence[RankingRow], reference: str | None,
     always = sum(1 for seen in outcomes.values() if seen == {True})
     never = sum(1 for seen in outcomes.values() if seen == {False})
     out.append(f"- **Cells.** {len(cells)} of the {len(outcomes)} cells discriminate between these rows; every row "
-               f"always succeeds in {always} and never in {never}: those are in the per-cell figure, not in the headline.")
+               f"always succeeds in {always} and never in {never}: those add nothing to any difference (pale in the per-cell figure).")
     return out + [""]
 
 

@@ -174,7 +174,7 @@ COMPARISONS_FILE = "comparisons.yml"  # baselines/<name>/: the design choices it
 def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path = VALIDATION_DIR) -> list[str]:
     """A card section comparing training variants on the validation suite with the reference:
     ``variants`` maps each results name (``<name>__validation.json``) to what it is. The headline
-    counts the cells where these rows differ, as the leaderboard's does."""
+    counts every cell, as the leaderboard's does."""
     from crawler_gym.evaluation import ranking
     from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY
     from crawler_gym.evaluation.results import read_results
@@ -194,12 +194,12 @@ def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path 
         lines.append(f"| {what} | `{name}` | {share} | " + " | ".join(ranking.readme_cells(rows[name])) + " |")
     cells = next(iter(rows.values())).headline
     return lines + ["", f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row; "
-                    f"the headline counts the {cells.cells} of its {cells.cells_shown} cells where these rows differ; costs over the successes.", ""]  # fmt: skip
+                    f"the headline counts its {cells.cells} cells; costs over the successes.", ""]  # fmt: skip
 
 
 def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), validation_dir: Path = VALIDATION_DIR) -> dict[str, Any] | None:
     """The card's evaluation section on the benchmark's protocol: this baseline's leaderboard rows
-    (standard: the headline over the discriminating cells, its difference to the reference and the
+    (standard: the headline over every cell, its difference to the reference and the
     costs; robustness when run) beside the reference's, and its validation results when present."""
     from crawler_gym.evaluation import ranking, robustness
     from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY, compute_rows, load_results_dir, ranked_results, render_rows
@@ -218,7 +218,7 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), va
     lines += ["| policy | " + " | ".join(ranking.readme_headings(reference)) + " |",
               "|---|" + "|".join("---" for _ in ranking.readme_headings(reference)) + "|"]  # fmt: skip
     lines += [f"| {p} | " + " | ".join(ranking.readme_cells(headline[p])) + " |" for p in (name, reference) if p in headline]
-    lines += ["", "Headline: family-weighted success over the cells where the leaderboard's rows differ (docs/benchmark.md); "
+    lines += ["", "Headline: family-weighted success over every cell of the suite (docs/benchmark.md); "
               "costs: means over the successful episodes."]  # fmt: skip
     if shown and shown[0].improvement is not None and reference:
         lines += ["", f"Probability of improvement over `{reference}` per cell (rliable): {shown[0].improvement:.2f}."]
