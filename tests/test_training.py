@@ -203,9 +203,12 @@ def test_committed_configs_parse():
     penalty = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-penalty.yml"))
     assert (penalty.hyperparams, penalty.policy_kwargs, penalty.env_kwargs) == (default.hyperparams, small_std.policy_kwargs, cost_aware.env_kwargs)
     assert penalty.env_wrapper == [("crawler_gym.training.wrappers.ResidualPenalty", {"weight": 2.0})] and default.env_wrapper == []
+    small_scale = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-small-scale.yml"))
+    assert (small_scale.hyperparams, small_scale.policy_kwargs) == (default.hyperparams, small_std.policy_kwargs)
+    assert small_scale.env_kwargs == {**cost_aware.env_kwargs, "residual_scale": 0.1} and small_scale.env_wrapper == []
     experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
     assert experiments == ["ppo-cost-aware-cnn.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml", "ppo-heightmap-cnn.yml",
-                           "ppo-residual-penalty.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
+                           "ppo-residual-penalty.yml", "ppo-residual-small-scale.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
 
 
 @pytest.mark.slow
