@@ -51,13 +51,15 @@ def success_vs_cost(rows: Sequence[RankingRow], reference: str | None, suite: st
     """Two panels: success against energy per metre and against max roll beyond the terrain."""
     if not rows:
         raise ValueError("no ranked rows to plot")
-    fig = blank_figure(12.0, 5.0)
+    fig = blank_figure(12.0, 5.5)
     axes = fig.subplots(1, len(PANELS), sharey=True)
     for ax, (field, log_x) in zip(axes, PANELS):
         _draw_panel(ax, rows, field, log_x, reference)
     with_points = [ax for ax in axes if ax.containers]  # none when no row reports the costs (older records)
     if with_points:
-        with_points[0].legend(loc="lower right", fontsize=10)
+        # Below the panels, not inside one: inside, it hid whichever row landed in its corner.
+        handles, labels = with_points[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 5), fontsize=10, frameon=False)
     fig.suptitle(
         f"{suite}: up and to the left is better. Success: each family once, 95 % paired level bootstrap; "
         "costs: mean over successful episodes, 95 % level bootstrap",
