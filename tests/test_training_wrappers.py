@@ -9,8 +9,8 @@ import pytest
 import yaml
 
 from crawler_gym.contract import CONTROL_DT_S
-from crawler_gym.training.config import load_config
-from crawler_gym.training.wrappers import ResidualPenalty, parse_env_wrapper
+from crawler_gym.training.config import load_config, parse_env_wrapper
+from crawler_gym.training.wrappers import ResidualPenalty
 
 PATH = "crawler_gym.training.wrappers.ResidualPenalty"
 

@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from crawler_gym.training.wrappers import parse_env_wrapper
+from crawler_gym.training.wrappers import TRAINING_WRAPPERS
 from crawler_gym.usage import import_extra
 
 ALGORITHMS = ("ppo", "sac")
@@ -144,10 +144,42 @@ def _check_extractor(policy_kwargs: dict[str, Any], source: str) -> None:
     kwargs = policy_kwargs.get("features_extractor_kwargs", {})
     if not isinstance(kwargs, dict):
         raise ValueError(f"{source}: policy_kwargs features_extractor_kwargs={kwargs!r} must be a dict")
-    allowed = set(inspect.signature(EXTRACTORS[name].__init__).parameters) - {"self", "observation_space"}
-    unknown = sorted(set(kwargs) - allowed)
+    unknown, allowed = _unknown_arguments(EXTRACTORS[name], kwargs, first="observation_space")
     if unknown:
-        raise ValueError(f"{source}: features_extractor_kwargs {unknown} are not arguments of {name}; allowed: {sorted(allowed)}")
+        raise ValueError(f"{source}: features_extractor_kwargs {unknown} are not arguments of {name}; allowed: {allowed}")
+
+
+def _unknown_arguments(cls: type, kwargs: dict[str, Any], first: str) -> tuple[list[str], list[str]]:
+    """The keys of ``kwargs`` that ``cls``'s constructor does not take, and those it does (both sorted),
+    leaving out ``self`` and its ``first`` argument, which the caller passes itself."""
+    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", first}
+    return sorted(set(kwargs) - allowed), sorted(allowed)
+
+
+def parse_env_wrapper(value: Any, source: str) -> list[tuple[str, dict[str, Any]]]:
+    """rl-zoo's ``env_wrapper``: a path, or a list of paths and ``{path: kwargs}`` maps, each one of
+    :data:`TRAINING_WRAPPERS` with keyword arguments of its constructor. Returns ``[(path, kwargs)]``."""
+    if value is None:
+        return []
+    entries = value if isinstance(value, list) else [value]
+    parsed = []
+    for entry in entries:
+        if isinstance(entry, str):
+            path, kwargs = entry, {}
+        elif isinstance(entry, dict) and len(entry) == 1:
+            (path, kwargs), = entry.items()
+            kwargs = {} if kwargs is None else kwargs
+        else:
+            raise ValueError(f"{source}: env_wrapper entry {entry!r} must be a wrapper path or a one-key map {{path: kwargs}}")
+        if path not in TRAINING_WRAPPERS:
+            raise ValueError(f"{source}: env_wrapper {path!r} is not one of {sorted(TRAINING_WRAPPERS)}")
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"{source}: env_wrapper {path} arguments {kwargs!r} must be a map")
+        unknown, allowed = _unknown_arguments(TRAINING_WRAPPERS[path], kwargs, first="env")
+        if unknown:
+            raise ValueError(f"{source}: env_wrapper {path} has no argument(s) {unknown}; allowed: {allowed}")
+        parsed.append((path, dict(kwargs)))
+    return parsed
 
 
 def resolve_policy_kwargs(policy_kwargs: dict[str, Any]) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""Training-only env wrappers, named in a hyperparameter file's ``env_wrapper`` key (rl-zoo's format).
+"""Training-only env wrappers, named in a hyperparameter file's ``env_wrapper`` key (rl-zoo's format;
+read by :func:`crawler_gym.training.config.parse_env_wrapper`).
 
 A wrapper here shapes what an agent is trained on, never what an episode does: evaluation runs the
 plain env, so these modules are outside the evaluation's code fingerprint and adding one re-scores
@@ -17,7 +18,6 @@ is added to ``info["reward_terms"]`` as ``residual`` so that the terms still sum
 
 from __future__ import annotations
 
-import inspect
 import math
 from typing import Any
 
@@ -54,33 +54,6 @@ class ResidualPenalty(gym.Wrapper):
 TRAINING_WRAPPERS: dict[str, type[gym.Wrapper]] = {
     f"{__name__}.{cls.__name__}": cls for cls in (ResidualPenalty,)
 }
-
-
-def parse_env_wrapper(value: Any, source: str) -> list[tuple[str, dict[str, Any]]]:
-    """rl-zoo's ``env_wrapper``: a path, or a list of paths and ``{path: kwargs}`` maps, each one of
-    :data:`TRAINING_WRAPPERS` with keyword arguments of its constructor. Returns ``[(path, kwargs)]``."""
-    if value is None:
-        return []
-    entries = value if isinstance(value, list) else [value]
-    parsed = []
-    for entry in entries:
-        if isinstance(entry, str):
-            path, kwargs = entry, {}
-        elif isinstance(entry, dict) and len(entry) == 1:
-            (path, kwargs), = entry.items()
-            kwargs = {} if kwargs is None else kwargs
-        else:
-            raise ValueError(f"{source}: env_wrapper entry {entry!r} must be a wrapper path or a one-key map {{path: kwargs}}")
-        if path not in TRAINING_WRAPPERS:
-            raise ValueError(f"{source}: env_wrapper {path!r} is not one of {sorted(TRAINING_WRAPPERS)}")
-        if not isinstance(kwargs, dict):
-            raise ValueError(f"{source}: env_wrapper {path} arguments {kwargs!r} must be a map")
-        allowed = set(inspect.signature(TRAINING_WRAPPERS[path].__init__).parameters) - {"self", "env"}
-        unknown = sorted(set(kwargs) - allowed)
-        if unknown:
-            raise ValueError(f"{source}: env_wrapper {path} has no argument(s) {unknown}; allowed: {sorted(allowed)}")
-        parsed.append((path, dict(kwargs)))
-    return parsed
 
 
 def apply_wrappers(env: gym.Env, wrappers: list[tuple[str, dict[str, Any]]]) -> gym.Env:
