@@ -206,9 +206,17 @@ def test_committed_configs_parse():
     small_scale = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-small-scale.yml"))
     assert (small_scale.hyperparams, small_scale.policy_kwargs) == (default.hyperparams, small_std.policy_kwargs)
     assert small_scale.env_kwargs == {**cost_aware.env_kwargs, "residual_scale": 0.1} and small_scale.env_wrapper == []
+    # the pooled layout: the same learning settings and rollout size, the map pooled and left unnormalised, 4 workers
+    for plain, pooled in (("ppo-cost-aware.yml", "ppo-cost-aware-pooled.yml"), ("ppo-residual-small-scale.yml", "ppo-residual-small-scale-pooled.yml")):
+        plain, pooled = (load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / name)) for name in (plain, pooled))
+        assert pooled.hyperparams == {**plain.hyperparams, "n_steps": 512} and (pooled.n_envs, plain.n_envs) == (4, 2)
+        assert pooled.n_envs * pooled.hyperparams["n_steps"] == plain.n_envs * plain.hyperparams["n_steps"]
+        assert pooled.policy_kwargs == {**plain.policy_kwargs, "features_extractor_class": "HeightmapPool"} and pooled.env_kwargs == plain.env_kwargs
+        assert pooled.normalize == {**plain.normalize, "norm_obs_keys": ["proprio"]}
     experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
-    assert experiments == ["ppo-cost-aware-cnn.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml", "ppo-heightmap-cnn.yml",
-                           "ppo-residual-penalty.yml", "ppo-residual-small-scale.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
+    assert experiments == ["ppo-cost-aware-cnn.yml", "ppo-cost-aware-pooled.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml",
+                           "ppo-heightmap-cnn.yml", "ppo-residual-penalty.yml", "ppo-residual-small-scale-pooled.yml",
+                           "ppo-residual-small-scale.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
 
 
 @pytest.mark.slow
