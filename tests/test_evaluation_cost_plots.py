@@ -47,3 +47,21 @@ def test_each_row_is_a_point_with_intervals_on_both_axes_and_a_missing_cost_is_n
     assert path.stat().st_size > 10_000
     with pytest.raises(ValueError, match="no ranked rows"):
         cost_plots.success_vs_cost([], None, "unit")
+
+
+def test_names_of_rows_close_in_success_and_cost_do_not_overlap() -> None:
+    # Three rows within a point of success and a few per cent of energy and roll: at one fixed offset
+    # their names print over each other (the leaderboard's reference, residual agent and residual-random).
+    by_policy = {
+        name: _policy(name, {"step": [True] * 40 + [False] * lost}, energy_j=energy, roll=roll)
+        for name, lost, energy, roll in (("geometric", 4, 18.6, 0.138), ("residual-ppo-small-scale", 5, 22.4, 0.148),
+                                         ("residual-random", 5, 23.0, 0.150), ("sac", 20, 120.0, 0.47))
+    }  # fmt: skip
+    fig = cost_plots.success_vs_cost(ranking.ranking_rows(by_policy, "geometric"), "geometric", "unit")
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        boxes = [t.get_window_extent(renderer) for t in ax.texts]
+        assert len(boxes) == 4
+        assert not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
+        panel = ax.get_window_extent(renderer)
+        assert all(panel.x0 <= b.x0 and b.x1 <= panel.x1 for b in boxes)

@@ -21,6 +21,12 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 PANELS: tuple[tuple[str, bool], ...] = (("energy_j_per_m", True), ("max_abs_roll_over_terrain_rad", False))  # (cost, log x)
+MARKER_CLEARANCE_PT = 6.0  # half the side of the square around each point that no name may cover
+# Where a point's name may go, in points from it (x, y, horizontal alignment), tried in this order.
+LABEL_OFFSETS: tuple[tuple[float, float, str], ...] = (
+    (8, 6, "left"), (8, -16, "left"), (-8, 6, "right"), (-8, -16, "right"), (8, 18, "left"), (-8, 18, "right"),
+    (8, -28, "left"), (-8, -28, "right"),
+)  # fmt: skip
 
 
 def _draw_panel(ax: Axes, rows: Sequence[RankingRow], field: str, log_x: bool, reference: str | None) -> None:
@@ -35,7 +41,7 @@ def _draw_panel(ax: Axes, rows: Sequence[RankingRow], field: str, log_x: bool, r
         is_reference = row.policy == reference
         ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt="*" if is_reference else "o", markersize=13 if is_reference else 8,
                     color=f"C{index}", capsize=4, elinewidth=1.5, label=row.policy + (" (reference)" if is_reference else ""))  # fmt: skip
-        ax.annotate(row.policy, (x, y), xytext=(8, 6), textcoords="offset points", fontsize=11, color=f"C{index}")
+        ax.annotate(row.policy, (x, y), xytext=LABEL_OFFSETS[0][:2], textcoords="offset points", fontsize=11, color=f"C{index}")
     if log_x:
         ax.set_xscale("log")
     ax.set_xlabel(column.heading + ", mean over successful episodes" + (" (log scale)" if log_x else ""), fontsize=11)
@@ -47,6 +53,32 @@ def _draw_panel(ax: Axes, rows: Sequence[RankingRow], field: str, log_x: bool, r
         ax.text(0.01, 0.01, "n/a: " + ", ".join(missing), transform=ax.transAxes, fontsize=9, va="bottom")
 
 
+def _separate_labels(ax: Axes) -> None:
+    """Move each point's name to the first of :data:`LABEL_OFFSETS` where it overlaps no point and no
+    name placed before it, nor leaves the panel: rows close in success and cost (the reference and an agent level
+    with it) otherwise print their names over each other. A name with no free place keeps the first."""
+    from matplotlib.transforms import Bbox
+
+    renderer = ax.figure.canvas.get_renderer()
+    panel = ax.get_window_extent(renderer)
+    half = renderer.points_to_pixels(MARKER_CLEARANCE_PT)
+    points = [ax.transData.transform(np.column_stack(c.lines[0].get_data()).astype(float))[0] for c in ax.containers]
+    placed = [Bbox.from_extents(x - half, y - half, x + half, y + half) for x, y in points]  # no name over a point
+    for label in ax.texts:
+        if not hasattr(label, "xyann"):  # the "n/a" note, not a point's name
+            continue
+        for dx, dy, align in LABEL_OFFSETS:
+            label.xyann, label.horizontalalignment = (dx, dy), align
+            box = label.get_window_extent(renderer)
+            inside = panel.x0 <= box.x0 and box.x1 <= panel.x1 and panel.y0 <= box.y0 and box.y1 <= panel.y1
+            if inside and not any(box.overlaps(other) for other in placed):
+                break
+        else:
+            label.xyann, label.horizontalalignment = LABEL_OFFSETS[0][:2], LABEL_OFFSETS[0][2]
+            box = label.get_window_extent(renderer)
+        placed.append(box)
+
+
 def success_vs_cost(rows: Sequence[RankingRow], reference: str | None, suite: str) -> Figure:
     """Two panels: success against energy per metre and against max roll beyond the terrain."""
     if not rows:
@@ -55,6 +87,9 @@ def success_vs_cost(rows: Sequence[RankingRow], reference: str | None, suite: st
     axes = fig.subplots(1, len(PANELS), sharey=True)
     for ax, (field, log_x) in zip(axes, PANELS):
         _draw_panel(ax, rows, field, log_x, reference)
+    fig.canvas.draw()  # the final limits and layout, which the labels' places depend on
+    for ax in axes:
+        _separate_labels(ax)
     with_points = [ax for ax in axes if ax.containers]  # none when no row reports the costs (older records)
     if with_points:
         # Below the panels, not inside one: inside, it hid whichever row landed in its corner.
