@@ -128,25 +128,32 @@ def test_the_substep_cost_script_compares_trees_with_one_output_line() -> None:
     assert len(costs) == 2 and all(0 < c < 10_000 for c in costs), line
 
 
-@pytest.mark.slow  # spawns worker processes and trains PPO briefly, both action modes
+@pytest.mark.slow  # spawns worker processes and trains PPO briefly, both action modes and both layouts
 def test_training_section_reports_rates_and_consistent_ratios() -> None:
     pytest.importorskip("stable_baselines3")
     from crawler_gym.bench import training
 
     sac = {"steps": 64, "learning_starts": 32, "batch_size": 32, "buffer_size": 1000}
-    rows = training.section(0.3, env_id="CrawlerStep-v0", n_envs=2, sac=sac, n_steps=32, batch_size=32, n_epochs=1)
+    rows = training.section(0.3, env_id="CrawlerStep-v0", sac=sac, n_steps=32, batch_size=32, n_epochs=1)
     by_case = {r.case: r for r in rows}
-    env_abs, ppo_abs = by_case["CrawlerStep-v0 x2 workers, absolute: env alone"], by_case["CrawlerStep-v0 x2 workers, absolute: PPO learn"]
-    env_res, ppo_res = by_case["CrawlerStep-v0 x2 workers, residual: env alone"], by_case["CrawlerStep-v0 x2 workers, residual: PPO learn"]
+    assert len(by_case) == len(rows)  # an env-alone row is measured once for the layouts that share its worker count
     for row in rows:
         assert row.section == "training" and row.rate > 0
-    assert ppo_abs.details["timed_steps"] == training.ROLLOUTS * 32 * 2
-    assert ppo_abs.details["over_env"] == pytest.approx(ppo_abs.rate / env_abs.rate)
-    assert ppo_res.details["over_env"] == pytest.approx(ppo_res.rate / env_res.rate)
-    assert ppo_res.details["over_absolute_env"] == pytest.approx(ppo_res.rate / env_abs.rate)
+    # each layout against the env alone with its own number of workers: ppo.yml's 2, the pooled layout's 4
+    for (label, _), workers in zip(training.LAYOUTS, (2, 4)):
+        env_abs = by_case[f"CrawlerStep-v0 x{workers} workers, absolute: env alone"]
+        env_res = by_case[f"CrawlerStep-v0 x{workers} workers, residual: env alone"]
+        ppo_abs = by_case[f"CrawlerStep-v0 x{workers} workers, absolute: PPO learn ({label})"]
+        ppo_res = by_case[f"CrawlerStep-v0 x{workers} workers, residual: PPO learn ({label})"]
+        assert ppo_abs.details["timed_steps"] == training.ROLLOUTS * 32 * workers
+        assert ppo_abs.details["over_env"] == pytest.approx(ppo_abs.rate / env_abs.rate)
+        assert ppo_res.details["over_env"] == pytest.approx(ppo_res.rate / env_res.rate)
+        assert ppo_res.details["over_absolute_env"] == pytest.approx(ppo_res.rate / env_abs.rate)
+        assert ppo_abs.details["cpu_ms_per_step"] > 0 and ppo_res.details["cpu_ms_per_step"] > 0
+    env_abs, env_res = by_case["CrawlerStep-v0 x2 workers, absolute: env alone"], by_case["CrawlerStep-v0 x2 workers, residual: env alone"]
     sac_abs = by_case["CrawlerStep-v0 x2 workers, absolute: SAC learn"]
     assert sac_abs.details["timed_steps"] == 64 and sac_abs.details["over_env"] == pytest.approx(sac_abs.rate / env_abs.rate)
-    for row in (env_abs, ppo_abs, env_res, ppo_res, sac_abs):
+    for row in (env_abs, env_res, sac_abs):
         assert row.details["cpu_ms_per_step"] > 0  # this process and the workers (Linux /proc)
     share = by_case["CrawlerStep-v0: reference predict, share of an env step"].details
     assert share["fraction_of_env_step"] == pytest.approx(share["us_per_predict"] / share["us_per_env_step"])

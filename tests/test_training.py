@@ -213,8 +213,19 @@ def test_committed_configs_parse():
         assert pooled.n_envs * pooled.hyperparams["n_steps"] == plain.n_envs * plain.hyperparams["n_steps"]
         assert pooled.policy_kwargs == {**plain.policy_kwargs, "features_extractor_class": "HeightmapPool"} and pooled.env_kwargs == plain.env_kwargs
         assert pooled.normalize == {**plain.normalize, "norm_obs_keys": ["proprio"]}
+    # its two halves without the pooling: 4 workers alone, and 4 workers with the raw map unnormalised
+    four, four_raw = (load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / f"ppo-cost-aware-{name}.yml"))
+                      for name in ("4-workers", "4-workers-raw-map"))  # fmt: skip
+    pooled = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-pooled.yml"))
+    for half in (four, four_raw):
+        assert (half.hyperparams, half.n_envs, half.policy_kwargs, half.env_kwargs) == (pooled.hyperparams, 4, cost_aware.policy_kwargs, cost_aware.env_kwargs)
+    assert four.normalize == cost_aware.normalize and four_raw.normalize == pooled.normalize
+    pooled_normalised = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-pooled-normalised.yml"))
+    assert (pooled_normalised.hyperparams, pooled_normalised.n_envs, pooled_normalised.policy_kwargs) == (pooled.hyperparams, 4, pooled.policy_kwargs)
+    assert pooled_normalised.normalize == cost_aware.normalize and pooled_normalised.env_kwargs == cost_aware.env_kwargs
     experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
-    assert experiments == ["ppo-cost-aware-cnn.yml", "ppo-cost-aware-pooled.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml",
+    assert experiments == ["ppo-cost-aware-4-workers-raw-map.yml", "ppo-cost-aware-4-workers.yml", "ppo-cost-aware-cnn.yml",
+                           "ppo-cost-aware-pooled-normalised.yml", "ppo-cost-aware-pooled.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml",
                            "ppo-heightmap-cnn.yml", "ppo-residual-penalty.yml", "ppo-residual-small-scale-pooled.yml",
                            "ppo-residual-small-scale.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
 

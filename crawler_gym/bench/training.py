@@ -1,22 +1,25 @@
 """Training throughput: how close PPO trains to the rate at which its env workers can step.
 
-In one run, with the training config's env and number of workers (``ppo.yml``: CrawlerMixed-v0, 2):
+In one run, for each training layout of :data:`LAYOUTS` (``ppo.yml``: the raw map into the MLP, 2
+workers; ``pooled``: ``experiments/ppo-cost-aware-pooled.yml``, the map pooled by ``HeightmapPool``
+and left unnormalised, 4 workers of half the rollout each) on CrawlerMixed-v0:
 
-* the env's own rate: the workers (spawned SubprocVecEnv, as ``crawler-gym train`` makes them)
-  stepping random actions, ``absolute`` and ``residual`` action modes;
-* PPO's training rate with the same workers, each mode: the config's model, VecNormalize and
+* the env's own rate with that layout's number of workers (spawned SubprocVecEnv, as ``crawler-gym
+  train`` makes them) stepping random actions, ``absolute`` and ``residual`` action modes;
+* PPO's training rate with the same workers, each mode: the layout's model, VecNormalize and
   TensorBoard-free callbacks of ``train`` (the crawler metrics; no validation or checkpoints, which
   run every 10k / 50k steps), a ``learn`` of one rollout as warm-up, then ``ROLLOUTS`` rollouts timed
   with their updates;
-* the ratios: ``over_env``, PPO over the env's rate in the same mode (what training costs on top of
-  stepping), and ``over_absolute_env``, residual PPO over the ``absolute`` env (what the reference
-  controller costs too); ``*_cpu`` the same from the CPU seconds of this process and the workers
-  a step, which other jobs do not inflate (but which add up the workers' parallel time);
-* SAC's training rate (``sac.yml``, absolute actions, the same workers): a ``learn`` past
+* the ratios: ``over_env``, PPO over the env's rate in the same mode and number of workers (what
+  training costs on top of stepping), and ``over_absolute_env``, residual PPO over the ``absolute``
+  env (what the reference controller costs too); ``*_cpu`` the same from the CPU seconds of this
+  process and the workers a step, which other jobs do not inflate (but which add up the workers'
+  parallel time);
+* SAC's training rate (``sac.yml``, absolute actions, its workers): a ``learn`` past
   ``learning_starts`` as warm-up, then ``SAC_STEPS`` env steps timed with their updates;
 * the reference controller's ``predict`` as a share of an env step, in this one process.
 
-On a shared machine only ratios of one run mean much; the rows carry them. docs/training.md has a run.
+On a shared machine only ratios of one run mean much; the rows carry them. docs/training.md has runs.
 """
 
 from __future__ import annotations
@@ -29,7 +32,9 @@ from typing import Any
 
 from crawler_gym.bench.timing import Row, progress
 
-ROLLOUTS = 2  # timed rollouts (n_steps x n_envs env steps each) after a one-rollout warm-up
+ROLLOUTS = 4  # timed rollouts (n_steps x n_envs env steps each) after a one-rollout warm-up; 2 left +-15 % between runs
+# (label, PPO config relative to the training configs' folder; None: ppo.yml)
+LAYOUTS: tuple[tuple[str, str | None], ...] = (("ppo.yml", None), ("pooled", "experiments/ppo-cost-aware-pooled.yml"))
 MODES = ("absolute", "residual")
 SAC_STEPS = 2048  # timed SAC env steps (512 updates at sac.yml's 4 every 8 steps of 2 envs)
 
@@ -70,16 +75,18 @@ def env_rate(env_id: str, n_envs: int, action_mode: str, seconds: float, seed: i
         env.close()
 
 
-def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, **hyperparams: Any) -> dict[str, float]:
-    """PPO's env steps/s over ``ROLLOUTS`` rollouts and their updates, after a warm-up rollout;
-    ``hyperparams`` replace the config's (a test's short rollouts)."""
+def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, config: str | Path | None = None,
+             **hyperparams: Any) -> dict[str, float]:  # fmt: skip
+    """PPO's env steps/s over ``ROLLOUTS`` rollouts and their updates, after a warm-up rollout, with
+    the model, normalisation and env kwargs of ``config`` (default ``ppo.yml``); ``hyperparams``
+    replace the config's (a test's short rollouts)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     from crawler_gym.training.callbacks import CrawlerMetricsCallback
     from crawler_gym.training.config import load_config
     from crawler_gym.training.run import make_vec_env, new_model, configure_torch
 
-    cfg = load_config("ppo", env_id)
+    cfg = load_config("ppo", env_id, config)
     cfg.hyperparams.update(hyperparams)
     configure_torch()
     env = make_vec_env(env_id, n_envs, seed, {**cfg.env_kwargs, "action_mode": action_mode})
@@ -136,38 +143,49 @@ def predict_share(env_id: str, seconds: float) -> dict[str, float]:
 
 def section(seconds: float, env_id: str | None = None, n_envs: int | None = None, sac: dict[str, Any] | None = None,
             **hyperparams: Any) -> list[Row]:
-    """The rows; ``env_id``, ``n_envs``, PPO ``hyperparams`` and ``sac`` (SAC's, and ``steps``) default to the training config's."""
-    from crawler_gym.training.config import load_config
+    """The rows; ``env_id``, ``n_envs`` (every layout's), PPO ``hyperparams`` and ``sac`` (SAC's, and
+    ``steps``) default to each config's."""
+    from crawler_gym.training.config import DEFAULT_CONFIG_DIR, load_config
 
     import_training_extra()
     env_id = env_id or "CrawlerMixed-v0"
-    n_envs = n_envs or load_config("ppo", env_id).n_envs
     rows: list[Row] = []
-    env_rates: dict[str, dict[str, float]] = {}
-    for mode in MODES:
-        case = f"{env_id} x{n_envs} workers, {mode}: env alone"
-        with progress("training", case):
-            env_rates[mode] = env_rate(env_id, n_envs, mode, seconds)
-        rows.append(Row("training", case, env_rates[mode]["steps_per_s"], "env steps/s",
-                        {"n_envs": float(n_envs), "cpu_ms_per_step": env_rates[mode]["cpu_ms_per_step"]}))  # fmt: skip
-        case = f"{env_id} x{n_envs} workers, {mode}: PPO learn"
-        with progress("training", case):
-            measured = ppo_rate(env_id, n_envs, mode, **hyperparams)
-        rate = measured["steps_per_s"]
-        details = {"n_envs": float(n_envs), **measured, "over_env": rate / env_rates[mode]["steps_per_s"],
-                   "over_env_cpu": env_rates[mode]["cpu_ms_per_step"] / measured["cpu_ms_per_step"]}  # fmt: skip
-        if mode != "absolute":
-            details["over_absolute_env"] = rate / env_rates["absolute"]["steps_per_s"]
-            details["over_absolute_env_cpu"] = env_rates["absolute"]["cpu_ms_per_step"] / measured["cpu_ms_per_step"]
-        del details["steps_per_s"]
-        rows.append(Row("training", case, rate, "env steps/s", details))
-    case = f"{env_id} x{n_envs} workers, absolute: SAC learn"
+    env_rates: dict[tuple[int, str], dict[str, float]] = {}  # (workers, mode): measured once per number of workers
+
+    def env_alone(workers: int, mode: str) -> dict[str, float]:
+        if (workers, mode) not in env_rates:
+            case = f"{env_id} x{workers} workers, {mode}: env alone"
+            with progress("training", case):
+                env_rates[workers, mode] = env_rate(env_id, workers, mode, seconds)
+            rows.append(Row("training", case, env_rates[workers, mode]["steps_per_s"], "env steps/s",
+                            {"n_envs": float(workers), "cpu_ms_per_step": env_rates[workers, mode]["cpu_ms_per_step"]}))  # fmt: skip
+        return env_rates[workers, mode]
+
+    for label, relative in LAYOUTS:
+        config = DEFAULT_CONFIG_DIR / relative if relative else None
+        workers = n_envs or load_config("ppo", env_id, config).n_envs
+        for mode in MODES:
+            alone = env_alone(workers, mode)
+            case = f"{env_id} x{workers} workers, {mode}: PPO learn ({label})"
+            with progress("training", case):
+                measured = ppo_rate(env_id, workers, mode, config=config, **hyperparams)
+            rate = measured.pop("steps_per_s")
+            details = {"n_envs": float(workers), **measured, "over_env": rate / alone["steps_per_s"],
+                       "over_env_cpu": alone["cpu_ms_per_step"] / measured["cpu_ms_per_step"]}  # fmt: skip
+            if mode != "absolute":
+                absolute = env_alone(workers, "absolute")
+                details["over_absolute_env"] = rate / absolute["steps_per_s"]
+                details["over_absolute_env_cpu"] = absolute["cpu_ms_per_step"] / measured["cpu_ms_per_step"]
+            rows.append(Row("training", case, rate, "env steps/s", details))
+    sac_workers = n_envs or load_config("sac", env_id).n_envs
+    absolute = env_alone(sac_workers, "absolute")
+    case = f"{env_id} x{sac_workers} workers, absolute: SAC learn"
     with progress("training", case):
-        measured = sac_rate(env_id, n_envs, **(sac or {}))
+        measured = sac_rate(env_id, sac_workers, **(sac or {}))
     rate = measured.pop("steps_per_s")
-    rows.append(Row("training", case, rate, "env steps/s", {"n_envs": float(n_envs), **measured,
-                    "over_env": rate / env_rates["absolute"]["steps_per_s"],
-                    "over_env_cpu": env_rates["absolute"]["cpu_ms_per_step"] / measured["cpu_ms_per_step"]}))  # fmt: skip
+    rows.append(Row("training", case, rate, "env steps/s", {"n_envs": float(sac_workers), **measured,
+                    "over_env": rate / absolute["steps_per_s"],
+                    "over_env_cpu": absolute["cpu_ms_per_step"] / measured["cpu_ms_per_step"]}))  # fmt: skip
     case = f"{env_id}: reference predict, share of an env step"
     with progress("training", case):
         share = predict_share(env_id, seconds)
