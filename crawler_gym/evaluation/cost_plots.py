@@ -87,9 +87,6 @@ def success_vs_cost(rows: Sequence[RankingRow], reference: str | None, suite: st
     axes = fig.subplots(1, len(PANELS), sharey=True)
     for ax, (field, log_x) in zip(axes, PANELS):
         _draw_panel(ax, rows, field, log_x, reference)
-    fig.canvas.draw()  # the final limits and layout, which the labels' places depend on
-    for ax in axes:
-        _separate_labels(ax)
     with_points = [ax for ax in axes if ax.containers]  # none when no row reports the costs (older records)
     if with_points:
         # Below the panels, not inside one: inside, it hid whichever row landed in its corner.
@@ -100,4 +97,7 @@ def success_vs_cost(rows: Sequence[RankingRow], reference: str | None, suite: st
         "costs: mean over successful episodes, 95 % level bootstrap",
         fontsize=10,
     )
+    fig.canvas.draw()  # the final limits and layout (with the legend and title), which the names' places depend on
+    for ax in axes:
+        _separate_labels(ax)
     return fig
