@@ -241,8 +241,7 @@ def test_make_policy_on_a_registered_env_gives_actions_in_its_space():
 
     env = gym.make("CrawlerStep-v0", action_mode="delta", control="full")
     try:
-        obs = {k: v.sample() * 0 for k, v in env.observation_space.spaces.items()}
-        obs["heightmap"] = FLAT.astype(np.float32)
+        obs, _ = env.reset(seed=0)  # the controllers read the level map at the env's current step
         for name in POLICY_NAMES:
             pol = make_policy(name, env, **({"seed": 0} if name == "random" else {}))
             assert (pol.action_mode, pol.control) == ("delta", "full")
@@ -267,10 +266,44 @@ def test_make_policy_on_an_sb3_vec_env_and_batched_predict():
         obs = venv.reset()
         actions, _ = pol.predict(obs, episode_start=np.ones(2, dtype=bool))
         assert actions.shape == (2, 6) and all(venv.action_space.contains(a) for a in actions)
+        # observation i is the step of sub-env i: the same action as a controller of that env alone
         single = {k: v[1] for k, v in obs.items()}
-        np.testing.assert_allclose(actions[1], pol.predict(single)[0], atol=1e-6)
+        np.testing.assert_allclose(actions[1], make_policy("geometric", venv.envs[1]).predict(single)[0], atol=1e-6)
+        with pytest.raises(ValueError, match="reads the level maps of 2 env"):
+            pol.predict(single)
     finally:
         venv.close()
+
+
+def test_the_controller_of_a_subprocess_vec_env_says_where_its_level_maps_are():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    import crawler_gym  # noqa: F401
+
+    venv = make_vec_env("CrawlerStep-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "fork"})
+    try:
+        with pytest.raises(ValueError, match="SubprocVecEnv keeps in other processes.*level=None"):
+            make_policy("geometric", venv)
+        on_patch = make_policy("geometric", venv, level=None)  # the observation alone
+        actions, _ = on_patch.predict(venv.reset())
+        assert actions.shape == (2, 4) and np.isfinite(actions).all()
+    finally:
+        venv.close()
+
+
+def test_a_controller_bound_to_an_env_needs_its_level():
+    env = gym.make("CrawlerStep-v0")
+    try:
+        policy = make_policy("geometric", env)
+        obs = {k: v.sample() * 0 for k, v in env.observation_space.spaces.items()}
+        with pytest.raises(RuntimeError, match="call reset"):
+            policy.predict(obs)
+        with pytest.raises(ValueError, match="has no map_view"):
+            GeometricController(level=object())
+    finally:
+        env.close()
 
 
 def test_variant_factory_is_the_controller_with_its_margin():

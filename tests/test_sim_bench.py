@@ -84,14 +84,17 @@ def test_env_and_control_sections_cover_every_id_with_a_consistent_split(tmp_pat
         assert d["step_over_physics"] > 1.0  # a step runs its substeps and more
     control = {r["case"]: r for r in rows if r["section"] == "control"}
     assert set(control) == {
-        "geometric: geometry after the layers, 1 obs", "geometric: predict, 1 obs", "geometric: predict, batch of 8"
+        "geometric: predict on the level map, 1 obs", "geometric: geometry after the layers, 1 obs",
+        "geometric: predict on the patch, 1 obs", "geometric: predict on the patch, batch of 8",
     }  # fmt: skip
     for row in control.values():
         assert row["rate"] > 0 and row["details"]["us_per_obs"] > 0 and row["details"]["fraction_of_env_step"] > 0
     # the controller's share is of the envs section's own CrawlerStep-v0 step: one measurement, not two
     step_us = env_rows["CrawlerStep-v0"]["details"]["us_per_step"]
-    predict = control["geometric: predict, 1 obs"]["details"]
+    predict = control["geometric: predict on the level map, 1 obs"]["details"]
     assert predict["fraction_of_env_step"] == pytest.approx(predict["us_per_obs"] / step_us, rel=1e-9)
+    # the level map's layers are computed once per level, the patch's on every call: the level's predict is cheaper
+    assert predict["us_per_obs"] < control["geometric: predict on the patch, 1 obs"]["details"]["us_per_obs"]
 
 
 def test_terrain_section_builds_every_family_and_times_both_layers(tmp_path: Path) -> None:

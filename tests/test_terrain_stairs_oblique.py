@@ -168,13 +168,13 @@ def test_the_reference_controller_drives_down_an_oblique_flight() -> None:
     assert info["max_abs_roll_rad"] < math.radians(25.0)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "benchmark v1 finding: on oblique flights going up the reference controller yaws away from the fall "
-    "line on the first risers and crabs along a riser (yaw about -27 deg against a +20 deg flight) until it "
-    "leaves the level's side: out_of_bounds after 23 s at y = -2 m on this level (seed 0), 3 of the 8 seeds of "
-    "stairs-up-r0.16-a20 and 4 of 8 of stairs-up-r0.16-a40, none of stairs-up-r0.16-a0"))
 def test_the_reference_controller_climbs_an_oblique_flight() -> None:
-    """0.16 m rises met at 20 deg, going up (standard cell stairs-up-r0.16-a20, seed 0)."""
+    """0.16 m rises met at 20 deg, going up (standard cell stairs-up-r0.16-a20, seed 0).
+
+    On the observation's patch (benchmark v1) the controller yawed away from the fall line on the first
+    risers and crabbed along one until it left the level's side (out_of_bounds after 23 s at y = -2 m);
+    on the level's grid map it climbs.
+    """
     info = _drive_geometric("stairs-up-r0.16-a20")
     assert info["termination_reason"] != "out_of_bounds", info["base_position_m"]  # the failure seen
     assert info["success"] and info["termination_reason"] == "goal", info["termination_reason"]

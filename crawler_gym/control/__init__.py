@@ -75,6 +75,11 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
     Extra keyword arguments go to the policy's constructor, e.g. ``make_policy("fixed", env,
     angle_deg=30)`` or ``make_policy("random", env, seed=0)`` (``residual-random`` takes a seed too). In residual mode a policy that needs
     the env's reference gets :func:`reference_controller`'s angles, those the env adds residuals to.
+
+    The controllers read the env's level map (``env.unwrapped.map_view()``): ``predict(obs)`` then
+    plans for the env's current step, so give it the observations the env returns. A vector env in
+    this process gives one level per observation of a batch; one whose envs live in other processes
+    (SubprocVecEnv) raises, unless ``level=None``: the layers then come from each observation's patch.
     """
     if name not in POLICY_NAMES:
         raise ValueError(f"unknown policy {name!r}; allowed: {list(POLICY_NAMES)} (or an SB3 model path in the CLI)")
@@ -83,6 +88,30 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
         "residual-random": ResidualRandomPolicy,
     }[name]  # fmt: skip
     settings = {**_env_settings(env), **kwargs}
+    level = settings["level"] if "level" in settings else _level_of(env)
     if settings["action_mode"] == "residual" and kind.uses_reference and settings.get("reference") is None:
-        settings["reference"] = reference_controller(settings["spec"]).flipper_angles_rad
+        settings["reference"] = reference_controller(settings["spec"], level=level).flipper_angles_rad
+    if getattr(kind, "reads_level_map", False):
+        settings["level"] = level
+    else:
+        settings.pop("level", None)
     return kind(**settings)
+
+
+def _level_of(env: Any) -> Any:
+    """What gives a controller the level map: the unwrapped env, the sub-envs of an in-process vector
+    env (one per observation of a batch), or None (an env without one: the layers come from the patch)."""
+    sub_envs = getattr(env, "envs", None)  # SB3's DummyVecEnv, Gymnasium's SyncVectorEnv
+    if sub_envs is not None:
+        levels = [getattr(e, "unwrapped", e) for e in sub_envs]
+        return levels if all(callable(getattr(e, "map_view", None)) for e in levels) else None
+    unwrapped = getattr(env, "unwrapped", env)
+    if callable(getattr(unwrapped, "map_view", None)):
+        return unwrapped
+    if callable(getattr(env, "env_method", None)) or callable(getattr(env, "call", None)):
+        raise ValueError(
+            f"make_policy needs each env's level map, which {type(env).__name__} keeps in other processes: "
+            "build the policy inside each worker, use DummyVecEnv, or pass level=None to compute the layers "
+            "on each observation's patch"
+        )
+    return None

@@ -1,12 +1,27 @@
-"""The paper's geometric flipper controller, from an observation.
+"""The paper's geometric flipper controller, on the level's grid map or on an observation's patch.
 
 The method of K. Kanazawa, N. Sato and Y. Morita, "Obstacle-aware Autonomous Flipper Control Method
 Based on Terrain Geometry" (section 2). Pipeline, batched over a leading dim n of observations:
 
-1. Layers on the observation's patch: h_F = :func:`crawler_gym.terrain.gridmap.expansion_layer`
-   (the height of a pulley centre of radius r resting on the terrain) and h_R =
-   :func:`crawler_gym.terrain.gridmap.smoothed_layer` (the TAMOLS-like smoothed terrain), both on the
-   whole patch (the smoothed layer's filter chain reaches across all of it, which was sized for it).
+1. The grid map's layers h_F = :func:`crawler_gym.terrain.gridmap.expansion_layer` (the height of
+   a pulley centre of radius r resting on the terrain) and h_R =
+   :func:`crawler_gym.terrain.gridmap.smoothed_layer` (the TAMOLS-like smoothed terrain), from one of
+   two sources:
+
+   * **the level** (``level=env``, what :func:`crawler_gym.control.make_policy` builds and what the
+     env's residual reference uses): both layers of the whole level, computed once when a level
+     first meets the controller (:meth:`GeometricController.level_layers`), and looked up at the
+     robot's pose (``env.map_view()``: the level's map, the body centre and the yaw). This is the
+     paper's setting, a map of the terrain around the robot with the robot localised in it ("we
+     assumed that the terrain was accurately represented as a point-cloud map"); each step then
+     costs only the look-ups, about a seventh of an env step. The terrain is the same one the
+     observation's patch is sampled from; only the layers' grids differ (world axes, and h_F on the
+     level's own 2 cm cells).
+   * **the observation's patch** (``level=None``: ``GeometricController()`` on observations alone,
+     e.g. hand-made ones or a SubprocVecEnv's): both layers on the whole 64 x 48 patch on every call
+     (the smoothed layer's filter chain reaches across all of it, which was sized for it), about half
+     an env step. The two sources place edges up to a cell apart, so their plans differ by a few
+     degrees near edges.
 2. Next pose by eq. (4) from the command (v, omega) in ``proprio["command"]``, over ``horizon_s``.
 3. Target body height, roll and pitch from h_R's height and gradient at the next pose.
 4. Each flipper's angle: the largest candidate angle in the joint range at which its skeleton
@@ -17,7 +32,8 @@ Based on Terrain Geometry" (section 2). Pipeline, batched over a leading dim n o
 
 ``plan(obs)`` returns a :class:`GeometricPlan` (next pose, target z / roll / pitch, angles) and the
 last one is kept in ``last_plan`` for plotting. ``plan_from_layers(h_f, h_r, command, roll, pitch)``
-runs steps 2-4 on layers from elsewhere (analytic tests, or layers precomputed on a whole level).
+runs steps 2-4 on patch layers from elsewhere (analytic tests); ``plan_on_level(elevation, position,
+yaw, command, roll, pitch)`` runs them on a level's layers at a given pose.
 
 The measurements behind the choices below (success rates, accuracy, cost), with the commands and
 commits that made them, are in the project's ``docs/controller.md``.
@@ -104,41 +120,57 @@ Where the paper is ambiguous, and what we chose
   over more often; not a clear gain overall, so the default stays the paper's layer (the residual
   baselines are trained on it) and the margins are variants (:mod:`crawler_gym.control.variants`).
 * All checked points lie inside the patch for any pose (checked at construction; commands faster
-  than the patch's look-ahead are predicted at 0.2 m), so the skeleton look-ups need no clamping.
+  than the patch's look-ahead are predicted at 0.2 m), so the patch's look-ups need no clamping; a
+  level's are edge-clamped (its map covers the level's bounds and a margin wider than the patch).
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
   guaranteed); the joints' speed limit in the simulator bounds the motion.
 
-Cost: per observation, NumPy's and scipy's per-call overheads dominate (the layers about 60 %, the
-skeleton look-ups most of the rest); a predict costs about half an env step, 1.6x less than before
-the layers' rework, with the same plans (``docs/controller.md`` has the figures and what would make
-it cheaper). Not thread-safe: one controller reuses its work arrays between calls.
+Cost: on the level, the layers of a level take about 20 ms once, and a predict about 110 us (the
+skeleton look-ups most of it); on the patch, NumPy's and scipy's per-call overheads dominate (the
+layers about two thirds, the rest the same look-ups), about 350 us (``crawler-gym bench --sections
+control``; ``docs/controller.md`` has the figures). Not thread-safe: one controller reuses its work
+arrays between calls.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from crawler_gym.contract import CONTROL_DT_S, DEFAULT_RESIDUAL_SCALE, PATCH_GRID, PROPRIO, PatchGrid
 from crawler_gym.control.base import AngleActionPolicy, Obs, as_batch
+from crawler_gym.control.geometry import (  # noqa: F401  (next_pose ... are part of this module's API)
+    SKELETON_PLANES,
+    LevelLayers,
+    PatchSampler,
+    _SkeletonWorkspace,
+    candidate_angles_rad,
+    next_pose,
+    roll_pitch_from_gradient,
+    rotation_matrix,
+    skeleton_distances_m,
+    skeleton_joints_xy_m,
+)
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
-from crawler_gym.robot.urdf import FLIPPER_SIDES, flipper_collision_y_m
+from crawler_gym.terrain.elevation import ElevationMap
 from crawler_gym.terrain.gridmap import GridMapParams, expansion_layer, smoothed_layer
 
 MAX_LOOKAHEAD_M = 0.2  # the patch's look-ahead margin in front of the body (see crawler_gym.contract)
-SKELETON_PLANES = ("collision", "joint")
 
 
-def reference_controller(spec: RobotSpec = DEFAULT_SPEC) -> "GeometricController":
-    """The residual action mode's reference: the paper's controller with its defaults for ``spec``.
+def reference_controller(spec: RobotSpec = DEFAULT_SPEC, level: Any = None) -> "GeometricController":
+    """The residual action mode's reference: the paper's controller with its defaults for ``spec``,
+    reading the level map of ``level`` (the env it runs in).
 
     The env applies residual actions on its angles and :func:`crawler_gym.control.make_policy` gives
     the policies the same reference, so both always agree on it.
     """
-    return GeometricController(spec=spec)
+    return GeometricController(spec=spec, level=level)
 
 
 @dataclass(frozen=True)
@@ -158,160 +190,18 @@ class GeometricPlan:
         return GeometricPlan(**{k: v[0] for k, v in self.__dict__.items()})
 
 
-class PatchSampler:
-    """Bilinear look-ups on the observation's :class:`PatchGrid` (cell centres at integer grid units)."""
-
-    def __init__(self, grid: PatchGrid = PATCH_GRID) -> None:
-        self.grid = grid
-        self.inv_res = 1.0 / grid.resolution_m
-        self.u_offset = grid.x_min_m * self.inv_res + 0.5  # u = x / res - u_offset
-        self.v_offset = grid.y_min_m * self.inv_res + 0.5
-        self._u_max = grid.shape[0] - 1.0 - 1e-9  # keeps the lower corner index <= H - 2
-        self._v_max = grid.shape[1] - 1.0 - 1e-9
-
-    def value(self, layer: np.ndarray, x_m: float, y_m: float) -> float:
-        """One (H, W) layer's value at one base-frame point (edge-clamped); plain Python, for scalars."""
-        u = min(max(x_m * self.inv_res - self.u_offset, 0.0), self._u_max)
-        v = min(max(y_m * self.inv_res - self.v_offset, 0.0), self._v_max)
-        i, j = int(u), int(v)
-        fu, fv = u - i, v - j
-        top = layer[i, j] + fv * (layer[i, j + 1] - layer[i, j])
-        bottom = layer[i + 1, j] + fv * (layer[i + 1, j + 1] - layer[i + 1, j])
-        return float(top + fu * (bottom - top))
-
-    def __call__(self, layers: np.ndarray, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
-        """Values of ``layers`` (n, H, W) at base-frame points ``x_m``, ``y_m`` (n, ...) -> (n, ...), edge-clamped."""
-        u = np.minimum(np.maximum(x_m * self.inv_res - self.u_offset, 0.0), self._u_max)
-        v = np.minimum(np.maximum(y_m * self.inv_res - self.v_offset, 0.0), self._v_max)
-        return self.at_grid_units(layers, u, v)
-
-    @staticmethod
-    def at_grid_units(layers: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Bilinear values at fractional (row, column) ``u``, ``v`` (n, ...) that lie inside the grid.
-
-        Few NumPy calls on purpose (the controller runs every env step). A point outside raises
-        IndexError or reads a neighbouring row: callers clamp or guarantee the range.
-        """
-        n, _, w = layers.shape
-        i0 = u.astype(np.intp)
-        j0 = v.astype(np.intp)
-        fu = u - i0
-        fv = v - j0
-        idx = i0 * w
-        idx += j0
-        if n > 1:
-            idx += (np.arange(n) * layers[0].size).reshape((n,) + (1,) * (idx.ndim - 1))
-        flat = layers.reshape(-1)
-        h00 = flat.take(idx)
-        h01 = flat.take(idx + 1)
-        h10 = flat.take(idx + w)
-        h11 = flat.take(idx + (w + 1))
-        top = h00 + fv * (h01 - h00)
-        top += fu * ((h10 + fv * (h11 - h10)) - top)
-        return top
-
-
-def next_pose(v_mps: float, omega_radps: float, dt_s: float) -> tuple[float, float, float]:
-    """Eq. (4): (x, y, heading change) after ``dt_s`` at base-frame speed v and yaw rate omega; exact at omega = 0."""
-    half = 0.5 * omega_radps * dt_s
-    # sin(phi)/phi = sinc(phi/2) cos(phi/2) and (1 - cos(phi))/phi = sinc(phi/2) sin(phi/2), sinc(0) = 1
-    scaled = v_mps * dt_s * (math.sin(half) / half if half != 0.0 else 1.0)
-    return scaled * math.cos(half), scaled * math.sin(half), 2.0 * half
-
-
-def roll_pitch_from_gradient(g_forward: float, g_left: float) -> tuple[float, float]:
-    """PyBullet (roll, pitch) that put the body's z axis on the normal of a plane with this gradient."""
-    return math.atan(g_left / math.sqrt(1.0 + g_forward * g_forward)), -math.atan(g_forward)
-
-
-def rotation_matrix(yaw_rad: float, pitch_rad: float, roll_rad: float) -> tuple[tuple[float, float, float], ...]:
-    """R = Rz(yaw) Ry(pitch) Rx(roll), PyBullet's Euler convention, as row tuples."""
-    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
-    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
-    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
-    return (
-        (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
-        (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
-        (-sp, cp * sr, cp * cr),
-    )
-
-
-def skeleton_joints_xy_m(spec: RobotSpec, plane: str = "collision") -> tuple[tuple[float, float], ...]:
-    """(x, y) in the body frame where each flipper's skeleton starts (FL FR RL RR), for ``plane``."""
-    joints = tuple((float(x), float(y)) for x, y in spec.flipper_joint_xy_m())
-    if plane == "joint":
-        return joints
-    if plane != "collision":
-        raise ValueError(f"plane={plane!r} is not one of {SKELETON_PLANES}")
-    return tuple((x, y + flipper_collision_y_m(spec, side)) for (x, y), side in zip(joints, FLIPPER_SIDES))
-
-
-def candidate_angles_rad(spec: RobotSpec, step_rad: float) -> np.ndarray:
-    """Ascending candidates: multiples of ``step_rad`` inside the joint range (0 included) plus its ends."""
-    lo, hi = spec.flipper_min_rad, spec.flipper_max_rad
-    k = np.arange(math.ceil(lo / step_rad - 1e-9), math.floor(hi / step_rad + 1e-9) + 1)
-    return np.unique(np.concatenate([[lo], k * step_rad, [hi]]).clip(lo, hi))
-
-
-def skeleton_distances_m(spec: RobotSpec, step_m: float) -> np.ndarray:
-    """Distances from the joint, r to L_F, of the checked skeleton points (eq. (5)'s range of contact)."""
-    r, length = spec.pulley_radius_m, spec.flipper_length_m
-    count = max(2, math.ceil((length - r) / step_m - 1e-9) + 1)
-    return np.linspace(r, length, count)
-
-
-class _SkeletonWorkspace:
-    """Preallocated arrays for the skeleton look-ups of a batch of ``n`` observations.
-
-    Why: the look-ups touch 4 x S x A points per observation (17k for a batch of 8 at the defaults);
-    fresh NumPy arrays of that size (over glibc's 128 kB mmap threshold) are page-faulted in at every
-    call, which made a batch of 8 five times slower than eight single calls. Every step here writes
-    into these buffers instead.
-    """
-
-    def __init__(self, n: int, points_per_flipper: int, layer_shape: tuple[int, int]) -> None:
-        self.n = n
-        shape = (n, 4, points_per_flipper)
-        self.points = np.empty((n, 3, 4, points_per_flipper))
-        self.i0, self.j0 = np.empty(shape, np.intp), np.empty(shape, np.intp)
-        self.idx, self.idx2 = np.empty(shape, np.intp), np.empty(shape, np.intp)
-        self.fu, self.fv = np.empty(shape), np.empty(shape)
-        self.a, self.b, self.c = np.empty(shape), np.empty(shape), np.empty(shape)
-        self.width = layer_shape[1]
-        self.offset = (np.arange(n) * (layer_shape[0] * layer_shape[1])).reshape(n, 1, 1)
-
-    def clearance(self, h_f: np.ndarray, frames: np.ndarray, basis: np.ndarray) -> np.ndarray:
-        """(n, 4, S * A) height of each skeleton point above bilinear h_F (a view into a buffer)."""
-        np.matmul(frames, basis, out=self.points)
-        u, v, z = self.points[:, 0], self.points[:, 1], self.points[:, 2]
-        w, a, b, c = self.width, self.a, self.b, self.c
-        np.copyto(self.i0, u, casting="unsafe")  # truncation = floor: every point lies inside (u, v >= 0)
-        np.copyto(self.j0, v, casting="unsafe")
-        np.subtract(u, self.i0, out=self.fu)
-        np.subtract(v, self.j0, out=self.fv)
-        np.multiply(self.i0, w, out=self.idx)
-        self.idx += self.j0
-        self.idx += self.offset
-        flat = np.ascontiguousarray(h_f, dtype=np.float64).reshape(-1)
-        # mode="clip" takes the unbuffered path; indices are in range by construction (see _check_reach_inside_patch)
-        flat.take(self.idx, out=a, mode="clip")  # h00
-        np.add(self.idx, 1, out=self.idx2)
-        flat.take(self.idx2, out=b, mode="clip")  # h01
-        b -= a
-        b *= self.fv
-        a += b  # a = h00 + fv (h01 - h00)
-        np.add(self.idx, w, out=self.idx2)
-        flat.take(self.idx2, out=b, mode="clip")  # h10
-        self.idx2 += 1
-        flat.take(self.idx2, out=c, mode="clip")  # h11
-        c -= b
-        c *= self.fv
-        b += c  # b = h10 + fv (h11 - h10)
-        b -= a
-        b *= self.fu
-        a += b  # bilinear h_F
-        np.subtract(z, a, out=a)
-        return a
+def _level_sources(level: Any) -> tuple[Any, ...] | None:
+    """``level`` as a tuple of objects with ``map_view() -> (elevation, position_m, yaw_rad)``, or None."""
+    if level is None:
+        return None
+    levels = tuple(level) if isinstance(level, (list, tuple)) else (level,)
+    for source in levels:
+        if not callable(getattr(source, "map_view", None)):
+            raise ValueError(
+                f"level={source!r} has no map_view(): give a crawler_gym env (or a list of them, one per "
+                "observation of a batch), or None to compute the layers on each observation's patch"
+            )
+    return levels
 
 
 class GeometricController(AngleActionPolicy):
@@ -339,6 +229,7 @@ class GeometricController(AngleActionPolicy):
     """
 
     uses_reference = False  # it *is* the env's reference: its residual is zero
+    reads_level_map = True  # make_policy binds it to the env's level (see ``level``)
 
     def __init__(
         self,
@@ -358,8 +249,10 @@ class GeometricController(AngleActionPolicy):
         control_dt_s: float = CONTROL_DT_S,
         residual_scale: float = DEFAULT_RESIDUAL_SCALE,
         reference: Callable[[Obs], np.ndarray] | None = None,
+        level: Any = None,
     ) -> None:
         super().__init__(spec, action_mode, control, control_dt_s, residual_scale, reference)
+        self._levels = _level_sources(level)
         self.gridmap_params = GridMapParams() if gridmap_params is None else gridmap_params
         if not math.isclose(self.gridmap_params.resolution_m, PATCH_GRID.resolution_m):
             raise ValueError(
@@ -415,6 +308,7 @@ class GeometricController(AngleActionPolicy):
         self._sample = PatchSampler(PATCH_GRID)
         self._check_reach_inside_patch()
         self.last_plan: GeometricPlan | None = None
+        self._level_cache: tuple[ElevationMap, LevelLayers] | None = None
 
     # Public ------------------------------------------------------------------------------------------
     def layers(self, heightmap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -450,14 +344,77 @@ class GeometricController(AngleActionPolicy):
         if not (np.isfinite(command).all() and np.isfinite(tilt).all()):
             raise ValueError(f"command and roll/pitch must be finite, got command={command!r}, roll, pitch={tilt!r}")
         # Per observation the pose is a few dozen scalars: plain Python is ~10x cheaper than NumPy calls here.
-        poses = [self._target_pose(h_r[i], *command[i].tolist(), *tilt[i].tolist()) for i in range(n)]
+        value, sample = self._sample.value, self._sample
+        poses = [
+            self._target_pose(functools.partial(value, h_r[i]), *command[i].tolist(), *tilt[i].tolist()) for i in range(n)
+        ]
         pose = np.array(poses).reshape(n, 6)
-        frames = np.array([self._skeleton_frame(*p) for p in poses]).reshape(n, 3, 4, 3)
+        frames = np.array([self._skeleton_frame(sample, *p) for p in poses]).reshape(n, 3, 4, 3)
         angles, found = self._flipper_angles(h_f, frames)
         angles = self._on_action_grid(angles)
         plan = GeometricPlan(pose[:, :2], pose[:, 2], pose[:, 3], pose[:, 4], pose[:, 5], angles, found)
         self.last_plan = plan
         return plan
+
+    def level_layers(self, elevation: ElevationMap) -> LevelLayers:
+        """(h_F, h_R) of a whole level on world axes (cached for the last level).
+
+        The paper's grid map of the terrain around the robot, computed once for the level instead of
+        on every observation's patch: the filters run once, and each step only looks values up.
+        h_R is on the paper's grid (the patch's resolution, which its filter sizes are in cells of);
+        h_F, a dilation by a disc of radius r in metres, is on the level's own finer grid (its cells
+        are the terrain's exact heights, no resampling): on a grid of world axes a riser at an angle
+        to them is a staircase of cells, and at the patch's resolution that staircase moved where
+        h_F puts the riser by up to a cell (up to 11 cm of h_F) and stalled the flagship example,
+        a 0.3 m step at 45 deg.
+        """
+        cached = self._level_cache
+        if cached is not None and cached[0] is elevation:
+            return cached[1]
+        res = PATCH_GRID.resolution_m
+        fine = float(elevation.resolution_m)
+        heights = np.asarray(elevation.heights_m, dtype=np.float64).T  # rows along x, as the patch
+        ox, oy = (float(v) for v in elevation.origin_xy_m)
+        margin = self.expansion_margin_cells * res / fine  # the margin is in the patch's cells
+        h_f = expansion_layer(heights, fine, self.spec.pulley_radius_m, margin)
+        xmin, xmax, ymin, ymax = elevation.extent_xy_m
+        xs = xmin + res * np.arange(int(math.floor((xmax - xmin) / res + 1e-9)) + 1)
+        ys = ymin + res * np.arange(int(math.floor((ymax - ymin) / res + 1e-9)) + 1)
+        coarse = elevation.sample(np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1))
+        h_r = np.asarray(smoothed_layer(np.asarray(coarse, dtype=np.float64), self.gridmap_params), dtype=np.float64)
+        f_grid = PatchGrid(resolution_m=fine, x_min_m=ox - 0.5 * fine, y_min_m=oy - 0.5 * fine, shape=h_f.shape)
+        r_grid = PatchGrid(resolution_m=res, x_min_m=xmin - 0.5 * res, y_min_m=ymin - 0.5 * res, shape=h_r.shape)
+        layers = LevelLayers(np.ascontiguousarray(h_f[None]), PatchSampler(f_grid), h_r, PatchSampler(r_grid))
+        self._level_cache = (elevation, layers)
+        return layers
+
+    def plan_on_level(
+        self,
+        elevation: ElevationMap,
+        position_m: tuple[float, float, float],
+        yaw_rad: float,
+        command: tuple[float, float],
+        roll_rad: float,
+        pitch_rad: float,
+    ) -> GeometricPlan:
+        """The plan (base frame, as :meth:`plan`) of a robot at ``position_m`` (body centre), ``yaw_rad``
+        on a level, from the level's layers (:meth:`level_layers`) instead of an observation's patch."""
+        level = self.level_layers(elevation)
+        px, py, pz = (float(p) for p in position_m)
+        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+        value, h_r = level.r_sampler.value, level.h_r
+
+        def height(x: float, y: float) -> float:  # h_R at a base-frame point, relative to the body centre
+            return value(h_r, px + c * x - s * y, py + s * x + c * y) - pz
+
+        v, omega = (float(u) for u in command)
+        x, y, yaw, z, roll, pitch = self._target_pose(height, v, omega, float(roll_rad), float(pitch_rad))
+        frame = self._skeleton_frame(level.f_sampler, px + c * x - s * y, py + s * x + c * y, yaw_rad + yaw, z + pz, roll, pitch)
+        angles, found = self._flipper_angles(level.h_f, np.array(frame).reshape(1, 3, 4, 3), clamp=True)
+        angles = self._on_action_grid(angles)
+        plan = GeometricPlan(np.array([[x, y]]), np.array([yaw]), np.array([z]), np.array([roll]), np.array([pitch]), angles, found)
+        self.last_plan = plan
+        return plan.single()
 
     # Internals ---------------------------------------------------------------------------------------
     def _on_action_grid(self, angles_rad: np.ndarray) -> np.ndarray:
@@ -473,10 +430,27 @@ class GeometricController(AngleActionPolicy):
         return centre + actions * half
 
     def _plan(self, proprio: np.ndarray, heightmap: np.ndarray) -> GeometricPlan:
+        if self._levels is not None:
+            return self._plan_on_levels(proprio)
         h_f, h_r = self.layers(heightmap)
         return self.plan_from_layers(
             h_f, h_r, proprio[:, PROPRIO["command"]], proprio[:, PROPRIO["roll"]][:, 0], proprio[:, PROPRIO["pitch"]][:, 0]
         )
+
+    def _plan_on_levels(self, proprio: np.ndarray) -> GeometricPlan:
+        """Plans of a batch whose observation i is the current step of ``self._levels[i]``."""
+        n, levels = proprio.shape[0], self._levels
+        if n != len(levels):
+            raise ValueError(f"this controller reads the level maps of {len(levels)} env(s), got a batch of {n} observations")
+        command = proprio[:, PROPRIO["command"]].tolist()
+        roll, pitch = proprio[:, PROPRIO["roll"]][:, 0].tolist(), proprio[:, PROPRIO["pitch"]][:, 0].tolist()
+        plans = [self.plan_on_level(*levels[i].map_view(), command[i], roll[i], pitch[i]) for i in range(n)]
+        if n == 1:
+            plan = GeometricPlan(**{k: v[None] for k, v in plans[0].__dict__.items()})
+        else:
+            plan = GeometricPlan(**{k: np.stack([getattr(p, k) for p in plans]) for k in plans[0].__dict__})
+        self.last_plan = plan
+        return plan
 
     def _angles_rad(self, proprio: np.ndarray, heightmap: np.ndarray) -> np.ndarray:
         return self._plan(proprio, heightmap).flipper_angles_rad
@@ -498,27 +472,29 @@ class GeometricController(AngleActionPolicy):
             raise ValueError(f"the flippers reach {reach:.2f} m from the body centre, beyond the patch ({room:.2f} m)")
 
     def _target_pose(
-        self, h_r: np.ndarray, v_mps: float, omega_radps: float, roll_rad: float, pitch_rad: float
+        self, height: Callable[[float, float], float], v_mps: float, omega_radps: float, roll_rad: float, pitch_rad: float
     ) -> tuple[float, float, float, float, float, float]:
-        """(x, y, yaw, z, roll, pitch) of the target pose for one observation (base frame)."""
+        """(x, y, yaw, z, roll, pitch) of the target pose (base frame); ``height(x, y)``: h_R at a base-frame point."""
         cos_pitch = math.cos(pitch_rad)
         # The patch looks ahead at most MAX_LOOKAHEAD_M: a faster command is predicted at that distance.
         limit = MAX_LOOKAHEAD_M / self.horizon_s
         v = min(max(v_mps * cos_pitch, -limit), limit)
         x, y, yaw = next_pose(v, omega_radps * math.cos(roll_rad) * cos_pitch, self.horizon_s)
-        d, value = self.gradient_step_m, self._sample.value
-        gx = (value(h_r, x + d, y) - value(h_r, x - d, y)) / (2 * d)
-        gy = (value(h_r, x, y + d) - value(h_r, x, y - d)) / (2 * d)
+        d = self.gradient_step_m
+        gx = (height(x + d, y) - height(x - d, y)) / (2 * d)
+        gy = (height(x, y + d) - height(x, y - d)) / (2 * d)
         cy, sy = math.cos(yaw), math.sin(yaw)
         roll, pitch = roll_pitch_from_gradient(cy * gx + sy * gy, cy * gy - sy * gx)
-        z = value(h_r, x, y) + self.spec.pulley_radius_m * math.sqrt(1.0 + gx * gx + gy * gy)
+        z = height(x, y) + self.spec.pulley_radius_m * math.sqrt(1.0 + gx * gx + gy * gy)
         return x, y, yaw, z, 0.0 if self.level_roll else roll, pitch
 
-    def _skeleton_frame(self, x: float, y: float, yaw: float, z: float, roll: float, pitch: float) -> list[float]:
-        """36 numbers (3, 4, 3): for u, v (grid units) and z (m), per flipper, the joint, e1 and e2 terms."""
+    def _skeleton_frame(
+        self, sampler: PatchSampler, x: float, y: float, yaw: float, z: float, roll: float, pitch: float
+    ) -> list[float]:
+        """36 numbers (3, 4, 3): for u, v (``sampler``'s grid units) and z (m), per flipper, the joint, e1 and e2 terms."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_matrix(yaw, pitch, roll)
-        k = self._sample.inv_res
-        u0, v0 = x * k - self._sample.u_offset, y * k - self._sample.v_offset
+        k = sampler.inv_res
+        u0, v0 = x * k - sampler.u_offset, y * k - sampler.v_offset
         pairs = tuple(zip(self._joints_xy, self._direction))
         out: list[float] = []
         for (jx, jy), d in pairs:
@@ -529,14 +505,14 @@ class GeometricController(AngleActionPolicy):
             out += (z + r20 * jx + r21 * jy, d * r20, r22)
         return out
 
-    def _flipper_angles(self, h_f: np.ndarray, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _flipper_angles(self, h_f: np.ndarray, frames: np.ndarray, clamp: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """(n, 4) largest touching angle per flipper and (n, 4) whether any candidate touched."""
         n = h_f.shape[0]
         count = self.angles_rad.size
         ws = self._workspace
-        if ws is None or ws.n != n:
+        if ws is None or ws.n != n or ws.layer_shape != h_f.shape[1:]:
             ws = self._workspace = _SkeletonWorkspace(n, self._basis.shape[1], h_f.shape[1:])
-        clearance = ws.clearance(h_f, frames, self._basis).reshape(n, 4, -1, count).min(axis=2)  # (n, 4, A)
+        clearance = ws.clearance(h_f, frames, self._basis, clamp).reshape(n, 4, -1, count).min(axis=2)  # (n, 4, A)
 
         top = np.where(clearance <= self.contact_tol_m, self._index, -1).max(axis=-1)  # largest touching
         found = top >= 0

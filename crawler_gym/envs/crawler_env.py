@@ -198,6 +198,9 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._on_obstacle = False
         self._delta_targets = np.zeros(4)
         self._steps = 0
+        self._observed_map = self.terrain.elevation
+        if self.heightmap_noise_m > 0:
+            self._observed_map = self.terrain.elevation.with_noise(self.heightmap_noise_m, self.np_random)
         self._state = sim.robot_state()
         self._progress_m = self._course_progress_m(self._state.position_m)
         self._stuck.reset(self._progress_m)
@@ -287,8 +290,25 @@ class CrawlerEnv(gym.Env, EzPickle):
         if self._reference is None:
             from crawler_gym.control.geometric import reference_controller
 
-            self._reference = reference_controller(self.robot_spec)
+            # Like the clean observation it used to read, the reference reads the true map.
+            self._reference = reference_controller(self.robot_spec, level=_TrueMap(self))
         return np.asarray(self._reference.flipper_angles_rad(self._clean_obs), dtype=np.float64).reshape(4)
+
+    def map_view(self) -> tuple[Any, tuple[float, float, float], float]:
+        """(the level's map, body-centre position, yaw) now: what a controller reading the level's
+        grid map needs besides the observation (:class:`crawler_gym.control.GeometricController`).
+
+        With ``heightmap_noise_m`` > 0 the map carries that noise too, drawn once per episode on
+        each of its cells (a mapped terrain's error, which the map keeps): a policy reading the map
+        sees the sensor noise the observation's patch carries.
+        """
+        if self.terrain is None:
+            raise RuntimeError("map_view() needs a level: call reset() first")
+        return (self._observed_map, *self._pose())
+
+    def _pose(self) -> tuple[tuple[float, float, float], float]:
+        s = self._state
+        return tuple(float(v) for v in s.position_m), float(s.yaw_rad)
 
     @property
     def task_command(self) -> tuple[float, float]:
@@ -406,3 +426,15 @@ class CrawlerEnv(gym.Env, EzPickle):
             **costs.attitude_info(),
             "robot_dynamics": None if self._robot_dynamics is None else dict(self._robot_dynamics),
         }
+
+
+class _TrueMap:
+    """The env's level with its true map: the view of the env's own residual reference."""
+
+    def __init__(self, env: CrawlerEnv) -> None:
+        self._env = env
+
+    def map_view(self) -> tuple[Any, tuple[float, float, float], float]:
+        if self._env.terrain is None:
+            raise RuntimeError("map_view() needs a level: call reset() first")
+        return (self._env.terrain.elevation, *self._env._pose())

@@ -1,0 +1,193 @@
+"""The geometric controller's geometry: bilinear look-ups on a grid, eq. (4)'s next pose, the
+body rotation, and the skeleton's points and their clearance above h_F (the hot path of a predict).
+
+Split from :mod:`crawler_gym.control.geometric`, which holds the method and its readings of the
+paper; the conventions (frames, signs, grid units) are the ones stated there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from crawler_gym.contract import PATCH_GRID, PatchGrid
+from crawler_gym.robot.spec import RobotSpec
+from crawler_gym.robot.urdf import FLIPPER_SIDES, flipper_collision_y_m
+
+SKELETON_PLANES = ("collision", "joint")
+
+
+@dataclass(frozen=True, eq=False)
+class LevelLayers:
+    """A level's h_F (1, NX, NY) and h_R (MX, MY) on world axes (x, y), each with the sampler of its grid."""
+
+    h_f: np.ndarray
+    f_sampler: "PatchSampler"
+    h_r: np.ndarray
+    r_sampler: "PatchSampler"
+
+
+class PatchSampler:
+    """Bilinear look-ups on the observation's :class:`PatchGrid` (cell centres at integer grid units)."""
+
+    def __init__(self, grid: PatchGrid = PATCH_GRID) -> None:
+        self.grid = grid
+        self.inv_res = 1.0 / grid.resolution_m
+        self.u_offset = grid.x_min_m * self.inv_res + 0.5  # u = x / res - u_offset
+        self.v_offset = grid.y_min_m * self.inv_res + 0.5
+        self._u_max = grid.shape[0] - 1.0 - 1e-9  # keeps the lower corner index <= H - 2
+        self._v_max = grid.shape[1] - 1.0 - 1e-9
+
+    def value(self, layer: np.ndarray, x_m: float, y_m: float) -> float:
+        """One (H, W) layer's value at one base-frame point (edge-clamped); plain Python, for scalars."""
+        u = min(max(x_m * self.inv_res - self.u_offset, 0.0), self._u_max)
+        v = min(max(y_m * self.inv_res - self.v_offset, 0.0), self._v_max)
+        i, j = int(u), int(v)
+        fu, fv = u - i, v - j
+        top = layer[i, j] + fv * (layer[i, j + 1] - layer[i, j])
+        bottom = layer[i + 1, j] + fv * (layer[i + 1, j + 1] - layer[i + 1, j])
+        return float(top + fu * (bottom - top))
+
+    def __call__(self, layers: np.ndarray, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """Values of ``layers`` (n, H, W) at base-frame points ``x_m``, ``y_m`` (n, ...) -> (n, ...), edge-clamped."""
+        u = np.minimum(np.maximum(x_m * self.inv_res - self.u_offset, 0.0), self._u_max)
+        v = np.minimum(np.maximum(y_m * self.inv_res - self.v_offset, 0.0), self._v_max)
+        return self.at_grid_units(layers, u, v)
+
+    @staticmethod
+    def at_grid_units(layers: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Bilinear values at fractional (row, column) ``u``, ``v`` (n, ...) that lie inside the grid.
+
+        Few NumPy calls on purpose (the controller runs every env step). A point outside raises
+        IndexError or reads a neighbouring row: callers clamp or guarantee the range.
+        """
+        n, _, w = layers.shape
+        i0 = u.astype(np.intp)
+        j0 = v.astype(np.intp)
+        fu = u - i0
+        fv = v - j0
+        idx = i0 * w
+        idx += j0
+        if n > 1:
+            idx += (np.arange(n) * layers[0].size).reshape((n,) + (1,) * (idx.ndim - 1))
+        flat = layers.reshape(-1)
+        h00 = flat.take(idx)
+        h01 = flat.take(idx + 1)
+        h10 = flat.take(idx + w)
+        h11 = flat.take(idx + (w + 1))
+        top = h00 + fv * (h01 - h00)
+        top += fu * ((h10 + fv * (h11 - h10)) - top)
+        return top
+
+
+def next_pose(v_mps: float, omega_radps: float, dt_s: float) -> tuple[float, float, float]:
+    """Eq. (4): (x, y, heading change) after ``dt_s`` at base-frame speed v and yaw rate omega; exact at omega = 0."""
+    half = 0.5 * omega_radps * dt_s
+    # sin(phi)/phi = sinc(phi/2) cos(phi/2) and (1 - cos(phi))/phi = sinc(phi/2) sin(phi/2), sinc(0) = 1
+    scaled = v_mps * dt_s * (math.sin(half) / half if half != 0.0 else 1.0)
+    return scaled * math.cos(half), scaled * math.sin(half), 2.0 * half
+
+
+def roll_pitch_from_gradient(g_forward: float, g_left: float) -> tuple[float, float]:
+    """PyBullet (roll, pitch) that put the body's z axis on the normal of a plane with this gradient."""
+    return math.atan(g_left / math.sqrt(1.0 + g_forward * g_forward)), -math.atan(g_forward)
+
+
+def rotation_matrix(yaw_rad: float, pitch_rad: float, roll_rad: float) -> tuple[tuple[float, float, float], ...]:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), PyBullet's Euler convention, as row tuples."""
+    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
+    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+    return (
+        (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+        (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+        (-sp, cp * sr, cp * cr),
+    )
+
+
+def skeleton_joints_xy_m(spec: RobotSpec, plane: str = "collision") -> tuple[tuple[float, float], ...]:
+    """(x, y) in the body frame where each flipper's skeleton starts (FL FR RL RR), for ``plane``."""
+    joints = tuple((float(x), float(y)) for x, y in spec.flipper_joint_xy_m())
+    if plane == "joint":
+        return joints
+    if plane != "collision":
+        raise ValueError(f"plane={plane!r} is not one of {SKELETON_PLANES}")
+    return tuple((x, y + flipper_collision_y_m(spec, side)) for (x, y), side in zip(joints, FLIPPER_SIDES))
+
+
+def candidate_angles_rad(spec: RobotSpec, step_rad: float) -> np.ndarray:
+    """Ascending candidates: multiples of ``step_rad`` inside the joint range (0 included) plus its ends."""
+    lo, hi = spec.flipper_min_rad, spec.flipper_max_rad
+    k = np.arange(math.ceil(lo / step_rad - 1e-9), math.floor(hi / step_rad + 1e-9) + 1)
+    return np.unique(np.concatenate([[lo], k * step_rad, [hi]]).clip(lo, hi))
+
+
+def skeleton_distances_m(spec: RobotSpec, step_m: float) -> np.ndarray:
+    """Distances from the joint, r to L_F, of the checked skeleton points (eq. (5)'s range of contact)."""
+    r, length = spec.pulley_radius_m, spec.flipper_length_m
+    count = max(2, math.ceil((length - r) / step_m - 1e-9) + 1)
+    return np.linspace(r, length, count)
+
+
+class _SkeletonWorkspace:
+    """Preallocated arrays for the skeleton look-ups of a batch of ``n`` observations.
+
+    Why: the look-ups touch 4 x S x A points per observation (17k for a batch of 8 at the defaults);
+    fresh NumPy arrays of that size (over glibc's 128 kB mmap threshold) are page-faulted in at every
+    call, which made a batch of 8 five times slower than eight single calls. Every step here writes
+    into these buffers instead.
+    """
+
+    def __init__(self, n: int, points_per_flipper: int, layer_shape: tuple[int, int]) -> None:
+        self.n = n
+        shape = (n, 4, points_per_flipper)
+        self.points = np.empty((n, 3, 4, points_per_flipper))
+        self.i0, self.j0 = np.empty(shape, np.intp), np.empty(shape, np.intp)
+        self.idx, self.idx2 = np.empty(shape, np.intp), np.empty(shape, np.intp)
+        self.fu, self.fv = np.empty(shape), np.empty(shape)
+        self.a, self.b, self.c = np.empty(shape), np.empty(shape), np.empty(shape)
+        self.layer_shape = layer_shape
+        self.width = layer_shape[1]
+        self.offset = (np.arange(n) * (layer_shape[0] * layer_shape[1])).reshape(n, 1, 1)
+
+    def clearance(self, h_f: np.ndarray, frames: np.ndarray, basis: np.ndarray, clamp: bool = False) -> np.ndarray:
+        """(n, 4, S * A) height of each skeleton point above bilinear h_F (a view into a buffer).
+
+        ``clamp``: edge-clamp the points first (a level's map, which a robot at its border may reach
+        past); the patch needs none (every point lies inside it, see ``_check_reach_inside_patch``).
+        """
+        np.matmul(frames, basis, out=self.points)
+        u, v, z = self.points[:, 0], self.points[:, 1], self.points[:, 2]
+        if clamp:
+            np.clip(u, 0.0, self.layer_shape[0] - 1.0 - 1e-9, out=u)
+            np.clip(v, 0.0, self.layer_shape[1] - 1.0 - 1e-9, out=v)
+        w, a, b, c = self.width, self.a, self.b, self.c
+        np.copyto(self.i0, u, casting="unsafe")  # truncation = floor: every point lies inside (u, v >= 0)
+        np.copyto(self.j0, v, casting="unsafe")
+        np.subtract(u, self.i0, out=self.fu)
+        np.subtract(v, self.j0, out=self.fv)
+        np.multiply(self.i0, w, out=self.idx)
+        self.idx += self.j0
+        self.idx += self.offset
+        flat = np.ascontiguousarray(h_f, dtype=np.float64).reshape(-1)
+        # mode="clip" takes the unbuffered path; indices are in range by construction (see _check_reach_inside_patch)
+        flat.take(self.idx, out=a, mode="clip")  # h00
+        np.add(self.idx, 1, out=self.idx2)
+        flat.take(self.idx2, out=b, mode="clip")  # h01
+        b -= a
+        b *= self.fv
+        a += b  # a = h00 + fv (h01 - h00)
+        np.add(self.idx, w, out=self.idx2)
+        flat.take(self.idx2, out=b, mode="clip")  # h10
+        self.idx2 += 1
+        flat.take(self.idx2, out=c, mode="clip")  # h11
+        c -= b
+        c *= self.fv
+        b += c  # b = h10 + fv (h11 - h10)
+        b -= a
+        b *= self.fu
+        a += b  # bilinear h_F
+        np.subtract(z, a, out=a)
+        return a
