@@ -21,7 +21,8 @@ them. This module imports nothing but numpy, so it sits above all of them.
     the body centre's height (m). Row i is x, column j is y; see :class:`PatchGrid`.
 
   The patch is as large as the reference controller needs to compute both grid-map layers from the
-  observation alone: the robot with its flippers level spans x in [-0.60, 0.60] m, the next-pose
+  observation alone (``GeometricController()`` without an env; bound to an env by ``make_policy`` it
+  reads the level's map instead, whose layers are computed once per level): the robot with its flippers level spans x in [-0.60, 0.60] m, the next-pose
   look-ahead adds up to 0.2 m in front, and the smoothed layer's filter chain needs about 1.1 m of
   margin in x and 0.9 m in y around the points where it is evaluated. Hence x in [-1.20, 1.36) m and
   y in [-0.96, 0.96) m at the paper's resolution of 0.04 m.

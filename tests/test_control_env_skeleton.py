@@ -67,7 +67,8 @@ def test_expansion_margin_frees_the_stairs_dead_point():
     # the pulleys: the belt this stall was found on; the default belt's grousers climb it, see
     # tests/test_physics_edge_grip.py): with the paper's h_F (margin 0) the front flipper tips press
     # the next riser just below its nosing and the robot stalls there; with a one-cell margin h_F
-    # sees the nosing and the flippers land on it (see GeometricController).
+    # sees the nosing and the flippers land on it (see GeometricController). On the observation's patch:
+    # the dead point comes from its 4 cm cells; the level's map puts h_F on 2 cm cells and has none here.
     import gymnasium as gym
 
     import crawler_gym  # noqa: F401
@@ -78,7 +79,7 @@ def test_expansion_margin_frees_the_stairs_dead_point():
     outcomes, front_normals_z = {}, {}
     for margin in (0.0, 1.0):
         env = gym.make("CrawlerStairs-v0", split="validation", difficulty=0.3, robot_spec=smooth_belt)
-        policy = make_policy("geometric", env, expansion_margin_cells=margin)
+        policy = make_policy("geometric", env, expansion_margin_cells=margin, level=None)
         obs, info = env.reset(seed=0, options={"level_seed": 1073771927})
         done = False
         while not done:

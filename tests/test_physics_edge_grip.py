@@ -45,7 +45,10 @@ def _reference_episode(case: str, spec, drive: dict | None = None) -> str | None
     env_id, level, make_kwargs, options, _ = STALLS[case]
     env = gym.make(env_id, robot_spec=spec, **{**make_kwargs, **(drive or {})})
     try:
-        policy = make_policy("geometric", env)  # the reference: the paper's h_F
+        # The reference on the observation's patch, the controller these stalls were recorded with: on the
+        # level's map (h_F on 2 cm cells) the smooth belt climbs the stairs level, and on the first hull
+        # with the open-loop drive the grousered belt runs out of time at 50 deg (the env's defaults climb).
+        policy = make_policy("geometric", env, level=None)  # the paper's h_F, on the patch
         obs, info = env.reset(seed=level, options={"level_seed": level, **options})
         done = False
         while not done:

@@ -1,8 +1,11 @@
-"""Policies that need only an observation and a RobotSpec: the paper's controller and baselines.
+"""The paper's controller and the baselines, as policies.
 
 Every policy has the SB3 call ``predict(obs, state=None, episode_start=None, deterministic=True)
 -> (action, state)`` and accepts one observation or a batch (VecEnv). Build one for an env with
-:func:`make_policy`.
+:func:`make_policy`: the geometric controller (and ``residual-random``, which adds to it) then
+reads the env's level map at its current step (``env.unwrapped.map_view()``, the layers computed
+once per level); built without an env they need only observations and a RobotSpec (the
+controller then computes its layers on each observation's patch).
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ Based on Terrain Geometry" (section 2). Pipeline, batched over a leading dim n o
      robot's pose (``env.map_view()``: the level's map, the body centre and the yaw). This is the
      paper's setting, a map of the terrain around the robot with the robot localised in it ("we
      assumed that the terrain was accurately represented as a point-cloud map"); each step then
-     costs only the look-ups, about a seventh of an env step. The terrain is the same one the
+     costs only the look-ups, about a tenth of an env step. The terrain is the same one the
      observation's patch is sampled from; only the layers' grids differ (world axes, and h_F on the
      level's own 2 cm cells).
    * **the observation's patch** (``level=None``: ``GeometricController()`` on observations alone,
@@ -26,9 +26,10 @@ Based on Terrain Geometry" (section 2). Pipeline, batched over a leading dim n o
 3. Target body height, roll and pitch from h_R's height and gradient at the next pose.
 4. Each flipper's angle: the largest candidate angle in the joint range at which its skeleton
    (eq. (5), points from r to L_F along the flipper) touches or is below h_F, the body being at its
-   target pose. All four flippers x all candidate angles x all skeleton points of all observations
-   are one array operation (no Python loop over angles or flippers); steps 2-3 are a few dozen
-   scalars per observation and run in plain Python, which is cheaper than NumPy calls on them.
+   target pose. The search is one compiled loop over observations, flippers, candidates from the
+   top down and skeleton points (:mod:`crawler_gym.control.skeleton_kernel`), which stops at the
+   first touching candidate; steps 2-3 are a few dozen scalars per observation and run in plain
+   Python, which is cheaper than NumPy calls on them.
 
 ``plan(obs)`` returns a :class:`GeometricPlan` (next pose, target z / roll / pitch, angles) and the
 last one is kept in ``last_plan`` for plotting. ``plan_from_layers(h_f, h_r, command, roll, pitch)``
@@ -125,11 +126,10 @@ Where the paper is ambiguous, and what we chose
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
   guaranteed); the joints' speed limit in the simulator bounds the motion.
 
-Cost: on the level, the layers of a level take about 20 ms once, and a predict about 110 us (the
-skeleton look-ups most of it); on the patch, NumPy's and scipy's per-call overheads dominate (the
-layers about two thirds, the rest the same look-ups), about 350 us (``crawler-gym bench --sections
-control``; ``docs/controller.md`` has the figures). Not thread-safe: one controller reuses its work
-arrays between calls.
+Cost (``crawler-gym bench --sections control``; ``docs/controller.md`` has the figures): on the
+level, its layers take about 20 ms once, and a predict about 50 us, a tenth of an env step (the
+compiled angle search a few us of it, the rest plain-Python pose arithmetic and NumPy call
+overheads); on the patch, the layers' filters add about 200 us to every predict.
 """
 
 from __future__ import annotations
@@ -148,7 +148,6 @@ from crawler_gym.control.geometry import (  # noqa: F401  (next_pose ... are par
     SKELETON_PLANES,
     LevelLayers,
     PatchSampler,
-    _SkeletonWorkspace,
     candidate_angles_rad,
     next_pose,
     roll_pitch_from_gradient,
@@ -156,6 +155,7 @@ from crawler_gym.control.geometry import (  # noqa: F401  (next_pose ... are par
     skeleton_distances_m,
     skeleton_joints_xy_m,
 )
+from crawler_gym.control.skeleton_kernel import largest_touching_angles
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.terrain.elevation import ElevationMap
 from crawler_gym.terrain.gridmap import GridMapParams, expansion_layer, smoothed_layer
@@ -291,15 +291,10 @@ class GeometricController(AngleActionPolicy):
         self.gradient_step_m = float(gradient_step_m)
         self.angles_rad = candidate_angles_rad(spec, math.radians(angle_step_deg))  # (A,)
         self.skeleton_m = skeleton_distances_m(spec, skeleton_step_m)  # (S,)
-        # Skeleton point = joint + s cos(theta) e1 + s sin(theta) e2 (eq. (5) in the base frame): all points
-        # of all flippers and candidates are one product of a per-pose (u, v, z) x (joint, e1, e2) matrix
-        # with this fixed (1, s cos, s sin) basis.
-        # Ordered (S, A) so that the minimum over the skeleton is an elementwise minimum of rows.
-        cos_s = self.skeleton_m[:, None] * np.cos(self.angles_rad)
-        sin_s = self.skeleton_m[:, None] * np.sin(self.angles_rad)
-        self._basis = np.stack([np.ones(cos_s.size), cos_s.ravel(), sin_s.ravel()])  # (3, S * A)
-        self._workspace: _SkeletonWorkspace | None = None
-        self._index = np.arange(self.angles_rad.size)
+        # Skeleton point = joint + s cos(theta) e1 + s sin(theta) e2 (eq. (5) in the base frame): per pose,
+        # a (u, v, z) x (joint, e1, e2) frame times these fixed s cos(theta), s sin(theta), (S, A).
+        self._s_cos = np.ascontiguousarray(self.skeleton_m[:, None] * np.cos(self.angles_rad))
+        self._s_sin = np.ascontiguousarray(self.skeleton_m[:, None] * np.sin(self.angles_rad))
         if skeleton_plane not in SKELETON_PLANES:
             raise ValueError(f"skeleton_plane={skeleton_plane!r} is not one of {SKELETON_PLANES}")
         self.skeleton_plane = skeleton_plane
@@ -506,26 +501,12 @@ class GeometricController(AngleActionPolicy):
         return out
 
     def _flipper_angles(self, h_f: np.ndarray, frames: np.ndarray, clamp: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        """(n, 4) largest touching angle per flipper and (n, 4) whether any candidate touched."""
-        n = h_f.shape[0]
-        count = self.angles_rad.size
-        ws = self._workspace
-        if ws is None or ws.n != n or ws.layer_shape != h_f.shape[1:]:
-            ws = self._workspace = _SkeletonWorkspace(n, self._basis.shape[1], h_f.shape[1:])
-        clearance = ws.clearance(h_f, frames, self._basis, clamp).reshape(n, 4, -1, count).min(axis=2)  # (n, 4, A)
-
-        top = np.where(clearance <= self.contact_tol_m, self._index, -1).max(axis=-1)  # largest touching
-        found = top >= 0
-        top = np.maximum(top, 0)
-        angles = self.angles_rad[top]
-        if self.interpolate:
-            # The clearance is continuous in theta: put the angle where it crosses zero on the way to the
-            # next (non-touching) candidate.
-            nxt = np.minimum(top + 1, count - 1)
-            flat = clearance.reshape(-1)
-            offset = np.arange(0, flat.size, count).reshape(n, 4)
-            m0 = flat.take(offset + top)
-            m1 = flat.take(offset + nxt)
-            frac = np.minimum(np.maximum(-m0 / np.maximum(m1 - m0, 1e-12), 0.0), 1.0)
-            angles = angles + frac * (self.angles_rad[nxt] - angles)
-        return np.where(found, angles, self.spec.flipper_min_rad), found
+        """(n, 4) largest touching angle per flipper and (n, 4) whether any candidate touched
+        (:func:`crawler_gym.control.skeleton_kernel.largest_touching_angles`)."""
+        n = frames.shape[0]
+        angles, found = np.empty((n, 4)), np.empty((n, 4), dtype=np.bool_)
+        largest_touching_angles(
+            np.ascontiguousarray(h_f, dtype=np.float64), np.ascontiguousarray(frames, dtype=np.float64), self._s_cos,
+            self._s_sin, self.angles_rad, self.contact_tol_m, clamp, self.interpolate, self.spec.flipper_min_rad, angles, found,
+        )  # fmt: skip
+        return angles, found

@@ -141,7 +141,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._yaw_loop = YawRateLoop(robot_spec, CONTROL_DT_S) if use_loop else None
         self._stuck = StuckDetector(self.termination)
         self._sim: Any = None
-        self._reference: Any = None  # reference_controller(robot_spec), built on first use in residual mode
+        self._reference: Any = None  # reference_controller(robot_spec, level=its true map), built on first use in residual mode
         self.terrain: Any = None
         self._costs = EpisodeCosts(self.robot_spec, CONTROL_DT_S)
         self._refused_step: str | None = BEFORE_FIRST_RESET  # why step() must wait for a reset; None in an episode
