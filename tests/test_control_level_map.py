@@ -56,8 +56,9 @@ def test_the_level_map_carries_the_observations_height_noise_and_the_reference_d
         observed, _, _ = unwrapped.map_view()
         error = observed.heights_m - unwrapped.terrain.elevation.heights_m
         assert error.std() == pytest.approx(0.02, rel=0.02) and abs(error.mean()) < 1e-3
-        env.reset(seed=3)
-        np.testing.assert_array_equal(unwrapped.map_view()[0].heights_m, observed.heights_m)  # seeded: the same map
+        level = {"level_seed": unwrapped.terrain.level_seed, "difficulty": unwrapped._episode_difficulty}
+        env.reset(seed=11, options=level)  # another episode of the level: its map's error again
+        np.testing.assert_array_equal(unwrapped.map_view()[0].heights_m, observed.heights_m)
     finally:
         env.close()
     clean = gym.make("CrawlerStep-v0")
@@ -66,6 +67,25 @@ def test_the_level_map_carries_the_observations_height_noise_and_the_reference_d
         assert clean.unwrapped.map_view()[0] is clean.unwrapped.terrain.elevation
     finally:
         clean.close()
+
+
+def test_the_maps_noise_leaves_the_envs_own_draws_alone(monkeypatch):
+    """The observations' noise is the same whether or not the map draws its own."""
+    from crawler_gym.terrain.elevation import ElevationMap
+
+    def episode() -> list:
+        env = gym.make("CrawlerStep-v0", heightmap_noise_m=0.02, proprio_noise_std=0.02)
+        try:
+            obs, _ = env.reset(seed=5)
+            return [obs] + [env.step(np.zeros(4, np.float32))[0] for _ in range(3)]
+        finally:
+            env.close()
+
+    with_map_noise = episode()
+    monkeypatch.setattr(ElevationMap, "with_noise", lambda self, std_m, rng: self)  # a map without its noise
+    for with_map, without in zip(with_map_noise, episode()):
+        np.testing.assert_array_equal(with_map["proprio"], without["proprio"])
+        np.testing.assert_array_equal(with_map["heightmap"], without["heightmap"])
 
 
 def test_the_residual_reference_ignores_the_sensor_noise():

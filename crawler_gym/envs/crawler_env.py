@@ -46,6 +46,7 @@ from crawler_gym.robot.drive import YawRateLoop, heading_rate_radps
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 
 SETTLE_TIME_S = 0.25  # let the robot come to rest on its tracks before the first observation
+MAP_NOISE_STREAM = 0x6D6170  # seeds the map's noise with the level seed (see CrawlerEnv.map_view)
 
 
 class CrawlerEnv(gym.Env, EzPickle):
@@ -199,8 +200,9 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._delta_targets = np.zeros(4)
         self._steps = 0
         self._observed_map = self.terrain.elevation
-        if self.heightmap_noise_m > 0:
-            self._observed_map = self.terrain.elevation.with_noise(self.heightmap_noise_m, self.np_random)
+        if self.heightmap_noise_m > 0:  # its own generator: the episode's draws stay those of an env without a map
+            rng = np.random.default_rng((MAP_NOISE_STREAM, int(level_seed)))
+            self._observed_map = self.terrain.elevation.with_noise(self.heightmap_noise_m, rng)
         self._state = sim.robot_state()
         self._progress_m = self._course_progress_m(self._state.position_m)
         self._stuck.reset(self._progress_m)
@@ -298,9 +300,9 @@ class CrawlerEnv(gym.Env, EzPickle):
         """(the level's map, body-centre position, yaw) now: what a controller reading the level's
         grid map needs besides the observation (:class:`crawler_gym.control.GeometricController`).
 
-        With ``heightmap_noise_m`` > 0 the map carries that noise too, drawn once per episode on
-        each of its cells (a mapped terrain's error, which the map keeps): a policy reading the map
-        sees the sensor noise the observation's patch carries.
+        With ``heightmap_noise_m`` > 0 the map carries that noise too, on each of its cells, drawn
+        from the level seed (a mapped terrain's error, which the map keeps; the same for every
+        episode of the level): a policy reading the map sees the sensor noise the patch carries.
         """
         if self.terrain is None:
             raise RuntimeError("map_view() needs a level: call reset() first")
