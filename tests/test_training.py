@@ -336,6 +336,24 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
     with pytest.raises(FileNotFoundError, match="mlp-300k__validation.json is missing: crawler-gym eval"):
         comparison_lines("Encoder", {"mlp-300k": "MLP"}, tmp_path)
 
+    # Once the reference's code moves on, the variants are compared with its episodes from their code
+    code = data["metadata"]["code_fingerprint"]
+    (tmp_path / f"geometric-code-{code}__validation.json").write_text((tmp_path / "geometric__validation.json").read_text())
+    moved_on = json.loads((tmp_path / "geometric__validation.json").read_text())
+    moved_on["metadata"]["code_fingerprint"] = "0123456789ab"
+    for record in moved_on["records"]:
+        record.update(success=False, termination_reason="tipped_over", truncated=False, time_to_goal_s=None)
+    (tmp_path / "geometric__validation.json").write_text(json.dumps(moved_on))
+    assert comparison_lines("Encoder", {"cnn-300k": "HeightmapCNN, 300k steps"}, tmp_path) == lines
+    other = json.loads((tmp_path / "cnn-300k__validation.json").read_text())
+    other["metadata"]["code_fingerprint"] = "0123456789ab"
+    (tmp_path / "mlp-300k__validation.json").write_text(json.dumps(other))
+    with pytest.raises(ValueError, match="ran under different code fingerprints"):
+        comparison_lines("Encoder", {"cnn-300k": "CNN", "mlp-300k": "MLP"}, tmp_path)
+    (tmp_path / f"geometric-code-{code}__validation.json").unlink()
+    with pytest.raises(FileNotFoundError, match=f"no validation results of 'geometric' under code fingerprint '{code}'"):
+        comparison_lines("Encoder", {"cnn-300k": "HeightmapCNN, 300k steps"}, tmp_path)
+
 
 def test_the_card_repeats_the_update_threads_of_a_run():
     # A card's training command reproduces the run, its wall time included: --update-threads when it was set.

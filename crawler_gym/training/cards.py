@@ -174,18 +174,28 @@ COMPARISONS_FILE = "comparisons.yml"  # baselines/<name>/: the design choices it
 def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path = VALIDATION_DIR) -> list[str]:
     """A card section comparing training variants on the validation suite with the reference:
     ``variants`` maps each results name (``<name>__validation.json``) to what it is. The headline
-    counts every cell, as the leaderboard's does."""
+    counts every cell, as the leaderboard's does.
+
+    The reference row ran under the variants' code fingerprint: a residual variant's actions are
+    added to the reference's, so a changed controller would change both sides. The reference's
+    validation file under earlier code is kept as ``geometric-code-<fingerprint>__validation.json``
+    when the current one has moved on."""
     from crawler_gym.evaluation import ranking
     from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY
     from crawler_gym.evaluation.results import read_results
     from crawler_gym.evaluation.stats import wilson_interval
 
-    records = {}
-    for name in (REFERENCE_POLICY, *variants):
+    results = {}
+    for name in variants:
         path = validation_dir / f"{name}__validation.json"
         if not path.exists():
             raise FileNotFoundError(f"{path} is missing: crawler-gym eval --policy <its model> --name {name} --suite validation --out {validation_dir}")
-        records[name] = read_results(path).records
+        results[name] = read_results(path)
+    codes = {name: str(r.metadata.get("code_fingerprint", "unknown")) for name, r in results.items()}
+    if len(set(codes.values())) != 1:
+        raise ValueError(f"section {title!r}: its variants ran under different code fingerprints {codes}; compare variants of one code")
+    code = next(iter(codes.values()))
+    records = {REFERENCE_POLICY: reference_validation(code, validation_dir).records, **{n: r.records for n, r in results.items()}}
     rows = {r.policy: r for r in ranking.ranking_rows(records, REFERENCE_POLICY)}
     headings = ["variant", "policy", "success, all episodes [CI]", *ranking.readme_headings(REFERENCE_POLICY)]
     lines = [f"## {title}", "", "| " + " | ".join(headings) + " |", "|" + "|".join("---" for _ in headings) + "|"]
@@ -193,8 +203,27 @@ def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path 
         share = ranking.format_share(wilson_interval(sum(r.success for r in records[name]), len(records[name])), unit=" %")
         lines.append(f"| {what} | `{name}` | {share} | " + " | ".join(ranking.readme_cells(rows[name])) + " |")
     cells = next(iter(rows.values())).headline
-    return lines + ["", f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row; "
-                    f"the headline counts its {cells.cells} cells; costs over the successes.", ""]  # fmt: skip
+    return lines + ["", f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row, "
+                    f"every row under code fingerprint `{code}`; the headline counts its {cells.cells} cells; costs over the successes.", ""]  # fmt: skip
+
+
+def reference_validation(code: str, validation_dir: Path = VALIDATION_DIR) -> Any:
+    """The reference's validation results that ran under code fingerprint ``code``: the current file,
+    or the one kept from that code (``geometric-code-<code>__validation.json``)."""
+    from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY
+    from crawler_gym.evaluation.results import read_results
+
+    candidates = [validation_dir / f"{REFERENCE_POLICY}__validation.json", validation_dir / f"{REFERENCE_POLICY}-code-{code}__validation.json"]
+    for path in candidates:
+        if path.exists():
+            found = read_results(path)
+            if found.metadata.get("code_fingerprint") == code:
+                return found
+    raise FileNotFoundError(
+        f"no validation results of {REFERENCE_POLICY!r} under code fingerprint {code!r} in {validation_dir} "
+        f"(looked at {[p.name for p in candidates]}): run `crawler-gym eval --policy {REFERENCE_POLICY} --suite validation` "
+        "at that code, or re-run the variants at the current code"
+    )
 
 
 def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), validation_dir: Path = VALIDATION_DIR) -> dict[str, Any] | None:
