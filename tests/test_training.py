@@ -254,7 +254,9 @@ def test_export_keeps_a_seed_exported_from_the_same_training(tmp_path):
     assert list((out / "tb").rglob("events.out.tfevents.*"))  # the curves can be redrawn from the export
     assert export_model(run_dir, out).read_bytes() == first
     train(_args(tmp_path, "ppo", "absolute", timesteps=64, resume=str(run_dir / "model.zip")))
+    (out / "tb" / "events.out.tfevents.of-another-training").write_text("")  # stale curves beside the model
     assert export_model(run_dir, out).read_bytes() != first
+    assert not (out / "tb" / "events.out.tfevents.of-another-training").exists()  # the new export replaced the folder
 
 
 def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch):
@@ -369,3 +371,21 @@ def test_the_card_repeats_the_update_threads_of_a_run():
     cli.add_arguments(parser)
     parsed = parser.parse_args(_train_command({**a, "update_threads": 2}).split()[2:])
     assert (parsed.update_threads, parsed.seed, parsed.algo) == (2, 2, "sac")
+
+
+def test_the_cards_commands_run_from_the_repository_wherever_the_training_ran(monkeypatch, tmp_path):
+    # A run trained in another checkout (a frozen worktree beside the repository) records absolute
+    # paths; its card shows the package's config from the package on and the run folder relative to
+    # the repository, so that the commands run as printed.
+    from crawler_gym.training.cards import _train_command
+
+    monkeypatch.chdir(tmp_path)
+    a = {"algo": "ppo", "env_id": "CrawlerMixed-v0", "action_mode": "residual", "seed": 2, "timesteps": 300000,
+         "eval_freq": 50000, "eval_episodes": 10,
+         "config_path": "/elsewhere/frozen/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml",
+         "run_dir": str(tmp_path / "runs" / "v2" / "s2"), "resume": str(tmp_path / "runs" / "v2" / "s2" / "checkpoints" / "m.zip")}  # fmt: skip
+    command = _train_command(a)
+    assert "--config crawler_gym/data/train/experiments/ppo-residual-small-scale.yml " in command
+    assert command.endswith("--run-dir runs/v2/s2 --resume runs/v2/s2/checkpoints/m.zip")
+    assert "--run-dir /outside/run" in _train_command({**a, "run_dir": "/outside/run", "resume": None})  # kept as it was
+

@@ -53,7 +53,9 @@ def export_model(run_dir: Path, out_dir: Path) -> Path:
         optimizer = getattr(module, "optimizer", None)
         if optimizer is not None:
             optimizer.state.clear()
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if out_dir.exists():  # another training's export: none of its files (TensorBoard events included) may stay beside this one's
+        shutil.rmtree(out_dir)
+    out_dir.mkdir(parents=True)
     model.save(out_dir / "model.zip")
     for name in RUN_FILES:
         if (run_dir / name).exists():
@@ -118,14 +120,14 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
     args = [yaml.safe_load((r / "args.yml").read_text()) for r in runs]
     summaries = [json.loads((r / "summary.json").read_text()) for r in runs]
     first = args[0]
-    config_file = first.get("config_path") or f"crawler_gym/data/train/{first['algo']}.yml"
+    config_file = shown_path(first.get("config_path") or f"crawler_gym/data/train/{first['algo']}.yml")
     lines = [
         f"# {name}: {first['algo'].upper()} ({first['action_mode']} actions) on {first['env_id']}",
         "",
         "## How it was made",
         "```bash",
         *(command for run, a in zip(runs, args) for command in train_commands(run, a)),
-        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(a.get("run_dir") or f"runs/{run_name(a)}" for a in args),
+        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(shown_path(a.get("run_dir") or f"runs/{run_name(a)}") for a in args),
         "```",
         f"Hyperparameters: `seed*/config.yml` (from `{config_file}`); the files beside each model "
         "are what `crawler-gym eval` needs to load it (normalisation, action mode).",
@@ -289,13 +291,28 @@ def _train_command(a: dict[str, Any]) -> str:
         command += " --curriculum"
     if a.get("update_threads", 1) > 1:  # speed only, but the card's wall times depend on it
         command += f" --update-threads {a['update_threads']}"
-    if a.get("config_path"):
-        command += f" --config {a['config_path']}"
-    if a.get("run_dir"):
-        command += f" --run-dir {a['run_dir']}"
-    if a.get("resume"):
-        command += f" --resume {a['resume']}"
+    for flag, key in (("--config", "config_path"), ("--run-dir", "run_dir"), ("--resume", "resume")):
+        if a.get(key):
+            command += f" {flag} {shown_path(a[key])}"
     return command
+
+
+def shown_path(path: str | Path) -> str:
+    """A path of a training command as a user of the repository types it: a file of the package
+    (``crawler_gym/data/train/...``) from the package on, wherever the checkout that trained it was,
+    and any other path under the working directory relative to it."""
+    path = Path(path)
+    parts = path.parts
+    if path.is_absolute() and "crawler_gym" in parts:
+        inside = len(parts) - 1 - parts[::-1].index("crawler_gym")
+        if parts[inside + 1 : inside + 3] == ("data", "train"):
+            return Path(*parts[inside:]).as_posix()
+    if path.is_absolute():
+        try:
+            return path.relative_to(Path.cwd()).as_posix()
+        except ValueError:
+            pass
+    return path.as_posix()
 
 
 def run_name(args: dict[str, Any]) -> str:

@@ -4,14 +4,14 @@ seed: 1
 timesteps: 1000000
 action_mode: residual
 n_envs: null
-run_dir: runs/v1/residual-ppo-small-scale-s1
-config_path: crawler_gym/data/train/experiments/ppo-residual-small-scale.yml
+run_dir: /work/main/runs/v2/residual-ppo-small-scale-s1
+config_path: /work/train-level/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml
 resume: null
 eval_freq: 50000
 eval_episodes: 10
 eval_envs: 1
 checkpoint_freq: 50000
-progress_bar: false
+progress_bar: true
 vec_env: subproc
 curriculum: true
 update_threads: 1

@@ -30,4 +30,4 @@ hyperparams:
   learning_rate: 0.0003
   ent_coef: 0.0
   clip_range: 0.2
-source: crawler_gym/data/train/experiments/ppo-residual-small-scale.yml:CrawlerMixed-v0
+source: /work/train-level/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml:CrawlerMixed-v0
