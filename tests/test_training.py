@@ -144,6 +144,15 @@ def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_p
     first, second = train_commands(run_dir, yaml.safe_load((run_dir / "args.yml").read_text()))
     assert "--resume" not in first and first.endswith("# steps 0 to 192")
     assert "--resume " in second and "model_128_steps.zip" in second and second.endswith("# steps 128 to 256")
+    # and names the code both stretches trained on (a residual agent learned against its reference)
+    from crawler_gym.evaluation.fingerprint import code_fingerprint
+    from crawler_gym.training.cards import training_code_lines
+
+    assert {s["code_fingerprint"] for s in segments} == {code_fingerprint()}
+    assert training_code_lines([run_dir])[0].startswith(f"Trained on code fingerprint `{code_fingerprint()}` (commit ")
+    del segments[0]["code_fingerprint"]  # a run from before the ledger recorded it: the card claims nothing
+    (run_dir / "segments.json").write_text(json.dumps(segments))
+    assert training_code_lines([run_dir]) == []
 
 
 @pytest.mark.slow

@@ -140,6 +140,7 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
             for a, s, m in zip(args, summaries, exported)
         ),
         "",
+        *training_code_lines(runs),
         f"Hardware: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, no GPU "
         f"(the machine was shared with other jobs, so wall times are upper bounds); Python {platform.python_version()}.",
         "",
@@ -269,6 +270,20 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), va
                   f"[{100 * total.low:.1f}, {100 * total.high:.1f}] of {len(records)} episodes; "
                   + ", ".join(f"{f} {c}" for f, c in zip(families, cells)) + "."]  # fmt: skip
     return {"lines": lines}
+
+
+def training_code_lines(runs: list[Path]) -> list[str]:
+    """The card's line naming the code the seeds trained on (``segments.json``; none for runs from
+    before the ledger recorded it): the leaderboard's rows name the code they ran under, and a
+    residual agent learned against the reference controller of its training code."""
+    from crawler_gym.training.ledger import read_segments
+
+    segments = [s for run in runs for s in read_segments(run)]
+    if not segments or any("code_fingerprint" not in s for s in segments):
+        return []
+    codes = sorted({f"`{s['code_fingerprint']}` (commit {s.get('git_commit', 'unknown')})" for s in segments})
+    return [f"Trained on code fingerprint {', '.join(codes)} (the hash of the episode code: "
+            "`crawler_gym.evaluation.fingerprint.code_fingerprint`).", ""]  # fmt: skip
 
 
 def train_commands(run_dir: Path, args: dict[str, Any]) -> list[str]:

@@ -7,7 +7,7 @@ checkpoint. Two things must then continue instead of starting over:
   overwrite the curve of everything before it and could replace ``best_model.zip`` with a worse model.
   :class:`ContinuingEvalCallback` starts from the file's rows up to the checkpoint's step count.
 * the wall time: ``segments.json`` lists each stretch of training (its command, first and last step,
-  wall time), rewritten at every checkpoint, so a stretch that was killed still counts up to its last
+  wall time, and the code it ran: fingerprint and commit), rewritten at every checkpoint, so a stretch that was killed still counts up to its last
   checkpoint. :func:`run_totals` sums them for ``summary.json`` and the model card.
 """
 
@@ -58,9 +58,14 @@ class SegmentLedgerCallback(BaseCallback):
         self._segments = read_segments(self.path.parent)
         self._started = time.perf_counter()
         steps = int(self.model.num_timesteps)
+        # The code it trains on: a residual agent learns against the reference controller of that code
+        from crawler_gym.evaluation.fingerprint import code_fingerprint
+        from crawler_gym.evaluation.results import git_commit
+
         self._segments.append(
             {"started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"), "from_steps": steps,
-             "to_steps": steps, "wall_s": 0.0, "finished": False, "args": self.args}
+             "to_steps": steps, "wall_s": 0.0, "finished": False, "code_fingerprint": code_fingerprint(),
+             "git_commit": git_commit(), "args": self.args}
         )  # fmt: skip
         self._last_written = steps
         self._write()
