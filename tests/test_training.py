@@ -144,6 +144,15 @@ def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_p
     first, second = train_commands(run_dir, yaml.safe_load((run_dir / "args.yml").read_text()))
     assert "--resume" not in first and first.endswith("# steps 0 to 192")
     assert "--resume " in second and "model_128_steps.zip" in second and second.endswith("# steps 128 to 256")
+    # and names the code both stretches trained on (a residual agent learned against its reference)
+    from crawler_gym.evaluation.fingerprint import code_fingerprint
+    from crawler_gym.training.cards import training_code_lines
+
+    assert {s["code_fingerprint"] for s in segments} == {code_fingerprint()}
+    assert training_code_lines([run_dir])[0].startswith(f"Trained on code fingerprint `{code_fingerprint()}` (commit ")
+    del segments[0]["code_fingerprint"]  # a run from before the ledger recorded it: the card claims nothing
+    (run_dir / "segments.json").write_text(json.dumps(segments))
+    assert training_code_lines([run_dir]) == []
 
 
 @pytest.mark.slow
@@ -254,7 +263,9 @@ def test_export_keeps_a_seed_exported_from_the_same_training(tmp_path):
     assert list((out / "tb").rglob("events.out.tfevents.*"))  # the curves can be redrawn from the export
     assert export_model(run_dir, out).read_bytes() == first
     train(_args(tmp_path, "ppo", "absolute", timesteps=64, resume=str(run_dir / "model.zip")))
+    (out / "tb" / "events.out.tfevents.of-another-training").write_text("")  # stale curves beside the model
     assert export_model(run_dir, out).read_bytes() != first
+    assert not (out / "tb" / "events.out.tfevents.of-another-training").exists()  # the new export replaced the folder
 
 
 def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch):
@@ -336,6 +347,24 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
     with pytest.raises(FileNotFoundError, match="mlp-300k__validation.json is missing: crawler-gym eval"):
         comparison_lines("Encoder", {"mlp-300k": "MLP"}, tmp_path)
 
+    # Once the reference's code moves on, the variants are compared with its episodes from their code
+    code = data["metadata"]["code_fingerprint"]
+    (tmp_path / f"geometric-code-{code}__validation.json").write_text((tmp_path / "geometric__validation.json").read_text())
+    moved_on = json.loads((tmp_path / "geometric__validation.json").read_text())
+    moved_on["metadata"]["code_fingerprint"] = "0123456789ab"
+    for record in moved_on["records"]:
+        record.update(success=False, termination_reason="tipped_over", truncated=False, time_to_goal_s=None)
+    (tmp_path / "geometric__validation.json").write_text(json.dumps(moved_on))
+    assert comparison_lines("Encoder", {"cnn-300k": "HeightmapCNN, 300k steps"}, tmp_path) == lines
+    other = json.loads((tmp_path / "cnn-300k__validation.json").read_text())
+    other["metadata"]["code_fingerprint"] = "0123456789ab"
+    (tmp_path / "mlp-300k__validation.json").write_text(json.dumps(other))
+    with pytest.raises(ValueError, match="ran under different code fingerprints"):
+        comparison_lines("Encoder", {"cnn-300k": "CNN", "mlp-300k": "MLP"}, tmp_path)
+    (tmp_path / f"geometric-code-{code}__validation.json").unlink()
+    with pytest.raises(FileNotFoundError, match=f"no validation results of 'geometric' under code fingerprint '{code}'"):
+        comparison_lines("Encoder", {"cnn-300k": "HeightmapCNN, 300k steps"}, tmp_path)
+
 
 def test_the_card_repeats_the_update_threads_of_a_run():
     # A card's training command reproduces the run, its wall time included: --update-threads when it was set.
@@ -351,3 +380,21 @@ def test_the_card_repeats_the_update_threads_of_a_run():
     cli.add_arguments(parser)
     parsed = parser.parse_args(_train_command({**a, "update_threads": 2}).split()[2:])
     assert (parsed.update_threads, parsed.seed, parsed.algo) == (2, 2, "sac")
+
+
+def test_the_cards_commands_run_from_the_repository_wherever_the_training_ran(monkeypatch, tmp_path):
+    # A run trained in another checkout (a frozen worktree beside the repository) records absolute
+    # paths; its card shows the package's config from the package on and the run folder relative to
+    # the repository, so that the commands run as printed.
+    from crawler_gym.training.cards import _train_command
+
+    monkeypatch.chdir(tmp_path)
+    a = {"algo": "ppo", "env_id": "CrawlerMixed-v0", "action_mode": "residual", "seed": 2, "timesteps": 300000,
+         "eval_freq": 50000, "eval_episodes": 10,
+         "config_path": "/elsewhere/frozen/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml",
+         "run_dir": str(tmp_path / "runs" / "v2" / "s2"), "resume": str(tmp_path / "runs" / "v2" / "s2" / "checkpoints" / "m.zip")}  # fmt: skip
+    command = _train_command(a)
+    assert "--config crawler_gym/data/train/experiments/ppo-residual-small-scale.yml " in command
+    assert command.endswith("--run-dir runs/v2/s2 --resume runs/v2/s2/checkpoints/m.zip")
+    assert "--run-dir /outside/run" in _train_command({**a, "run_dir": "/outside/run", "resume": None})  # kept as it was
+

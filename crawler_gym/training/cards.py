@@ -53,7 +53,9 @@ def export_model(run_dir: Path, out_dir: Path) -> Path:
         optimizer = getattr(module, "optimizer", None)
         if optimizer is not None:
             optimizer.state.clear()
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if out_dir.exists():  # another training's export: none of its files (TensorBoard events included) may stay beside this one's
+        shutil.rmtree(out_dir)
+    out_dir.mkdir(parents=True)
     model.save(out_dir / "model.zip")
     for name in RUN_FILES:
         if (run_dir / name).exists():
@@ -118,14 +120,14 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
     args = [yaml.safe_load((r / "args.yml").read_text()) for r in runs]
     summaries = [json.loads((r / "summary.json").read_text()) for r in runs]
     first = args[0]
-    config_file = first.get("config_path") or f"crawler_gym/data/train/{first['algo']}.yml"
+    config_file = shown_path(first.get("config_path") or f"crawler_gym/data/train/{first['algo']}.yml")
     lines = [
         f"# {name}: {first['algo'].upper()} ({first['action_mode']} actions) on {first['env_id']}",
         "",
         "## How it was made",
         "```bash",
         *(command for run, a in zip(runs, args) for command in train_commands(run, a)),
-        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(a.get("run_dir") or f"runs/{run_name(a)}" for a in args),
+        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(shown_path(a.get("run_dir") or f"runs/{run_name(a)}") for a in args),
         "```",
         f"Hyperparameters: `seed*/config.yml` (from `{config_file}`); the files beside each model "
         "are what `crawler-gym eval` needs to load it (normalisation, action mode).",
@@ -138,6 +140,7 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
             for a, s, m in zip(args, summaries, exported)
         ),
         "",
+        *training_code_lines(runs),
         f"Hardware: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, no GPU "
         f"(the machine was shared with other jobs, so wall times are upper bounds); Python {platform.python_version()}.",
         "",
@@ -174,18 +177,28 @@ COMPARISONS_FILE = "comparisons.yml"  # baselines/<name>/: the design choices it
 def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path = VALIDATION_DIR) -> list[str]:
     """A card section comparing training variants on the validation suite with the reference:
     ``variants`` maps each results name (``<name>__validation.json``) to what it is. The headline
-    counts every cell, as the leaderboard's does."""
+    counts every cell, as the leaderboard's does.
+
+    The reference row ran under the variants' code fingerprint: a residual variant's actions are
+    added to the reference's, so a changed controller would change both sides. The reference's
+    validation file under earlier code is kept as ``geometric-code-<fingerprint>__validation.json``
+    when the current one has moved on."""
     from crawler_gym.evaluation import ranking
     from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY
     from crawler_gym.evaluation.results import read_results
     from crawler_gym.evaluation.stats import wilson_interval
 
-    records = {}
-    for name in (REFERENCE_POLICY, *variants):
+    results = {}
+    for name in variants:
         path = validation_dir / f"{name}__validation.json"
         if not path.exists():
             raise FileNotFoundError(f"{path} is missing: crawler-gym eval --policy <its model> --name {name} --suite validation --out {validation_dir}")
-        records[name] = read_results(path).records
+        results[name] = read_results(path)
+    codes = {name: str(r.metadata.get("code_fingerprint", "unknown")) for name, r in results.items()}
+    if len(set(codes.values())) != 1:
+        raise ValueError(f"section {title!r}: its variants ran under different code fingerprints {codes}; compare variants of one code")
+    code = next(iter(codes.values()))
+    records = {REFERENCE_POLICY: reference_validation(code, validation_dir).records, **{n: r.records for n, r in results.items()}}
     rows = {r.policy: r for r in ranking.ranking_rows(records, REFERENCE_POLICY)}
     headings = ["variant", "policy", "success, all episodes [CI]", *ranking.readme_headings(REFERENCE_POLICY)]
     lines = [f"## {title}", "", "| " + " | ".join(headings) + " |", "|" + "|".join("---" for _ in headings) + "|"]
@@ -193,8 +206,27 @@ def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path 
         share = ranking.format_share(wilson_interval(sum(r.success for r in records[name]), len(records[name])), unit=" %")
         lines.append(f"| {what} | `{name}` | {share} | " + " | ".join(ranking.readme_cells(rows[name])) + " |")
     cells = next(iter(rows.values())).headline
-    return lines + ["", f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row; "
-                    f"the headline counts its {cells.cells} cells; costs over the successes.", ""]  # fmt: skip
+    return lines + ["", f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row, "
+                    f"every row under code fingerprint `{code}`; the headline counts its {cells.cells} cells; costs over the successes.", ""]  # fmt: skip
+
+
+def reference_validation(code: str, validation_dir: Path = VALIDATION_DIR) -> Any:
+    """The reference's validation results that ran under code fingerprint ``code``: the current file,
+    or the one kept from that code (``geometric-code-<code>__validation.json``)."""
+    from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY
+    from crawler_gym.evaluation.results import read_results
+
+    candidates = [validation_dir / f"{REFERENCE_POLICY}__validation.json", validation_dir / f"{REFERENCE_POLICY}-code-{code}__validation.json"]
+    for path in candidates:
+        if path.exists():
+            found = read_results(path)
+            if found.metadata.get("code_fingerprint") == code:
+                return found
+    raise FileNotFoundError(
+        f"no validation results of {REFERENCE_POLICY!r} under code fingerprint {code!r} in {validation_dir} "
+        f"(looked at {[p.name for p in candidates]}): run `crawler-gym eval --policy {REFERENCE_POLICY} --suite validation` "
+        "at that code, or re-run the variants at the current code"
+    )
 
 
 def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), validation_dir: Path = VALIDATION_DIR) -> dict[str, Any] | None:
@@ -240,6 +272,20 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), va
     return {"lines": lines}
 
 
+def training_code_lines(runs: list[Path]) -> list[str]:
+    """The card's line naming the code the seeds trained on (``segments.json``; none for runs from
+    before the ledger recorded it): the leaderboard's rows name the code they ran under, and a
+    residual agent learned against the reference controller of its training code."""
+    from crawler_gym.training.ledger import read_segments
+
+    segments = [s for run in runs for s in read_segments(run)]
+    if not segments or any("code_fingerprint" not in s for s in segments):
+        return []
+    codes = sorted({f"`{s['code_fingerprint']}` (commit {s.get('git_commit', 'unknown')})" for s in segments})
+    return [f"Trained on code fingerprint {', '.join(codes)} (the hash of the episode code: "
+            "`crawler_gym.evaluation.fingerprint.code_fingerprint`).", ""]  # fmt: skip
+
+
 def train_commands(run_dir: Path, args: dict[str, Any]) -> list[str]:
     """The commands that trained a run: the first, then one per resume (``segments.json``), each with
     the steps it took the run to, since a run cut short resumes from a checkpoint."""
@@ -260,13 +306,28 @@ def _train_command(a: dict[str, Any]) -> str:
         command += " --curriculum"
     if a.get("update_threads", 1) > 1:  # speed only, but the card's wall times depend on it
         command += f" --update-threads {a['update_threads']}"
-    if a.get("config_path"):
-        command += f" --config {a['config_path']}"
-    if a.get("run_dir"):
-        command += f" --run-dir {a['run_dir']}"
-    if a.get("resume"):
-        command += f" --resume {a['resume']}"
+    for flag, key in (("--config", "config_path"), ("--run-dir", "run_dir"), ("--resume", "resume")):
+        if a.get(key):
+            command += f" {flag} {shown_path(a[key])}"
     return command
+
+
+def shown_path(path: str | Path) -> str:
+    """A path of a training command as a user of the repository types it: a file of the package
+    (``crawler_gym/data/train/...``) from the package on, wherever the checkout that trained it was,
+    and any other path under the working directory relative to it."""
+    path = Path(path)
+    parts = path.parts
+    if path.is_absolute() and "crawler_gym" in parts:
+        inside = len(parts) - 1 - parts[::-1].index("crawler_gym")
+        if parts[inside + 1 : inside + 3] == ("data", "train"):
+            return Path(*parts[inside:]).as_posix()
+    if path.is_absolute():
+        try:
+            return path.relative_to(Path.cwd()).as_posix()
+        except ValueError:
+            pass
+    return path.as_posix()
 
 
 def run_name(args: dict[str, Any]) -> str:
