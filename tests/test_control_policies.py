@@ -287,8 +287,16 @@ def test_the_controller_of_a_subprocess_vec_env_says_where_its_level_maps_are():
         with pytest.raises(ValueError, match="SubprocVecEnv keeps in other processes.*level=None"):
             make_policy("geometric", venv)
         on_patch = make_policy("geometric", venv, level=None)  # the observation alone
-        actions, _ = on_patch.predict(venv.reset())
+        obs = venv.reset()
+        actions, _ = on_patch.predict(obs)
         assert actions.shape == (2, 4) and np.isfinite(actions).all()
+        # The baselines that read no level work on it as they are (absolute mode needs no reference);
+        # synced is the controller's plan with paired flippers, so it needs the level too
+        for name in ("fixed", "random"):
+            actions, _ = make_policy(name, venv).predict(obs)
+            assert actions.shape == (2, 4) and np.isfinite(actions).all(), name
+        with pytest.raises(ValueError, match="level=None"):
+            make_policy("synced", venv)
     finally:
         venv.close()
 

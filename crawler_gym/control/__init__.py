@@ -81,8 +81,10 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
 
     The controllers read the env's level map (``env.unwrapped.map_view()``): ``predict(obs)`` then
     plans for the env's current step, so give it the observations the env returns. A vector env in
-    this process gives one level per observation of a batch; one whose envs live in other processes
-    (SubprocVecEnv) raises, unless ``level=None``: the layers then come from each observation's patch.
+    this process gives one level per observation of a batch; for one whose envs live in other
+    processes (SubprocVecEnv) a policy that reads the level (the controllers, and any policy's
+    residual reference) raises, unless ``level=None``: the layers then come from each observation's
+    patch. ``fixed`` and ``random`` in absolute mode read no level and work on any vector env.
     """
     if name not in POLICY_NAMES:
         raise ValueError(f"unknown policy {name!r}; allowed: {list(POLICY_NAMES)} (or an SB3 model path in the CLI)")
@@ -91,13 +93,15 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
         "residual-random": ResidualRandomPolicy,
     }[name]  # fmt: skip
     settings = {**_env_settings(env), **kwargs}
-    level = settings["level"] if "level" in settings else _level_of(env)
-    if settings["action_mode"] == "residual" and kind.uses_reference and settings.get("reference") is None:
-        settings["reference"] = reference_controller(settings["spec"], level=level).flipper_angles_rad
-    if getattr(kind, "reads_level_map", False):
-        settings["level"] = level
-    else:
-        settings.pop("level", None)
+    explicit_level = settings.pop("level", _MISSING)
+    needs_reference = settings["action_mode"] == "residual" and kind.uses_reference and settings.get("reference") is None
+    reads_map = getattr(kind, "reads_level_map", False)
+    if needs_reference or reads_map:  # only these read the level: the others work on any vector env
+        level = _level_of(env) if explicit_level is _MISSING else explicit_level
+        if needs_reference:
+            settings["reference"] = reference_controller(settings["spec"], level=level).flipper_angles_rad
+        if reads_map:
+            settings["level"] = level
     return kind(**settings)
 
 

@@ -146,8 +146,8 @@ from crawler_gym.contract import CONTROL_DT_S, DEFAULT_RESIDUAL_SCALE, PATCH_GRI
 from crawler_gym.control.base import AngleActionPolicy, Obs, as_batch
 from crawler_gym.control.geometry import (  # noqa: F401  (next_pose ... are part of this module's API)
     SKELETON_PLANES,
+    GridSampler,
     LevelLayers,
-    PatchSampler,
     candidate_angles_rad,
     next_pose,
     roll_pitch_from_gradient,
@@ -300,7 +300,7 @@ class GeometricController(AngleActionPolicy):
         self.skeleton_plane = skeleton_plane
         self._joints_xy = skeleton_joints_xy_m(spec, skeleton_plane)
         self._direction = tuple(float(d) for d in spec.flipper_direction())  # eq. (5)'s (-1)^floor((i-1)/2)
-        self._sample = PatchSampler(PATCH_GRID)
+        self._sample = GridSampler(PATCH_GRID)
         self._check_reach_inside_patch()
         self.last_plan: GeometricPlan | None = None
         self._level_cache: tuple[ElevationMap, LevelLayers] | None = None
@@ -360,7 +360,7 @@ class GeometricController(AngleActionPolicy):
         h_F, a dilation by a disc of radius r in metres, is on the level's own finer grid (its cells
         are the terrain's exact heights, no resampling): on a grid of world axes a riser at an angle
         to them is a staircase of cells, and at the patch's resolution that staircase moved where
-        h_F puts the riser by up to a cell (up to 11 cm of h_F) and stalled the flagship example,
+        h_F puts the riser by up to a cell (11 cm of h_F at one pose, measured ad hoc) and stalled the flagship example,
         a 0.3 m step at 45 deg.
         """
         cached = self._level_cache
@@ -379,7 +379,7 @@ class GeometricController(AngleActionPolicy):
         h_r = np.asarray(smoothed_layer(np.asarray(coarse, dtype=np.float64), self.gridmap_params), dtype=np.float64)
         f_grid = PatchGrid(resolution_m=fine, x_min_m=ox - 0.5 * fine, y_min_m=oy - 0.5 * fine, shape=h_f.shape)
         r_grid = PatchGrid(resolution_m=res, x_min_m=xmin - 0.5 * res, y_min_m=ymin - 0.5 * res, shape=h_r.shape)
-        layers = LevelLayers(np.ascontiguousarray(h_f[None]), PatchSampler(f_grid), h_r, PatchSampler(r_grid))
+        layers = LevelLayers(np.ascontiguousarray(h_f[None]), GridSampler(f_grid), h_r, GridSampler(r_grid))
         self._level_cache = (elevation, layers)
         return layers
 
@@ -484,7 +484,7 @@ class GeometricController(AngleActionPolicy):
         return x, y, yaw, z, 0.0 if self.level_roll else roll, pitch
 
     def _skeleton_frame(
-        self, sampler: PatchSampler, x: float, y: float, yaw: float, z: float, roll: float, pitch: float
+        self, sampler: GridSampler, x: float, y: float, yaw: float, z: float, roll: float, pitch: float
     ) -> list[float]:
         """36 numbers (3, 4, 3): for u, v (``sampler``'s grid units) and z (m), per flipper, the joint, e1 and e2 terms."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_matrix(yaw, pitch, roll)

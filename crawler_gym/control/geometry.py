@@ -24,13 +24,14 @@ class LevelLayers:
     """A level's h_F (1, NX, NY) and h_R (MX, MY) on world axes (x, y), each with the sampler of its grid."""
 
     h_f: np.ndarray
-    f_sampler: "PatchSampler"
+    f_sampler: "GridSampler"
     h_r: np.ndarray
-    r_sampler: "PatchSampler"
+    r_sampler: "GridSampler"
 
 
-class PatchSampler:
-    """Bilinear look-ups on the observation's :class:`PatchGrid` (cell centres at integer grid units)."""
+class GridSampler:
+    """Bilinear look-ups on a :class:`PatchGrid` (cell centres at integer grid units): the observation's
+    patch, or a level's layers on world axes."""
 
     def __init__(self, grid: PatchGrid = PATCH_GRID) -> None:
         self.grid = grid
@@ -49,37 +50,6 @@ class PatchSampler:
         top = layer[i, j] + fv * (layer[i, j + 1] - layer[i, j])
         bottom = layer[i + 1, j] + fv * (layer[i + 1, j + 1] - layer[i + 1, j])
         return float(top + fu * (bottom - top))
-
-    def __call__(self, layers: np.ndarray, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
-        """Values of ``layers`` (n, H, W) at base-frame points ``x_m``, ``y_m`` (n, ...) -> (n, ...), edge-clamped."""
-        u = np.minimum(np.maximum(x_m * self.inv_res - self.u_offset, 0.0), self._u_max)
-        v = np.minimum(np.maximum(y_m * self.inv_res - self.v_offset, 0.0), self._v_max)
-        return self.at_grid_units(layers, u, v)
-
-    @staticmethod
-    def at_grid_units(layers: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Bilinear values at fractional (row, column) ``u``, ``v`` (n, ...) that lie inside the grid.
-
-        Few NumPy calls on purpose (the controller runs every env step). A point outside raises
-        IndexError or reads a neighbouring row: callers clamp or guarantee the range.
-        """
-        n, _, w = layers.shape
-        i0 = u.astype(np.intp)
-        j0 = v.astype(np.intp)
-        fu = u - i0
-        fv = v - j0
-        idx = i0 * w
-        idx += j0
-        if n > 1:
-            idx += (np.arange(n) * layers[0].size).reshape((n,) + (1,) * (idx.ndim - 1))
-        flat = layers.reshape(-1)
-        h00 = flat.take(idx)
-        h01 = flat.take(idx + 1)
-        h10 = flat.take(idx + w)
-        h11 = flat.take(idx + (w + 1))
-        top = h00 + fv * (h01 - h00)
-        top += fu * ((h10 + fv * (h11 - h10)) - top)
-        return top
 
 
 def next_pose(v_mps: float, omega_radps: float, dt_s: float) -> tuple[float, float, float]:

@@ -304,9 +304,13 @@ class CrawlerEnv(gym.Env, EzPickle):
         from the level seed (a mapped terrain's error, which the map keeps; the same for every
         episode of the level): a policy reading the map sees the sensor noise the patch carries.
         """
+        return self._map_view(observed=True)
+
+    def _map_view(self, observed: bool) -> tuple[Any, tuple[float, float, float], float]:
+        """:meth:`map_view` with the observed map (``observed``) or the level's true one."""
         if self.terrain is None:
             raise RuntimeError("map_view() needs a level: call reset() first")
-        return (self._observed_map, *self._pose())
+        return (self._observed_map if observed else self.terrain.elevation, *self._pose())
 
     def _pose(self) -> tuple[tuple[float, float, float], float]:
         s = self._state
@@ -437,6 +441,4 @@ class _TrueMap:
         self._env = env
 
     def map_view(self) -> tuple[Any, tuple[float, float, float], float]:
-        if self._env.terrain is None:
-            raise RuntimeError("map_view() needs a level: call reset() first")
-        return (self._env.terrain.elevation, *self._env._pose())
+        return self._env._map_view(observed=False)
