@@ -215,6 +215,10 @@ def test_committed_configs_parse():
     small_scale = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-small-scale.yml"))
     assert (small_scale.hyperparams, small_scale.policy_kwargs) == (default.hyperparams, small_std.policy_kwargs)
     assert small_scale.env_kwargs == {**cost_aware.env_kwargs, "residual_scale": 0.1} and small_scale.env_wrapper == []
+    corridors = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-small-scale-corridors.yml"))
+    assert (corridors.hyperparams, corridors.policy_kwargs, corridors.normalize) == (small_scale.hyperparams, small_scale.policy_kwargs, small_scale.normalize)
+    mix = {"step": 1.0, "random_steps": 1.0, "slope": 1.0, "stairs": 1.0, "corridor": 3.0}
+    assert corridors.env_kwargs == {**small_scale.env_kwargs, "terrain": {"proportions": mix}}
     # the pooled layout: the same learning settings and rollout size, the map pooled and left unnormalised, 4 workers
     for plain, pooled in (("ppo-cost-aware.yml", "ppo-cost-aware-pooled.yml"), ("ppo-residual-small-scale.yml", "ppo-residual-small-scale-pooled.yml")):
         plain, pooled = (load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / name)) for name in (plain, pooled))
@@ -235,7 +239,7 @@ def test_committed_configs_parse():
     experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
     assert experiments == ["ppo-cost-aware-4-workers-raw-map.yml", "ppo-cost-aware-4-workers.yml", "ppo-cost-aware-cnn.yml",
                            "ppo-cost-aware-pooled-normalised.yml", "ppo-cost-aware-pooled.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml",
-                           "ppo-heightmap-cnn.yml", "ppo-residual-penalty.yml", "ppo-residual-small-scale-pooled.yml",
+                           "ppo-heightmap-cnn.yml", "ppo-residual-penalty.yml", "ppo-residual-small-scale-corridors.yml", "ppo-residual-small-scale-pooled.yml",
                            "ppo-residual-small-scale.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
 
 
@@ -291,7 +295,8 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
         assert f"--seed {seed} --timesteps 1000" in card and f"--run-dir runs/v1/ppo-s{seed}" in card
         assert f"| {seed} | 1,024 | 1.0 min | 17 |" in card
     assert "--runs runs/v1/ppo-s0 runs/v1/ppo-s1" in card
-    assert f"(from `{tmp_path / 'ppo.yml'}`)" in card and f"--config {tmp_path / 'ppo.yml'}" in card  # the config its command named
+    # the config its command named, as a path from the folder the card was written in (the repository's root)
+    assert "(from `ppo.yml`)" in card and "--config ppo.yml " in card
     assert "Not evaluated yet" in card and "tensorboard --logdir baselines/ppo" in card
 
 
