@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -154,6 +155,19 @@ def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_p
     (run_dir / "segments.json").write_text(json.dumps(segments))
     assert training_code_lines([run_dir]) == []
 
+
+
+def test_card_names_each_training_code_once_with_its_commits(tmp_path):
+    # a seed resumed at a later commit of the same code, and a second seed: one fingerprint, two commits
+    from crawler_gym.training.cards import training_code_lines
+
+    for name, commits in (("s0", ["81ac0db", "916be91"]), ("s1", ["916be91"])):
+        (tmp_path / name).mkdir()
+        segments = [{"from_steps": 0, "to_steps": 1, "code_fingerprint": "b9cee40fb2d5", "git_commit": c} for c in commits]
+        (tmp_path / name / "segments.json").write_text(json.dumps(segments))
+    line = training_code_lines([tmp_path / "s0", tmp_path / "s1"])[0]
+    assert line.startswith("Trained on code fingerprint `b9cee40fb2d5` (commits 81ac0db, 916be91) (the hash")
+    assert line.count("b9cee40fb2d5") == 1
 
 @pytest.mark.slow
 def test_validation_runs_on_several_envs_at_once(tmp_path):

@@ -281,7 +281,12 @@ def training_code_lines(runs: list[Path]) -> list[str]:
     segments = [s for run in runs for s in read_segments(run)]
     if not segments or any("code_fingerprint" not in s for s in segments):
         return []
-    codes = sorted({f"`{s['code_fingerprint']}` (commit {s.get('git_commit', 'unknown')})" for s in segments})
+    commits: dict[str, list[str]] = {}
+    for segment in segments:  # one fingerprint, once, with every commit that trained under it
+        listed = commits.setdefault(segment["code_fingerprint"], [])
+        if (commit := segment.get("git_commit", "unknown")) not in listed:
+            listed.append(commit)
+    codes = [f"`{code}` ({'commit' if len(c) == 1 else 'commits'} {', '.join(c)})" for code, c in sorted(commits.items())]
     return [f"Trained on code fingerprint {', '.join(codes)} (the hash of the episode code: "
             "`crawler_gym.evaluation.fingerprint.code_fingerprint`).", ""]  # fmt: skip
 
