@@ -1,0 +1,17 @@
+algo: ppo
+env_id: CrawlerMixed-v0
+seed: 1
+timesteps: 1000000
+action_mode: residual
+n_envs: null
+run_dir: runs/v3/residual-ppo-small-scale-corridors-s1
+config_path: crawler_gym/data/train/experiments/ppo-residual-small-scale-corridors.yml
+resume: null
+eval_freq: 50000
+eval_episodes: 10
+eval_envs: 1
+checkpoint_freq: 50000
+progress_bar: true
+vec_env: subproc
+curriculum: true
+update_threads: 1
