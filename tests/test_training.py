@@ -156,7 +156,6 @@ def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_p
     assert training_code_lines([run_dir]) == []
 
 
-
 def test_card_names_each_training_code_once_with_its_commits(tmp_path):
     # a seed resumed at a later commit of the same code, and a second seed: one fingerprint, two commits
     from crawler_gym.training.cards import training_code_lines
@@ -168,6 +167,7 @@ def test_card_names_each_training_code_once_with_its_commits(tmp_path):
     line = training_code_lines([tmp_path / "s0", tmp_path / "s1"])[0]
     assert line.startswith("Trained on code fingerprint `b9cee40fb2d5` (commits 81ac0db, 916be91) (the hash")
     assert line.count("b9cee40fb2d5") == 1
+
 
 @pytest.mark.slow
 def test_validation_runs_on_several_envs_at_once(tmp_path):
