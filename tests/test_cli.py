@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from crawler_gym.cli import _SUBCOMMANDS, _build_parser, main
-from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
 REPO = Path(__file__).resolve().parents[1]
 FAKE_SUITE = f"""
@@ -24,7 +24,7 @@ entries:
   - {{id: high, env_id: "{QUALIFIED_FAKE_ENV_ID}", family: step, difficulty: 0.9, level_seed: 2147483702, terrain: {{height_m: 0.35, approach_deg: 70.0}}}}
 """
 FACTORY_FILE = """
-from crawler_gym.evaluation.testing import level_policy
+from tests.fakes import level_policy
 
 
 def make(env):

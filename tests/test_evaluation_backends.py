@@ -19,10 +19,10 @@ from crawler_gym.evaluation import protocol
 from crawler_gym.evaluation.backends import LocalPoolBackend, make_backend
 from crawler_gym.evaluation.protocol import evaluate
 from crawler_gym.evaluation.suites import parse_suite
-from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 from crawler_gym.usage import MissingExtraError
 
-RAISE = "crawler_gym.evaluation.testing:raise_front_policy"
+RAISE = "tests.fakes:raise_front_policy"
 SUITE = {"name": "fake", "split": "test", "entries": [
     {"id": "low", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.2, "level_seed": 2**31 + 11, "terrain": {"height_m": 0.10}},
 ]}  # fmt: skip

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from crawler_gym.evaluation import cli_eval, cli_leaderboard
-from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 from crawler_gym.usage import UsageError
 
 SUITE_YAML = f"""
@@ -24,8 +24,8 @@ entries:
   - {{id: mid, env_id: "{QUALIFIED_FAKE_ENV_ID}", family: step, difficulty: 0.6, level_seed: 2147483701, terrain: {{height_m: 0.25, approach_deg: 40.0}}}}
   - {{id: high, env_id: "{QUALIFIED_FAKE_ENV_ID}", family: step, difficulty: 0.9, level_seed: 2147483702, terrain: {{height_m: 0.35, approach_deg: 70.0}}}}
 """
-LEVEL = "crawler_gym.evaluation.testing:level_policy"
-RAISE = "crawler_gym.evaluation.testing:raise_front_policy"
+LEVEL = "tests.fakes:level_policy"
+RAISE = "tests.fakes:raise_front_policy"
 
 
 def _parse(module, argv: list[str]) -> argparse.Namespace:
@@ -104,7 +104,7 @@ def test_eval_keeps_another_policys_results_file(tmp_path: Path) -> None:
     assert cli_eval.run(_parse(cli_eval, ["--policy", LEVEL, *common])) == 0
     results = tmp_path / "results" / "mine__fakecli.json"
     first = results.read_text()
-    with pytest.raises(UsageError, match=r"mine__fakecli.json holds the results of \['crawler_gym.evaluation.testing:level_policy'\], not of \['crawler_gym.evaluation.testing:raise_front_policy'\]: give --name"):
+    with pytest.raises(UsageError, match=r"mine__fakecli.json holds the results of \['tests.fakes:level_policy'\], not of \['tests.fakes:raise_front_policy'\]: give --name"):
         cli_eval.run(_parse(cli_eval, ["--policy", RAISE, *common]))
     assert results.read_text() == first
     assert cli_eval.run(_parse(cli_eval, ["--policy", LEVEL, *common])) == 0  # the same policy again: replaced

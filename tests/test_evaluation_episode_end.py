@@ -19,9 +19,9 @@ from crawler_gym.evaluation.protocol import (
     evaluate,
 )
 from crawler_gym.evaluation.suites import SuiteEntry, load_suite, parse_suite
-from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
-LEVEL = "crawler_gym.evaluation.testing:level_policy"
+LEVEL = "tests.fakes:level_policy"
 SEED = 2**31 + 12
 
 

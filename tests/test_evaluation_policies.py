@@ -17,12 +17,22 @@ import yaml
 from crawler_gym.evaluation.policies import PolicyError, default_policy_name, model_setup, policy_cache_id, policy_label
 from crawler_gym.evaluation.protocol import evaluate
 from crawler_gym.evaluation.suites import parse_suite
-from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
 SEED = 2**31 + 11
+
+
+@pytest.fixture(autouse=True)
+def _fake_env_is_scorable(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The hand-made models here were "trained" on the stand-in env, outside crawler_gym."""
+    from crawler_gym.evaluation import models
+
+    monkeypatch.setattr(models, "SCORABLE_ENV_PACKAGES", (*models.SCORABLE_ENV_PACKAGES, "tests"))
+
+
 FACTORY_CODE = """
 import numpy as np
-from crawler_gym.evaluation.testing import ConstantPolicy
+from tests.fakes import ConstantPolicy
 from {helpers} import FRONT
 
 
@@ -89,7 +99,7 @@ def test_a_factory_that_cannot_be_found_fails_before_any_episode(episode_calls: 
 
 
 def test_the_cache_key_holds_the_env_kwargs(tmp_path: Path, episode_calls: list[str]) -> None:
-    raise_front = "crawler_gym.evaluation.testing:raise_front_policy"
+    raise_front = "tests.fakes:raise_front_policy"
     calls = episode_calls
     (step,) = evaluate(raise_front, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
     # in the corridor family the fake env counts a wall contact each step an action exceeds 0.95
@@ -121,7 +131,7 @@ def _zoo_run(root: Path, config: dict[str, Any] | None = None, args: dict[str, A
     settings = run / "FakeCrawler-v0"
     _zoo_yaml(settings / "config.yml", {"normalize": "{'norm_obs': True, 'norm_reward': False}", "n_envs": 1, "policy": "MultiInputPolicy", **(config or {})})
     _zoo_yaml(settings / "args.yml", {"algo": "ppo", "env": "FakeCrawler-v0", "env_kwargs": {"control": "full"},
-                                      "gym_packages": ["crawler_gym.evaluation.testing"], "seed": 3, **(args or {})})  # fmt: skip
+                                      "gym_packages": ["tests.fakes"], "seed": 3, **(args or {})})  # fmt: skip
     if stats:
         (settings / "vecnormalize.pkl").write_bytes(b"statistics A")
     return zip_path

@@ -14,10 +14,10 @@ import pytest
 from crawler_gym.evaluation import protocol
 from crawler_gym.evaluation.protocol import EvaluationError, PolicyError, evaluate, load_policy, policy_kind, sb3_algorithm
 from crawler_gym.evaluation.suites import parse_suite
-from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID, FakeCrawlerEnv
+from tests.fakes import QUALIFIED_FAKE_ENV_ID, FakeCrawlerEnv
 
-LEVEL = "crawler_gym.evaluation.testing:level_policy"
-RAISE = "crawler_gym.evaluation.testing:raise_front_policy"
+LEVEL = "tests.fakes:level_policy"
+RAISE = "tests.fakes:raise_front_policy"
 SEED = 2**31 + 11
 
 
@@ -73,7 +73,7 @@ def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.Monke
     assert calls == ["low", "high", "short"]
     # one folder a policy (the factory's name and a hash of its source file), then the code's fingerprint and the suite
     folder = tmp_path / protocol.policy_cache_id(LEVEL) / f"code-{protocol.code_fingerprint()}" / "fake"
-    assert protocol.policy_cache_id(LEVEL).startswith("crawler_gym.evaluation.testing_level_policy-")
+    assert protocol.policy_cache_id(LEVEL).startswith("tests.fakes_level_policy-")
     files = sorted(folder.glob("*.json"))
     assert len(files) == 3
     next(f for f in files if f.name.startswith("high__")).unlink()
@@ -169,11 +169,11 @@ def test_load_policy_errors(tmp_path: Path) -> None:
     with pytest.raises(PolicyError, match="cannot import module 'no_such_module_xyz'"):
         load_policy("no_such_module_xyz:make", env)
     with pytest.raises(PolicyError, match="has no attribute 'nope'"):
-        load_policy("crawler_gym.evaluation.testing:nope", env)
+        load_policy("tests.fakes:nope", env)
     with pytest.raises(PolicyError, match="returned str, which has no predict"):
         load_policy("builtins:repr", env)
     with pytest.raises(PolicyError, match="failed when called with the env"):
-        load_policy("crawler_gym.evaluation.testing:climbable_height_m", env)
+        load_policy("tests.fakes:climbable_height_m", env)
     with pytest.raises(PolicyError, match="unknown policy"):
         load_policy("nosuchpolicy", env)
 

@@ -20,13 +20,13 @@ from crawler_gym.evaluation.backends import RAY_TASK_RETRIES, BackendError, RayB
 from crawler_gym.evaluation.leaderboard import read_results
 from crawler_gym.evaluation.protocol import EvaluationError, PolicyError, evaluate
 from crawler_gym.evaluation.suites import load_suite, parse_suite
-from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
 ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.slow  # starts Ray (~7 s) and Ray workers (~1.5 s each): ~40 s in all on 2 busy cores
 
-LEVEL = "crawler_gym.evaluation.testing:level_policy"
-RAISE = "crawler_gym.evaluation.testing:raise_front_policy"
+LEVEL = "tests.fakes:level_policy"
+RAISE = "tests.fakes:raise_front_policy"
 SEED = 2**31 + 11
 ENTRIES = [
     {"id": "low", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.2, "level_seed": SEED, "terrain": {"height_m": 0.10, "approach_deg": 30.0}},
@@ -37,7 +37,7 @@ ENTRIES = [
 # module lives in a folder only this module's Ray workers have on their path.
 DYING_POLICIES = '''
 import os
-from crawler_gym.evaluation.testing import raise_front_policy
+from tests.fakes import raise_front_policy
 
 MARKER = {marker!r}
 

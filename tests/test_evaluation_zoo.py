@@ -20,7 +20,7 @@ import yaml
 from crawler_gym.evaluation import cli_eval
 from crawler_gym.evaluation.policies import load_policy, model_setup
 from crawler_gym.evaluation.protocol import evaluate
-from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 from crawler_gym.training.config import DEFAULT_CONFIG_DIR
 
 pytestmark = pytest.mark.slow  # one rl-zoo training (~5 s) and SB3 models (torch)
@@ -46,7 +46,7 @@ def zoo_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     root = tmp_path_factory.mktemp("zoo")
     cmd = [
         sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "FakeCrawler-v0",
-        "--gym-packages", "crawler_gym.evaluation.testing", "--conf-file", str(DEFAULT_CONFIG_DIR / "ppo.yml"),
+        "--gym-packages", "tests.fakes", "--conf-file", str(DEFAULT_CONFIG_DIR / "ppo.yml"),
         "-n", "64", "--log-folder", str(root / "logs"), "--eval-freq", "-1", "--seed", "3",
         "--hyperparams", "n_steps:64", "batch_size:32", "n_envs:1", "--env-kwargs", "control:'full'",
     ]  # fmt: skip

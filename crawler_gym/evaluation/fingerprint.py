@@ -15,14 +15,14 @@ from pathlib import Path
 # The code that decides what an episode does, relative to the package: the robot, physics, terrain,
 # envs and controllers; the top-level modules (the contract and the env registration; all of them, so
 # that a new one is never missed); the runner, its records and the policy loaders; and the
-# ``module:factory`` policies of crawler_gym (the paper's variants, the protocol tests' stand-in env).
-# Reports, figures, the leaderboard and the command lines are left out: rewording the paper's report
-# reuses cached episodes.
+# ``module:factory`` policies of crawler_gym live in ``control`` (its variants). Only library code:
+# a policy from outside the package (a paper variant, a test's stand-in env) is keyed by its own
+# files (:func:`crawler_gym.evaluation.policies.policy_cache_id`). Reports, figures, the leaderboard
+# and the command lines are left out: rewording a report reuses cached episodes.
 EPISODE_CODE: tuple[str, ...] = (
     "robot", "sim", "terrain", "envs", "control", "*.py",
     "evaluation/protocol.py", "evaluation/policies.py", "evaluation/models.py", "evaluation/metrics.py",
-    "evaluation/suites.py", "evaluation/testing.py", "evaluation/fingerprint.py",
-    "paper/variants.py",
+    "evaluation/suites.py", "evaluation/fingerprint.py",
 )  # fmt: skip
 
 

@@ -274,6 +274,11 @@ def _interface_kwargs(env_kwargs: dict[str, Any], env_id: str | None, packages: 
     return tuple((k, env_kwargs[k]) for k in MODEL_ENV_KEYS if env_kwargs.get(k) is not None)
 
 
+# The packages whose envs a model may be scored on, the only ones imported to read an env's
+# parameters: crawler_gym's (the protocol tests add the package of their stand-in env).
+SCORABLE_ENV_PACKAGES: tuple[str, ...] = ("crawler_gym",)
+
+
 @functools.lru_cache(maxsize=16)
 def _trained_env_parameters(env_id: str, packages: tuple[str, ...], source: Path) -> tuple[str, ...]:
     """Constructor parameters of the crawler_gym env a model was trained on; other envs are refused."""
@@ -282,11 +287,11 @@ def _trained_env_parameters(env_id: str, packages: tuple[str, ...], source: Path
     module, _, name = env_id.rpartition(":")
     importlib.import_module("crawler_gym")
     for package in (*packages, module):
-        if package.split(".")[0] == "crawler_gym":  # registers its ids; no other package is imported here
+        if package.split(".")[0] in SCORABLE_ENV_PACKAGES:  # registers its ids; no other package is imported here
             importlib.import_module(package)
     spec = gym.registry.get(name)
     entry_point = spec.entry_point if spec is not None else None
-    if not isinstance(entry_point, str) or not entry_point.startswith("crawler_gym."):
+    if not isinstance(entry_point, str) or entry_point.split(":")[0].split(".")[0] not in SCORABLE_ENV_PACKAGES:
         raise PolicyError(
             f"{source}: the model was trained on {env_id!r}, which is not a crawler_gym env; it can be scored only on "
             f"what it was trained for. crawler_gym's envs: {list(ENV_IDS)}"

@@ -1,6 +1,6 @@
 """A tiny kinematic stand-in for the crawler envs, for testing the evaluation protocol.
 
-``FakeCrawler-v0`` (``gym.make("crawler_gym.evaluation.testing:FakeCrawler-v0")`` registers it
+``FakeCrawler-v0`` (``gym.make("tests.fakes:FakeCrawler-v0")`` registers it
 from any process, spawned workers included) follows the public contract of
 :mod:`crawler_gym.contract`: the constructor kwargs, ``reset(seed, options={"level_seed",
 "difficulty", "terrain"})``, the Dict observation and the ``info`` keys the evaluator reads
