@@ -15,6 +15,7 @@ pytest.importorskip("stable_baselines3")
 
 from crawler_gym.training.config import DEFAULT_CONFIG_DIR, load_config  # noqa: E402
 from crawler_gym.training.run import TrainArgs, train  # noqa: E402
+from train import EXPERIMENTS  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 TINY = {
@@ -140,14 +141,14 @@ def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_p
     assert summary["timesteps"] == 256 and summary["segments"] == 2
     assert summary["wall_s"] == pytest.approx(sum(s["wall_s"] for s in segments))
     # the model card lists both commands, each with the steps it trained
-    from crawler_gym.training.cards import train_commands
+    from train.cards import train_commands
 
     first, second = train_commands(run_dir, yaml.safe_load((run_dir / "args.yml").read_text()))
     assert "--resume" not in first and first.endswith("# steps 0 to 192")
     assert "--resume " in second and "model_128_steps.zip" in second and second.endswith("# steps 128 to 256")
     # and names the code both stretches trained on (a residual agent learned against its reference)
     from crawler_gym.evaluation.fingerprint import code_fingerprint
-    from crawler_gym.training.cards import training_code_lines
+    from train.cards import training_code_lines
 
     assert {s["code_fingerprint"] for s in segments} == {code_fingerprint()}
     assert training_code_lines([run_dir])[0].startswith(f"Trained on code fingerprint `{code_fingerprint()}` (commit ")
@@ -158,7 +159,7 @@ def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_p
 
 def test_card_names_each_training_code_once_with_its_commits(tmp_path):
     # a seed resumed at a later commit of the same code, and a second seed: one fingerprint, two commits
-    from crawler_gym.training.cards import training_code_lines
+    from train.cards import training_code_lines
 
     for name, commits in (("s0", ["81ac0db", "916be91"]), ("s1", ["916be91"])):
         (tmp_path / name).mkdir()
@@ -203,59 +204,69 @@ def test_committed_configs_parse():
     from crawler_gym.training.config import resolve_policy_kwargs
     from crawler_gym.training.extractors import HeightmapCNN
 
-    cnn = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-heightmap-cnn.yml"))
+    cnn = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-heightmap-cnn.yml"))
     default = load_config("ppo", "CrawlerMixed-v0")
     assert cnn.hyperparams == default.hyperparams and cnn.n_envs == default.n_envs and cnn.normalize == default.normalize
     assert resolve_policy_kwargs(cnn.policy_kwargs)["features_extractor_class"] is HeightmapCNN
     assert {k: v for k, v in cnn.policy_kwargs.items() if not k.startswith("features_extractor")} == default.policy_kwargs
-    cost_aware = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware.yml"))
+    cost_aware = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware.yml"))
     assert (cost_aware.hyperparams, cost_aware.policy_kwargs) == (default.hyperparams, default.policy_kwargs)
     assert cost_aware.env_kwargs == {"effort_weight": 0.1, "jerk_weight": 0.1, "roll_threshold_deg": 10.0}
-    sac_cost_aware = load_config("sac", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "sac-cost-aware.yml"))
+    sac_cost_aware = load_config("sac", "CrawlerMixed-v0", str(EXPERIMENTS / "sac-cost-aware.yml"))
     sac = load_config("sac", "CrawlerMixed-v0")
     assert (sac_cost_aware.hyperparams, sac_cost_aware.policy_kwargs, sac_cost_aware.normalize) == (sac.hyperparams, sac.policy_kwargs, sac.normalize)
     assert sac_cost_aware.env_kwargs == cost_aware.env_kwargs
-    cost_aware_cnn = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-cnn.yml"))
+    cost_aware_cnn = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware-cnn.yml"))
     assert (cost_aware_cnn.hyperparams, cost_aware_cnn.policy_kwargs, cost_aware_cnn.env_kwargs) == (default.hyperparams, cnn.policy_kwargs, cost_aware.env_kwargs)
-    small_std = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-small-std.yml"))
+    small_std = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware-small-std.yml"))
     assert (small_std.hyperparams, small_std.env_kwargs) == (default.hyperparams, cost_aware.env_kwargs)
     assert small_std.policy_kwargs == {**default.policy_kwargs, "log_std_init": -2.0} and default.policy_kwargs["log_std_init"] == -1.0
-    sac_sde = load_config("sac", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "sac-cost-aware-sde.yml"))
+    sac_sde = load_config("sac", "CrawlerMixed-v0", str(EXPERIMENTS / "sac-cost-aware-sde.yml"))
     assert sac_sde.hyperparams == {**sac.hyperparams, "use_sde": True, "use_sde_at_warmup": True} and "use_sde" not in sac.hyperparams
     assert (sac_sde.policy_kwargs, sac_sde.normalize, sac_sde.env_kwargs) == (sac.policy_kwargs, sac.normalize, cost_aware.env_kwargs)
-    penalty = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-penalty.yml"))
+    penalty = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-residual-penalty.yml"))
     assert (penalty.hyperparams, penalty.policy_kwargs, penalty.env_kwargs) == (default.hyperparams, small_std.policy_kwargs, cost_aware.env_kwargs)
     assert penalty.env_wrapper == [("crawler_gym.training.wrappers.ResidualPenalty", {"weight": 2.0})] and default.env_wrapper == []
-    small_scale = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-small-scale.yml"))
+    small_scale = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-residual-small-scale.yml"))
     assert (small_scale.hyperparams, small_scale.policy_kwargs) == (default.hyperparams, small_std.policy_kwargs)
     assert small_scale.env_kwargs == {**cost_aware.env_kwargs, "residual_scale": 0.1} and small_scale.env_wrapper == []
-    corridors = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-residual-small-scale-corridors.yml"))
+    corridors = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-residual-small-scale-corridors.yml"))
     assert (corridors.hyperparams, corridors.policy_kwargs, corridors.normalize) == (small_scale.hyperparams, small_scale.policy_kwargs, small_scale.normalize)
     mix = {"step": 1.0, "random_steps": 1.0, "slope": 1.0, "stairs": 1.0, "corridor": 3.0}
     assert corridors.env_kwargs == {**small_scale.env_kwargs, "terrain": {"proportions": mix}}
     # the pooled layout: the same learning settings and rollout size, the map pooled and left unnormalised, 4 workers
     for plain, pooled in (("ppo-cost-aware.yml", "ppo-cost-aware-pooled.yml"), ("ppo-residual-small-scale.yml", "ppo-residual-small-scale-pooled.yml")):
-        plain, pooled = (load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / name)) for name in (plain, pooled))
+        plain, pooled = (load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / name)) for name in (plain, pooled))
         assert pooled.hyperparams == {**plain.hyperparams, "n_steps": 512} and (pooled.n_envs, plain.n_envs) == (4, 2)
         assert pooled.n_envs * pooled.hyperparams["n_steps"] == plain.n_envs * plain.hyperparams["n_steps"]
         assert pooled.policy_kwargs == {**plain.policy_kwargs, "features_extractor_class": "HeightmapPool"} and pooled.env_kwargs == plain.env_kwargs
         assert pooled.normalize == {**plain.normalize, "norm_obs_keys": ["proprio"]}
     # its two halves without the pooling: 4 workers alone, and 4 workers with the raw map unnormalised
-    four, four_raw = (load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / f"ppo-cost-aware-{name}.yml"))
+    four, four_raw = (load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / f"ppo-cost-aware-{name}.yml"))
                       for name in ("4-workers", "4-workers-raw-map"))  # fmt: skip
-    pooled = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-pooled.yml"))
+    pooled = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware-pooled.yml"))
     for half in (four, four_raw):
         assert (half.hyperparams, half.n_envs, half.policy_kwargs, half.env_kwargs) == (pooled.hyperparams, 4, cost_aware.policy_kwargs, cost_aware.env_kwargs)
     assert four.normalize == cost_aware.normalize and four_raw.normalize == pooled.normalize
-    pooled_normalised = load_config("ppo", "CrawlerMixed-v0", str(DEFAULT_CONFIG_DIR / "experiments" / "ppo-cost-aware-pooled-normalised.yml"))
+    pooled_normalised = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware-pooled-normalised.yml"))
     assert (pooled_normalised.hyperparams, pooled_normalised.n_envs, pooled_normalised.policy_kwargs) == (pooled.hyperparams, 4, pooled.policy_kwargs)
     assert pooled_normalised.normalize == cost_aware.normalize and pooled_normalised.env_kwargs == cost_aware.env_kwargs
-    experiments = sorted(p.name for p in (DEFAULT_CONFIG_DIR / "experiments").glob("*.yml"))
+    experiments = sorted(p.name for p in EXPERIMENTS.glob("*.yml"))
     assert experiments == ["ppo-cost-aware-4-workers-raw-map.yml", "ppo-cost-aware-4-workers.yml", "ppo-cost-aware-cnn.yml",
                            "ppo-cost-aware-pooled-normalised.yml", "ppo-cost-aware-pooled.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml",
                            "ppo-heightmap-cnn.yml", "ppo-residual-penalty.yml", "ppo-residual-small-scale-corridors.yml", "ppo-residual-small-scale-pooled.yml",
                            "ppo-residual-small-scale.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
 
+
+
+def test_the_bench_times_the_pooled_experiment_from_the_wheel():
+    # the bench's copy of the pooled layout (package data) is the experiment's (train/experiments/, not in the wheel)
+    from crawler_gym.bench.training import DATA_DIR, LAYOUTS
+
+    bench = load_config("ppo", "CrawlerMixed-v0", DATA_DIR / dict(LAYOUTS)["pooled"])
+    pooled = load_config("ppo", "CrawlerMixed-v0", EXPERIMENTS / "ppo-cost-aware-pooled.yml")
+    assert (bench.hyperparams, bench.n_envs, bench.normalize, bench.env_kwargs, bench.policy_kwargs) == (
+        pooled.hyperparams, 4, pooled.normalize, pooled.env_kwargs, pooled.policy_kwargs)
 
 @pytest.mark.slow
 def test_rl_zoo_trains_a_crawler_env(tmp_path):
@@ -273,7 +284,7 @@ def test_rl_zoo_trains_a_crawler_env(tmp_path):
 def test_export_keeps_a_seed_exported_from_the_same_training(tmp_path):
     # Evaluations are cached by the model's hash: exporting the seeds again (a card built after the
     # next seed finished) must not re-save the ones already there; a run trained further must be.
-    from crawler_gym.training.cards import export_model
+    from train.cards import export_model
 
     run_dir = train(_args(tmp_path, "ppo", "absolute"))
     out = tmp_path / "baseline" / "seed0"
@@ -291,7 +302,7 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
     # new results must not re-save them.
     import json
 
-    from crawler_gym.training.cards import main as cards_main
+    from train.cards import main as cards_main
 
     for seed in (0, 1):
         folder = tmp_path / "ppo" / f"seed{seed}"
@@ -318,7 +329,7 @@ def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):
     """A baseline's card gives its v1 headline, difference to the reference and costs, from the leaderboard's files."""
     import json
 
-    from crawler_gym.training.cards import evaluation_lines
+    from train.cards import evaluation_lines
 
     committed = REPO / "evaluate" / "results"
     for suite in ("standard", "robustness"):
@@ -345,7 +356,7 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
     """comparisons.yml's variants get a table beside the reference, from their validation results."""
     import json
 
-    from crawler_gym.training.cards import comparison_lines
+    from train.cards import comparison_lines
 
     # the reference's standard-suite episodes stand in for its validation results (a results file is
     # checked against the suite it names, so they keep naming theirs)
@@ -390,7 +401,7 @@ def test_the_card_repeats_the_update_threads_of_a_run():
     import argparse
 
     from crawler_gym.training import cli
-    from crawler_gym.training.cards import _train_command
+    from train.cards import _train_command
 
     a = {"algo": "sac", "env_id": "CrawlerMixed-v0", "action_mode": "absolute", "seed": 2, "timesteps": 300000,
          "eval_freq": 50000, "eval_episodes": 10}  # fmt: skip
@@ -405,7 +416,7 @@ def test_the_cards_commands_run_from_the_repository_wherever_the_training_ran(mo
     # A run trained in another checkout (a frozen worktree beside the repository) records absolute
     # paths; its card shows the package's config from the package on and the run folder relative to
     # the repository, so that the commands run as printed.
-    from crawler_gym.training.cards import _train_command
+    from train.cards import _train_command
 
     monkeypatch.chdir(tmp_path)
     a = {"algo": "ppo", "env_id": "CrawlerMixed-v0", "action_mode": "residual", "seed": 2, "timesteps": 300000,
@@ -413,7 +424,12 @@ def test_the_cards_commands_run_from_the_repository_wherever_the_training_ran(mo
          "config_path": "/elsewhere/frozen/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml",
          "run_dir": str(tmp_path / "runs" / "v2" / "s2"), "resume": str(tmp_path / "runs" / "v2" / "s2" / "checkpoints" / "m.zip")}  # fmt: skip
     command = _train_command(a)
-    assert "--config crawler_gym/data/train/experiments/ppo-residual-small-scale.yml " in command
+    # recorded before the experiment configs moved out of the package: shown where they are now
+    assert "--config train/experiments/ppo-residual-small-scale.yml " in command
+    moved = {**a, "config_path": "/elsewhere/frozen/train/experiments/ppo-residual-small-scale.yml"}
+    assert "--config train/experiments/ppo-residual-small-scale.yml " in _train_command(moved)
+    default = {**a, "config_path": "/elsewhere/frozen/crawler_gym/data/train/ppo.yml"}
+    assert "--config crawler_gym/data/train/ppo.yml " in _train_command(default)
     assert command.endswith("--run-dir runs/v2/s2 --resume runs/v2/s2/checkpoints/m.zip")
     assert "--run-dir /outside/run" in _train_command({**a, "run_dir": "/outside/run", "resume": None})  # kept as it was
 

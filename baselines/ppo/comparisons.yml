@@ -1,4 +1,4 @@
-# Training variants of this baseline compared on the validation suite (crawler_gym.training.cards):
+# Training variants of this baseline compared on the validation suite (train.cards):
 # seed 0, 300k steps each, otherwise this baseline's config (experiments/ppo-cost-aware.yml) unless a label names another.
 "Training layout: the raw map on 2 or 4 workers, the map unnormalised, or the pooled map on 4 (seed 0, 300k steps)":
   ppo-300k: "raw 64 x 48 map into the MLP, normalised, 2 workers x 1,024 steps (this baseline), 300k"

@@ -1,4 +1,4 @@
-# Training variants compared on the validation suite (crawler_gym.training.cards): seed 0, 300k steps
+# Training variants compared on the validation suite (train.cards): seed 0, 300k steps
 # each, --curriculum, otherwise this baseline's config (experiments/ppo-residual-small-scale.yml) unless
 # a label names another. They ran at code 403174607477, with the reference on the observation's patch
 # (before this baseline was re-trained on the level's grid map), so each table's reference row is that

@@ -1,4 +1,4 @@
-# Training variants of this baseline compared on the validation suite (crawler_gym.training.cards):
+# Training variants of this baseline compared on the validation suite (train.cards):
 # seed 0, 300k steps each, otherwise this baseline's config (experiments/ppo-cost-aware.yml) unless a label names another.
 "Encoder: the height map into the MLP or through a small CNN (seed 0, 300k steps)":
   residual-ppo-300k: "MLP on the raw 64 x 48 map (this baseline), 300k"

@@ -1,7 +1,7 @@
 """Training throughput: how close PPO trains to the rate at which its env workers can step.
 
 In one run, for each training layout of :data:`LAYOUTS` (``ppo.yml``: the raw map into the MLP, 2
-workers; ``pooled``: ``experiments/ppo-cost-aware-pooled.yml``, the map pooled by ``HeightmapPool``
+workers; ``pooled``: ``data/bench/ppo-pooled.yml``, the baselines' pooled experiment, the map pooled by ``HeightmapPool``
 and left unnormalised, 4 workers of half the rollout each) on CrawlerMixed-v0:
 
 * the env's own rate with that layout's number of workers (spawned SubprocVecEnv, as ``crawler-gym
@@ -33,8 +33,9 @@ from typing import Any
 from crawler_gym.bench.timing import Row, progress
 
 ROLLOUTS = 4  # timed rollouts (n_steps x n_envs env steps each) after a one-rollout warm-up; 2 left +-15 % between runs
-# (label, PPO config relative to the training configs' folder; None: ppo.yml)
-LAYOUTS: tuple[tuple[str, str | None], ...] = (("ppo.yml", None), ("pooled", "experiments/ppo-cost-aware-pooled.yml"))
+# (label, PPO config relative to the package's data folder; None: ppo.yml)
+LAYOUTS: tuple[tuple[str, str | None], ...] = (("ppo.yml", None), ("pooled", "bench/ppo-pooled.yml"))
+DATA_DIR = Path(__file__).resolve().parents[1] / "data"
 MODES = ("absolute", "residual")
 SAC_STEPS = 2048  # timed SAC env steps (512 updates at sac.yml's 4 every 8 steps of 2 envs)
 
@@ -145,7 +146,7 @@ def section(seconds: float, env_id: str | None = None, n_envs: int | None = None
             **hyperparams: Any) -> list[Row]:
     """The rows; ``env_id``, ``n_envs`` (every layout's), PPO ``hyperparams`` and ``sac`` (SAC's, and
     ``steps``) default to each config's."""
-    from crawler_gym.training.config import DEFAULT_CONFIG_DIR, load_config
+    from crawler_gym.training.config import load_config
 
     import_training_extra()
     env_id = env_id or "CrawlerMixed-v0"
@@ -162,7 +163,7 @@ def section(seconds: float, env_id: str | None = None, n_envs: int | None = None
         return env_rates[workers, mode]
 
     for label, relative in LAYOUTS:
-        config = DEFAULT_CONFIG_DIR / relative if relative else None
+        config = DATA_DIR / relative if relative else None
         workers = n_envs or load_config("ppo", env_id, config).n_envs
         for mode in MODES:
             alone = env_alone(workers, mode)

@@ -2,7 +2,7 @@
 # (std 0.14 against 0.37 of the action range, about +-3 deg of residual at residual_scale 0.25 against
 # +-8). A lead for the residual agent, whose training success started at the reference's and stayed
 # there while its deterministic residual cost energy on every family (docs/training.md).
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config crawler_gym/data/train/experiments/ppo-cost-aware-small-std.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config train/experiments/ppo-cost-aware-small-std.yml
 default: &ppo-cost-aware-small-std
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

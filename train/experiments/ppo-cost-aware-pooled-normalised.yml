@@ -1,6 +1,6 @@
 # ppo-cost-aware-pooled.yml with the map normalised too, cell by cell before the pooling, as in ppo-cost-aware.yml:
 # the unnormalised map is what slowed absolute PPO's learning in the pooled layout (docs/training.md, "A faster layout").
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --config crawler_gym/data/train/experiments/ppo-cost-aware-pooled-normalised.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --config train/experiments/ppo-cost-aware-pooled-normalised.yml
 default: &ppo-cost-aware-pooled-normalised
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

@@ -1,6 +1,6 @@
 # ppo.yml with the height map through HeightmapCNN (crawler_gym/training/extractors.py) instead of its
 # 3,072 raw values into the MLP: the encoder comparison of docs/training.md.
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --config crawler_gym/data/train/experiments/ppo-heightmap-cnn.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --config train/experiments/ppo-heightmap-cnn.yml
 default: &ppo-cnn
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

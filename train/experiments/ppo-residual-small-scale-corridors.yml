@@ -2,7 +2,7 @@
 # (3 of 7 levels instead of 1 of 5). The residual agents' constant flat-floor residual of a few degrees
 # loses the reference's 90 deg corridor turns (docs/training.md, "Re-trained on the level-map
 # reference"), a case too rare in the uniform mix for the policy gradient to see what it costs.
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config crawler_gym/data/train/experiments/ppo-residual-small-scale-corridors.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config train/experiments/ppo-residual-small-scale-corridors.yml
 default: &ppo-residual-small-scale-corridors
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

@@ -1,5 +1,5 @@
 """Turn training run folders into a committed baseline: small model files, a training curve and a
-model card (``python -m crawler_gym.training.cards --name ppo --runs runs/ppo-...-s0 ...``).
+model card (``python -m train.cards --name ppo --runs runs/ppo-...-s0 ...``).
 
 A ``comparisons.yml`` in the baseline's folder (``{section title: {validation results name: what
 it is}}``) adds tables of training variants (an encoder, a curriculum) on the validation suite.
@@ -35,6 +35,7 @@ CURVE_TAGS = (
     ("eval/mean_reward", "validation return"),
 )
 RUN_FILES = ("vecnormalize.pkl", "config.yml", "args.yml", "summary.json", "segments.json", "evaluations.npz")
+EXPERIMENTS_DIR = "train/experiments"  # the baselines' training configs, beside this module
 RUN_FOLDERS = ("tb",)  # TensorBoard events: the curves and every scalar of the run
 
 
@@ -127,7 +128,7 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         "## How it was made",
         "```bash",
         *(command for run, a in zip(runs, args) for command in train_commands(run, a)),
-        f"python -m crawler_gym.training.cards --name {name} --runs " + " ".join(shown_path(a.get("run_dir") or f"runs/{run_name(a)}") for a in args),
+        f"python -m train.cards --name {name} --runs " + " ".join(shown_path(a.get("run_dir") or f"runs/{run_name(a)}") for a in args),
         "```",
         f"Hyperparameters: `seed*/config.yml` (from `{config_file}`); the files beside each model "
         "are what `crawler-gym eval` needs to load it (normalisation, action mode).",
@@ -318,11 +319,17 @@ def _train_command(a: dict[str, Any]) -> str:
 
 
 def shown_path(path: str | Path) -> str:
-    """A path of a training command as a user of the repository types it: a file of the package
-    (``crawler_gym/data/train/...``) from the package on, wherever the checkout that trained it was,
-    and any other path under the working directory relative to it."""
+    """A path of a training command as a user of the repository types it: an experiment config
+    (``train/experiments/...``, where a run before it moved recorded ``crawler_gym/data/train/experiments/``)
+    and a default config of the package (``crawler_gym/data/train/...``) from the checkout's root on,
+    wherever the checkout that trained it was, and any other path under the working directory relative to it."""
     path = Path(path)
     parts = path.parts
+    for i in range(len(parts) - 1):
+        if parts[i : i + 2] == ("train", "experiments") and (i == 0 or parts[i - 1] != "data"):
+            return Path(*parts[i:]).as_posix()
+        if parts[i : i + 4] == ("crawler_gym", "data", "train", "experiments"):
+            return Path(EXPERIMENTS_DIR, *parts[i + 4 :]).as_posix()
     if path.is_absolute() and "crawler_gym" in parts:
         inside = len(parts) - 1 - parts[::-1].index("crawler_gym")
         if parts[inside + 1 : inside + 3] == ("data", "train"):

@@ -4,7 +4,7 @@
 # and the committed residual agents spent 1.5-1.8x the reference's energy per metre on every family.
 # A residual agent's config only (the wrapper refuses another action mode). Training-only: evaluation
 # runs the plain env.
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config crawler_gym/data/train/experiments/ppo-residual-penalty.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config train/experiments/ppo-residual-penalty.yml
 default: &ppo-residual-penalty
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

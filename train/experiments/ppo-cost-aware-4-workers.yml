@@ -1,6 +1,6 @@
 # ppo-cost-aware.yml on 4 workers of 512 steps (the same 2,048-step rollout as 2 of 1,024): the layout half of
 # ppo-cost-aware-pooled.yml, to tell what its slower learning comes from (docs/training.md, "A faster layout").
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --config crawler_gym/data/train/experiments/ppo-cost-aware-4-workers.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --config train/experiments/ppo-cost-aware-4-workers.yml
 default: &ppo-cost-aware-4-workers
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

@@ -1,6 +1,6 @@
 # ppo-cost-aware-4-workers.yml with only proprio normalised, the raw map (metres relative to the body) into the
 # MLP as it is: ppo-cost-aware-pooled.yml without the pooling (docs/training.md, "A faster layout").
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --config crawler_gym/data/train/experiments/ppo-cost-aware-4-workers-raw-map.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --config train/experiments/ppo-cost-aware-4-workers-raw-map.yml
 default: &ppo-cost-aware-4-workers-raw-map
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

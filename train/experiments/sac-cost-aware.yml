@@ -1,7 +1,7 @@
 # sac.yml with ppo-cost-aware.yml's reward (flipper effort and jerk weights 0.1 against 0.02, roll
 # penalised beyond 10 deg against 20), so that the three re-trained baselines (PPO, residual PPO,
 # SAC) learn the same objective, the one weighted toward the leaderboard's costs.
-#   crawler-gym train --algo sac --env CrawlerMixed-v0 --config crawler_gym/data/train/experiments/sac-cost-aware.yml
+#   crawler-gym train --algo sac --env CrawlerMixed-v0 --config train/experiments/sac-cost-aware.yml
 default: &sac-cost-aware
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

@@ -3,7 +3,7 @@
 # in metres relative to the body already), and 4 workers of 512 steps each make the same 2,048-step
 # rollout as 2 of 1,024, so each policy call serves 4 envs (docs/training.md, "A faster layout").
 # crawler-gym train only: rl-zoo would pass the extractor's name on to SB3 unresolved.
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config crawler_gym/data/train/experiments/ppo-residual-small-scale-pooled.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config train/experiments/ppo-residual-small-scale-pooled.yml
 default: &ppo-residual-small-scale-pooled
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

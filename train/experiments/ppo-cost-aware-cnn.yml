@@ -1,7 +1,7 @@
 # ppo-cost-aware.yml (the residual baseline's config) with ppo-heightmap-cnn.yml's encoder: the
 # height map through HeightmapCNN instead of into the MLP as 3,072 raw values. It compares the two
 # encoders on the baseline's own reward (docs/training.md, "Encoder").
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --config crawler_gym/data/train/experiments/ppo-cost-aware-cnn.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --config train/experiments/ppo-cost-aware-cnn.yml
 default: &ppo-cost-aware-cnn
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

@@ -3,7 +3,7 @@
 # an offset of 0.1-0.2 of its range even on flat ground, which at 0.25 holds a flipper 2-4 deg off
 # the controller's angle and jams it against a wall in narrow corridor turns (docs/training.md).
 # residual_scale is an env kwarg, so crawler-gym eval reads it back from the run's config.yml.
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config crawler_gym/data/train/experiments/ppo-residual-small-scale.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --curriculum --config train/experiments/ppo-residual-small-scale.yml
 default: &ppo-residual-small-scale
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

@@ -2,7 +2,7 @@
 # x5 (0.1 each, against 0.02) and roll penalised beyond 10 deg (against 20): the residual agent of
 # ppo.yml matched the reference's validation success at 4 x its flipper energy per metre
 # (docs/training.md). Only the training env's reward changes; evaluation ignores the reward.
-#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --config crawler_gym/data/train/experiments/ppo-cost-aware.yml
+#   crawler-gym train --algo ppo --env CrawlerMixed-v0 --action-mode residual --config train/experiments/ppo-cost-aware.yml
 default: &ppo-cost-aware
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy

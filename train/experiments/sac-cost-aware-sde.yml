@@ -5,7 +5,7 @@
 # cost-aware effort term (0.1) charged every jump of the flipper targets it caused: seed 0 of
 # sac-cost-aware.yml ended its episodes with about -800 of flipper effort against +50 of progress
 # (docs/training.md).
-#   crawler-gym train --algo sac --env CrawlerMixed-v0 --config crawler_gym/data/train/experiments/sac-cost-aware-sde.yml
+#   crawler-gym train --algo sac --env CrawlerMixed-v0 --config train/experiments/sac-cost-aware-sde.yml
 default: &sac-cost-aware-sde
   n_timesteps: !!float 1e5
   policy: MultiInputPolicy
