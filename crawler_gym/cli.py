@@ -1,4 +1,4 @@
-"""The ``crawler-gym`` command: eval, train, bench, demo, leaderboard, suites, terrain, paper."""
+"""The ``crawler-gym`` command: eval, train, bench, demo, leaderboard, suites, terrain."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ _SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "train": ("crawler_gym.training.cli", "train a PPO or SAC agent (hyperparameters: crawler_gym/data/train/<algo>.yml)"),
     "bench": ("crawler_gym.bench", "measure the speed of the physics, terrain, envs and controller"),
     "demo": ("crawler_gym.demo", "record an episode of a policy as a GIF"),
-    "leaderboard": ("crawler_gym.evaluation.cli_leaderboard", "regenerate evaluate/LEADERBOARD.md"),
-    "suites": ("crawler_gym.evaluation.cli_suites", "list the evaluation suites, or regenerate the factorial ones"),
+    "leaderboard": ("crawler_gym.evaluation.cli_leaderboard", "rank the rows of results files against a reference"),
+    "suites": ("crawler_gym.evaluation.cli_suites", "list the built-in evaluation suites"),
     "terrain": ("crawler_gym.terrain.cli", "draw a level with its grid-map layers"),
     "paper": ("crawler_gym.paper.cli", "reproduce the paper's experiments (evaluate/paper/)"),
 }

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from crawler_gym.cli import _SUBCOMMANDS, _build_parser, main
+from evaluate.board.cli import main as board_main
 from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
 REPO = Path(__file__).resolve().parents[1]
@@ -38,9 +39,8 @@ def _subparsers() -> dict[str, argparse.ArgumentParser]:
     return dict(action.choices)
 
 
-# Subcommands whose options are all flags or default to None (``suites``: --write, --out); their
-# None defaults must still be explained in the help ("default: the package's suites").
-WITHOUT_VALUE_DEFAULTS = {"suites"}
+# Subcommands without options: ``suites`` lists the built-in suites.
+WITHOUT_OPTIONS = {"suites"}
 
 
 @pytest.mark.parametrize("command", list(_SUBCOMMANDS))
@@ -48,10 +48,8 @@ def test_help_shows_every_default(command: str) -> None:
     sub = _subparsers()[command]
     text = " ".join(sub.format_help().split())
     shown = [a for a in sub._actions if a.nargs != 0 and a.default not in (None, argparse.SUPPRESS)]
-    if command in WITHOUT_VALUE_DEFAULTS:
-        assert not shown, command
-        unset = [a for a in sub._actions if a.nargs != 0 and a.default is None and a.option_strings]
-        assert unset and all("default" in (a.help or "") for a in unset), command
+    if command in WITHOUT_OPTIONS:
+        assert [a.dest for a in sub._actions if a.option_strings] == ["help"], command
         return
     assert shown, command
     for action in shown:
@@ -104,4 +102,4 @@ def test_the_main_job_on_defaults_leaves_the_leaderboard_checked(tmp_path: Path,
     assert list((tmp_path / "runs" / "eval" / "plots").glob("geometric__fakefront_*.png"))
     after = {k: v for k, v in _tree_digest(tmp_path / "evaluate").items() if not k.startswith("cache/")}
     assert after == tracked
-    assert main(["leaderboard", "--check"]) == 0
+    assert board_main(["--check"]) == 0

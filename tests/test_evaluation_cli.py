@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 
 from crawler_gym.evaluation import cli_eval, cli_leaderboard
-from tests.fakes import QUALIFIED_FAKE_ENV_ID
 from crawler_gym.usage import UsageError
+from evaluate.board import cli as board_cli
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
 SUITE_YAML = f"""
 name: fakecli
@@ -62,7 +63,7 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     total_line = next(line for line in out.splitlines() if line.startswith("all "))
     assert " 33.3 % " in total_line and "goal 1, tipped_over 2" in total_line
     data = json.loads((tmp_path / "results" / "level__fakecli.json").read_text())
-    assert data["metadata"]["kind"] == "agent" and data["metadata"]["command"].startswith("crawler-gym eval --policy crawler_gym")
+    assert data["metadata"]["kind"] == "agent" and data["metadata"]["command"].startswith(f"crawler-gym eval --policy {LEVEL} ")
     assert [r["success"] for r in data["records"]] == [True, False, False]
     assert (tmp_path / "plots" / "level__fakecli_traversability.png").stat().st_size > 5000
 
@@ -71,7 +72,7 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     readme.write_text("# x\n<!-- leaderboard:start -->\nold\n<!-- leaderboard:end -->\nafter\n")
     largs = ["--results-dir", str(tmp_path / "results"), "--out", str(board), "--plots-dir", str(tmp_path / "lplots"),
              "--readme", str(readme)]  # fmt: skip
-    assert cli_leaderboard.run(_parse(cli_leaderboard, largs)) == 0
+    assert board_cli.run(_parse(board_cli, largs)) == 0
     # the fake suite is not 'standard': the README section says so and keeps its surroundings
     assert readme.read_text().startswith("# x\n<!-- leaderboard:start -->") and readme.read_text().endswith("after\n")
     assert "No results for the `standard` suite yet." in readme.read_text() and "old" not in readme.read_text()
@@ -80,13 +81,13 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert [row.split(" | ")[0].strip("| ") for row in rows[:3]] == ["geometric", "level", "random"]
     assert (tmp_path / "lplots" / "traversability__fakecli.png").is_file()
     assert (tmp_path / "lplots" / "success_by_family__fakecli.png").is_file()
-    assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 0
+    assert board_cli.run(_parse(board_cli, [*largs, "--check"])) == 0
     board.write_text(text + "edited\n")
-    assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--check"])) == 1
+    assert board_cli.run(_parse(board_cli, [*largs, "--check"])) == 1
 
     # --versus: the same headline with another row in the reference's place; it writes nothing
     capsys.readouterr()
-    assert cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--versus", "random"])) == 0
+    assert board_cli.run(_parse(board_cli, [*largs, "--versus", "random"])) == 0
     rows = [re.split(r"\s{2,}", line.strip()) for line in capsys.readouterr().out.splitlines() if line.startswith("  ")]
     table = {name: (float(success.split()[0]), difference) for name, success, difference in rows}
     assert table["level"][1] == "+0.0 [+0.0, +0.0]"  # the same policy as random: the same episodes
@@ -94,7 +95,35 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert geometric > random and float(difference.split()[0]) == pytest.approx(geometric - random, abs=0.051)
     assert board.read_text() == text + "edited\n"
     with pytest.raises(ValueError, match=r"--versus 'nobody' is no row of .*; the rows: geometric, level, random"):
-        cli_leaderboard.run(_parse(cli_leaderboard, [*largs, "--versus", "nobody"]))
+        board_cli.run(_parse(board_cli, [*largs, "--versus", "nobody"]))
+
+    # the wheel's comparison of results files: the same rows, ranked against --reference, nothing written
+    capsys.readouterr()
+    results = tmp_path / "results"
+    assert cli_leaderboard.run(_parse(cli_leaderboard, [str(results)])) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if any(f" | {kind} | " in line for kind in ("reference", "agent", "baseline"))]
+    assert [row.split(" | ")[0].strip("| ") for row in rows[:3]] == ["geometric", "level", "random"]
+    assert "## Suite `fakecli`" in out and "Score over 3 cells, normalised by `geometric`." in out
+    assert "difference to `geometric` (points)" in out and "evaluate/" not in out
+    files = [str(results / "level__fakecli.json"), str(results / "random__fakecli.json")]
+    compared = tmp_path / "compared.md"
+    assert cli_leaderboard.run(_parse(cli_leaderboard, [*files, "--reference", "random", "--out", str(compared)])) == 0
+    written = compared.read_text()
+    assert "normalised by `random`" in written and "difference to `random` (points)" in written and "geometric" not in written
+    level_row = next(line for line in written.splitlines() if line.startswith("| level |"))
+    assert "| 1.00 [1.00, 1.00] (levels) |" in level_row  # the same episodes as the reference: a score of 1 exactly
+    with pytest.raises(ValueError, match=r"--reference 'geometric' is no row of the results given; their rows: level, random"):
+        cli_leaderboard.run(_parse(cli_leaderboard, files))
+    with pytest.raises(FileNotFoundError, match="no results file or folder 'missing.json'"):
+        cli_leaderboard.run(_parse(cli_leaderboard, ["missing.json"]))
+    capsys.readouterr()
+    assert cli_leaderboard.run(_parse(cli_leaderboard, [files[0], str(results)])) == 0  # a file given twice: one row
+    assert capsys.readouterr().out == out
+    copy = tmp_path / "copy__fakecli.json"
+    copy.write_text(Path(files[0]).read_text())
+    with pytest.raises(ValueError, match="both hold policy 'level' on suite 'fakecli'"):
+        cli_leaderboard.run(_parse(cli_leaderboard, [str(copy), str(results)]))
 
 
 def test_eval_keeps_another_policys_results_file(tmp_path: Path) -> None:

@@ -8,8 +8,9 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from crawler_gym.evaluation import cost_plots, plots, ranking  # noqa: E402
+from crawler_gym.evaluation import plots, ranking  # noqa: E402
 from crawler_gym.evaluation.metrics import EpisodeRecord  # noqa: E402
+from evaluate.board import cost_plots  # noqa: E402
 
 
 def _policy(policy: str, successes: dict[str, list[bool]], energy_j: float | None, distance_m: float | None = 2.0, roll: float | None = 0.1) -> list[EpisodeRecord]:

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from crawler_gym.evaluation import cost_score
+from evaluate.board import cost_score
 from crawler_gym.evaluation.metrics import EpisodeRecord
 
 WEIGHT_N = cost_score.ScoreConstants().weight_n

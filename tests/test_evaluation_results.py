@@ -16,13 +16,12 @@ from crawler_gym.evaluation.leaderboard import (
     load_results_dir,
     make_metadata,
     read_results,
-    readme_section,
-    render_leaderboard,
     results_path,
     write_results,
 )
 from crawler_gym.evaluation.metrics import EpisodeRecord
 from crawler_gym.evaluation.suites import load_suite
+from evaluate.board.render import readme_section, render_leaderboard
 
 SMOKE = load_suite("smoke")  # 24 entries, built in: the authority a results file is checked against
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from crawler_gym.evaluation import cell_plots, robustness
 from crawler_gym.evaluation.metrics import EpisodeRecord
-from crawler_gym.evaluation.suite_design import GRIDS
+from evaluate.board import cell_plots, robustness
+from evaluate.suite_design import GRIDS
 
 
 def _record(policy: str, cell: str, seed: int, success: bool) -> EpisodeRecord:
@@ -48,8 +48,8 @@ def test_the_cell_figure_has_a_panel_per_family_and_policy(tmp_path) -> None:
 
 
 def test_a_robustness_suite_gets_its_table_on_the_leaderboard_not_a_headline(tmp_path) -> None:
-    from crawler_gym.evaluation.leaderboard import render_leaderboard
     from crawler_gym.evaluation.results import make_metadata, results_path, write_results
+    from evaluate.board.render import render_leaderboard
 
     cells = [name for name, _ in GRIDS[0].cells()[:4]]
     for policy in ("geometric", "random"):

@@ -1,5 +1,5 @@
 """The factorial design of the built-in standard, validation and robustness suites
-(crawler_gym/evaluation/suite_design.py) and the YAML files generated from it."""
+(evaluate/suite_design.py) and the YAML files generated from it."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import pytest
 
 from crawler_gym.cli import main
 from crawler_gym.contract import SPLIT_RANGES
-from crawler_gym.evaluation import suite_design
-from crawler_gym.evaluation.suite_design import GENERATED_SUITES, ROBUSTNESS_CONDITIONS, SEEDS_PER_CELL, suite_yaml
 from crawler_gym.evaluation.suites import SUITE_NAMES, load_suite, suites_dir
+from evaluate import suite_design
+from evaluate.suite_design import GENERATED_SUITES, ROBUSTNESS_CONDITIONS, SEEDS_PER_CELL, suite_yaml
 
 # Written out here rather than read from the design, so that a change of the design shows up as a
 # failing test and not only as a different YAML.
@@ -64,7 +64,7 @@ def _cells(suite_name: str) -> dict[str, list]:
 @pytest.mark.parametrize("name", GENERATED_SUITES)
 def test_committed_suite_files_are_the_generated_ones(name: str) -> None:
     path = suites_dir() / f"{name}.yaml"
-    assert path.read_text() == suite_yaml(name), f"{path} is stale: run `crawler-gym suites --write`"
+    assert path.read_text() == suite_yaml(name), f"{path} is stale: run `python -m evaluate.suite_design`"
 
 
 @pytest.mark.parametrize("name", ["standard", "validation"])
@@ -179,7 +179,7 @@ def test_suites_command_lists_and_writes_them(tmp_path: Path, capsys: pytest.Cap
         assert listed[name]["episodes"] == 728 and listed[name]["cells_by_family"] == CELLS_PER_FAMILY
     assert listed["standard"]["split"] == "test" and listed["validation"]["split"] == "validation"
     assert listed["robustness"]["episodes"] == 276
-    assert main(["suites", "--write", "--out", str(tmp_path)]) == 0
+    assert suite_design.main(["--out", str(tmp_path)]) == 0  # the workshop regenerates them
     written = sorted(p.name for p in tmp_path.iterdir())
     assert written == sorted(f"{name}.yaml" for name in GENERATED_SUITES)
     for name in GENERATED_SUITES:

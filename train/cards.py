@@ -234,8 +234,15 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), va
     """The card's evaluation section on the benchmark's protocol: this baseline's leaderboard rows
     (standard: the headline over every cell, its difference to the reference and the
     costs; robustness when run) beside the reference's, and its validation results when present."""
-    from crawler_gym.evaluation import ranking, robustness
-    from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY, compute_rows, load_results_dir, ranked_results, render_rows
+    from crawler_gym.evaluation import ranking
+    from crawler_gym.evaluation.leaderboard import (
+        REFERENCE_POLICY,
+        compute_rows,
+        load_results_dir,
+        ranked_results,
+        render_rows,
+    )
+    from evaluate.board import robustness
 
     path = results_dir / f"{name}__standard.json"
     if not path.exists():

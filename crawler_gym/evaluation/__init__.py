@@ -1,12 +1,12 @@
 """Leaderboard-style evaluation: suites of held-out levels, per-episode metrics, statistics,
-results files, the leaderboard and plots.
+results files, their comparison and plots.
 
 Light to import (the CLI's ``--help`` imports it): the names below load their module, and with it
 SciPy, the simulator, SB3 or matplotlib, only when first used.
 
 Main entry points: :func:`evaluate` (run a policy on a suite), :func:`load_suite`,
 :func:`load_policy`, :class:`EpisodeRecord` / :class:`EpisodeRecorder`, :func:`aggregate`,
-:func:`render_leaderboard`, and the statistics :func:`wilson_interval`, :func:`iqm_interval`,
+:func:`render_comparison` (rank results files), and the statistics :func:`wilson_interval`, :func:`iqm_interval`,
 :func:`probability_of_improvement`, :func:`normalised_score`.
 """
 
@@ -29,7 +29,7 @@ _EXPORTS: dict[str, str] = {
     "EpisodeRecorder": "metrics",
     "GroupSummary": "metrics",
     "aggregate": "metrics",
-    "render_leaderboard": "leaderboard",
+    "render_comparison": "leaderboard",
     "read_results": "results",
     "write_results": "results",
     "Interval": "stats",

@@ -1,7 +1,5 @@
-"""List the evaluation suites, or regenerate the factorial ones: ``crawler-gym suites [--write]``.
-
-``--write`` rewrites ``standard.yaml``, ``validation.yaml`` and ``robustness.yaml`` in the package's
-suite folder (or ``--out``) from :mod:`crawler_gym.evaluation.suite_design`.
+"""List the built-in evaluation suites: ``crawler-gym suites``, one JSON line each (name, split,
+episodes, cells by family). Pass any of them, or a suite YAML of your own, to ``crawler-gym eval --suite``.
 """
 
 from __future__ import annotations
@@ -12,18 +10,12 @@ from collections import Counter
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--write", action="store_true", help="regenerate the factorial suites' YAML files")
-    parser.add_argument("--out", default=None, help="folder for --write (default: the package's suites)")
+    """No options: the command lists every built-in suite."""
 
 
 def run(args: argparse.Namespace) -> int:
-    from crawler_gym.evaluation.suite_design import write_suites
     from crawler_gym.evaluation.suites import load_suite, suites_dir
 
-    if args.write:
-        for path in write_suites(args.out):
-            print(f"wrote {path}")
-        return 0
     for path in sorted(suites_dir().glob("*.yaml")):
         suite = load_suite(path)
         cells = Counter(e.family for e in {(e.family, e.cell): e for e in suite.entries}.values())

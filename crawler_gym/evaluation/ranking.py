@@ -2,7 +2,7 @@
 
 Headline: family-weighted success over every cell
 -------------------------------------------------
-The standard suite is a factorial grid of *cells* (:mod:`crawler_gym.evaluation.suite_design`):
+The standard suite is a factorial grid of *cells* (the design the built-in suites were generated from):
 32 step cells but 9 of random blocks, so pooling every episode would weigh a family by its cell
 count. The headline is the mean over families of each family's success rate (each family once),
 over every cell that all ranked rows ran.
@@ -255,7 +255,7 @@ def headline_text(headline: Headline) -> tuple[str, str]:
 HEADLINE_NOTE = (
     "Family-weighted success: the mean of the families' success rates (each family once, whatever its "
     "number of cells), over every cell all rows ran, so that the difference of two rows depends on them alone "
-    "and not on which other rows are on the board (docs/benchmark.md). Its 95 % interval and that of the difference to the reference "
+    "and not on which other rows are on the board{protocol}. Its 95 % interval and that of the difference to the reference "
     "(in points) come from one paired bootstrap: each replicate resamples the levels within every family and "
     "scores every policy on the same drawn levels (fixed seed)."
 )
@@ -305,8 +305,9 @@ def _table(header: Sequence[str], body: Sequence[Sequence[str]]) -> list[str]:
     return lines + ["| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |" for cells in body]
 
 
-def render_ranking(rows: Sequence[RankingRow], reference: str | None, suite: str) -> list[str]:
-    """The headline table and the cost table of one suite, with their notes, as Markdown lines."""
+def render_ranking(rows: Sequence[RankingRow], reference: str | None, suite: str, protocol_doc: str | None = None) -> list[str]:
+    """The headline table and the cost table of one suite, with their notes, as Markdown lines
+    (``protocol_doc``: a guide to the protocol the headline note cites, e.g. the project's own)."""
     if not rows:
         return []
     versus = f"difference to `{reference}` (points) [CI]" if reference else "difference to the reference"
@@ -321,7 +322,8 @@ def render_ranking(rows: Sequence[RankingRow], reference: str | None, suite: str
     h = rows[0].headline
     counted = f" Counted: {h.levels} levels in the {h.cells} cells every row ran" + (
         f" (families: {', '.join(h.families)})" if h.families else "") + "; costs as below, over every cell."
-    lines += ["", HEADLINE_NOTE + counted, ""]
+    note = HEADLINE_NOTE.format(protocol=f" ({protocol_doc})" if protocol_doc else "")
+    lines += ["", note + counted, ""]
     lines += [f"### What the success cost (`{suite}`)", ""]
     cost_body = [[r.policy, str(r.successes)] + [format_cost(r.costs[c.field], c) for c in COST_COLUMNS] for r in rows]
     lines += _table(["policy", "successes"] + [c.heading for c in COST_COLUMNS], cost_body)

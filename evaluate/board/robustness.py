@@ -1,6 +1,6 @@
 """The robustness table: each row's success under each condition of the ``robustness`` suite.
 
-The suite runs the same test levels under every condition (:data:`~crawler_gym.evaluation.suite_design.ROBUSTNESS_CONDITIONS`),
+The suite runs the same test levels under every condition (:data:`~evaluate.suite_design.ROBUSTNESS_CONDITIONS`),
 so a condition's effect is a *paired* difference: per level, success under the condition minus
 success under the nominal one, averaged over the levels, with a percentile bootstrap over levels
 (fixed seed). A record's condition is its cell's suffix (``step-up0.30-a25.sensor_noise``).
@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from crawler_gym.evaluation.metrics import EpisodeRecord
-from crawler_gym.evaluation.suite_design import ROBUSTNESS_CONDITIONS
+from evaluate.suite_design import ROBUSTNESS_CONDITIONS
 
 CONDITIONS: tuple[str, ...] = tuple(name for name, _, _ in ROBUSTNESS_CONDITIONS)
 NOMINAL = "nominal"

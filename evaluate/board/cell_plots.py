@@ -1,6 +1,6 @@
 """The per-cell figure: every row's success in every cell of the factorial suite, one heat map a family.
 
-Rows of the figure are the families of :data:`~crawler_gym.evaluation.suite_design.GRIDS`, columns
+Rows of the figure are the families of :data:`~evaluate.suite_design.GRIDS`, columns
 the policies. In a panel, the last axis of the family's grid runs across (the approach angle, the
 fill fraction, the turn angle) and the other axes down (height, direction x rise, width x turns);
 each square shows the successes out of the cell's levels, pale where every row had the same
@@ -17,7 +17,7 @@ import numpy as np
 
 from crawler_gym.evaluation.metrics import EpisodeRecord
 from crawler_gym.evaluation.plots import blank_figure
-from crawler_gym.evaluation.suite_design import GRIDS, FamilyGrid
+from evaluate.suite_design import GRIDS, FamilyGrid
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
