@@ -19,7 +19,6 @@ _SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "leaderboard": ("crawler_gym.evaluation.cli_leaderboard", "rank the rows of results files against a reference"),
     "suites": ("crawler_gym.evaluation.cli_suites", "list the built-in evaluation suites"),
     "terrain": ("crawler_gym.terrain.cli", "draw a level with its grid-map layers"),
-    "paper": ("crawler_gym.paper.cli", "reproduce the paper's experiments (evaluate/paper/)"),
 }
 # What a subcommand raises for a user's mistake (a bad value, a missing or unwritable file, a
 # missing extra): reported in one line with exit code 2. Any other exception is a bug and keeps

@@ -70,7 +70,7 @@ def test_suite_and_caller_kwargs_override_the_protocol() -> None:
 
 
 def test_the_paper_suite_keeps_the_episode_end_it_was_run_with() -> None:
-    from crawler_gym.paper.suite import PAPER_EPISODE_END, paper_suite_data
+    from evaluate.paper_study.suite import PAPER_EPISODE_END, paper_suite_data
 
     assert PAPER_EPISODE_END == {"stuck_time_s": 8.0, "time_budget_factor": None}
     assert paper_suite_data()["defaults"] == {"env_kwargs": PAPER_EPISODE_END}

@@ -15,11 +15,11 @@ from crawler_gym.evaluation.metrics import EpisodeRecord
 from crawler_gym.evaluation.plots import save_figure
 from crawler_gym.evaluation.protocol import code_fingerprint, source_fingerprint
 from crawler_gym.evaluation.suites import parse_suite
-from crawler_gym.paper.figures import figure_corridor_contacts, figure_frames, figure_step_sweep, figure_time_series, frame_events
-from crawler_gym.paper.report import render_report
-from crawler_gym.paper.suite import STEP_ANGLES_DEG, TASKS, paper_suite_data, task_of
-from crawler_gym.paper.summary import boundary_text, failure_boundary, summarize
-from crawler_gym.paper.trace import PARTS, Trace
+from evaluate.paper_study.figures import figure_corridor_contacts, figure_frames, figure_step_sweep, figure_time_series, frame_events
+from evaluate.paper_study.report import render_report
+from evaluate.paper_study.suite import STEP_ANGLES_DEG, TASKS, paper_suite_data, task_of
+from evaluate.paper_study.summary import boundary_text, failure_boundary, summarize
+from evaluate.paper_study.trace import PARTS, Trace
 
 
 def _record(entry, success: bool, reason: str | None, roll_deg: float = 10.0, contacts: int = 0) -> EpisodeRecord:
@@ -138,23 +138,37 @@ def test_report_puts_ours_beside_the_paper():
     assert "Diagnoses" in text and "Not run" in text
 
 
-def test_rewording_the_report_keeps_cached_episodes_but_changing_the_controller_does_not(tmp_path):
+def test_rewording_a_report_keeps_cached_episodes_but_changing_the_controller_does_not(tmp_path):
     package = Path(crawler_gym.__file__).resolve().parent
     copy = tmp_path / "crawler_gym"
     shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__"))
     original = source_fingerprint(copy)
     assert original == code_fingerprint()  # the copy hashes like the package itself
-    for report_only in ("paper/templates/RESULTS.md", "paper/report.py", "paper/figures.py", "evaluation/leaderboard.py",
-                        "evaluation/plots.py"):  # fmt: skip
+    for report_only in ("evaluation/leaderboard.py", "evaluation/plots.py", "evaluation/cli_leaderboard.py"):
         with (copy / report_only).open("a") as f:
             f.write("\n# reworded\n")
     assert source_fingerprint(copy) == original
-    for episode_code in ("control/geometric.py", "paper/variants.py", "sim/simulation.py"):
+    # the paper study's controller variants are library factories: their code is episode code
+    for episode_code in ("control/geometric.py", "control/variants.py", "sim/simulation.py"):
         text = (copy / episode_code).read_text()
         (copy / episode_code).write_text(text + "\n# changed\n")
         assert source_fingerprint(copy) != original, episode_code
         (copy / episode_code).write_text(text)
     assert source_fingerprint(copy) == original
+
+
+def test_every_variant_names_a_policy_the_library_can_make():
+    import importlib
+
+    from crawler_gym.contract import POLICY_NAMES
+    from evaluate.paper_study.variants import DIAGNOSTIC_VARIANTS, FACTORIES, MAIN_VARIANTS
+
+    factories = [v.policy for v in (*MAIN_VARIANTS, *DIAGNOSTIC_VARIANTS) if ":" in v.policy]
+    assert len(factories) == 4 and all(spec.startswith(f"{FACTORIES}:") for spec in factories)
+    for spec in factories:
+        module, name = spec.split(":")
+        assert callable(getattr(importlib.import_module(module), name)), spec
+    assert {v.policy for v in (*MAIN_VARIANTS, *DIAGNOSTIC_VARIANTS) if ":" not in v.policy} <= set(POLICY_NAMES)
 
 
 def test_corridor_widths_name_the_narrowest_contact_free_width_and_the_geometry():

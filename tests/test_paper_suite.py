@@ -1,10 +1,10 @@
-"""The paper suite: the committed YAML is what crawler_gym.paper.suite generates, and the reproduction extends it."""
+"""The paper suite: the committed YAML is what evaluate.paper_study.suite generates, and the reproduction extends it."""
 
 from __future__ import annotations
 
 import pytest
 
-from crawler_gym.paper.suite import (
+from evaluate.paper_study.suite import (
     CORRIDOR_TURNS,
     CORRIDOR_WIDTHS_M,
     REPRODUCTION_SEEDS,
@@ -23,7 +23,7 @@ from crawler_gym.terrain.seeds import split_of
 
 def test_committed_suite_is_the_generated_one():
     committed = (suites_dir() / "paper.yaml").read_text()
-    assert committed == paper_suite_yaml(), "crawler_gym/data/suites/paper.yaml is stale: run crawler-gym paper --write-suite"
+    assert committed == paper_suite_yaml(), "crawler_gym/data/suites/paper.yaml is stale: run python -m evaluate.paper_study --write-suite"
 
 
 def test_written_suite_loads_and_matches_the_data(tmp_path):

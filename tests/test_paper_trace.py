@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from crawler_gym.paper.suite import STEP_HEIGHT_M
-from crawler_gym.paper.trace import PARTS, trace_step_episode
+from evaluate.paper_study.suite import STEP_HEIGHT_M
+from evaluate.paper_study.trace import PARTS, trace_step_episode
 from crawler_gym.robot.spec import DEFAULT_SPEC
 
 

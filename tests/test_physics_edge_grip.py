@@ -19,7 +19,7 @@ from crawler_gym.robot.spec import FIRST_HULL_SPEC
 from crawler_gym.sim import Simulation
 from crawler_gym.sim.scenarios import CONTROL_DT_S, StairClimbSchedule, StepClimbSchedule, stairs_boxes, step_boxes
 
-PAPER_STEP_SEED_BASE = 2**31 + 900_000  # crawler_gym.paper.suite: test split, task (a)
+PAPER_STEP_SEED_BASE = 2**31 + 900_000  # evaluate.paper_study.suite: test split, task (a)
 
 
 def _paper_step(approach_deg: float, seed_index: int, **env_kwargs) -> tuple[str, int, dict[str, object], dict[str, object]]:

@@ -10,9 +10,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from crawler_gym.evaluation.plots import blank_figure
-from crawler_gym.paper.suite import STEP_ANGLES_DEG
-from crawler_gym.paper.summary import CaseSummary
-from crawler_gym.paper.trace import FRAME_CAMERAS, PARTS, Trace
+from evaluate.paper_study.suite import STEP_ANGLES_DEG
+from evaluate.paper_study.summary import CaseSummary
+from evaluate.paper_study.trace import FRAME_CAMERAS, PARTS, Trace
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -80,7 +80,7 @@ def frame_events(trace: Trace) -> list[tuple[str, float]]:
 
 
 def figure_frames(trace: Trace, title: str | None = None) -> Figure:
-    """Rendered frames at :func:`frame_events`, one row per camera of :data:`~crawler_gym.paper.trace.FRAME_CAMERAS`."""
+    """Rendered frames at :func:`frame_events`, one row per camera of :data:`~evaluate.paper_study.trace.FRAME_CAMERAS`."""
     if not trace.frames:
         raise ValueError("the trace holds no frames (trace_step_episode(..., frame_every_s=...))")
     events = frame_events(trace)
@@ -130,7 +130,7 @@ def figure_step_sweep(summaries: Mapping[str, Sequence[CaseSummary]], labels: Ma
 def figure_corridor_contacts(summaries: Mapping[str, Sequence[CaseSummary]], labels: Mapping[str, str]) -> Figure:
     """Task (b): flipper-wall contacts an episode against corridor width, one panel per turn layout
     and one line per variant; filled markers where every level reached the goal; the paper's zero."""
-    from crawler_gym.paper.suite import CORRIDOR_TURNS, CORRIDOR_WIDTHS_M, cases
+    from evaluate.paper_study.suite import CORRIDOR_TURNS, CORRIDOR_WIDTHS_M, cases
 
     layout = {stem: (terrain["num_turns"], terrain["turn_deg"]) for stem, _, terrain in cases()["corridor_wall"]}
     fig = blank_figure(9.0, 7.0)

@@ -12,7 +12,7 @@ import numpy as np
 
 from crawler_gym.evaluation.metrics import EpisodeRecord
 from crawler_gym.evaluation.stats import Interval, wilson_interval
-from crawler_gym.paper.suite import cases
+from evaluate.paper_study.suite import cases
 
 # The terrain parameter a task's cases vary (the value a case is plotted and tabled at).
 CASE_PARAMETER: Mapping[str, str] = {"step_approach": "approach_deg", "corridor_wall": "width_m",

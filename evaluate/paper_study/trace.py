@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from crawler_gym.paper.suite import STEP_ANGLES_DEG, STEP_HEIGHT_M, SUITE_DIFFICULTY, level_seed
 from crawler_gym.robot.spec import FLIPPER_NAMES
 from crawler_gym.robot.urdf import BODY_LINK, FLIPPER_LINKS, TRACK_LINKS
 from crawler_gym.sim import Camera
+from evaluate.paper_study.suite import STEP_ANGLES_DEG, STEP_HEIGHT_M, SUITE_DIFFICULTY, level_seed
 
 STEP_CONTACT_Z_M = 0.05  # a contact point this high above the floor lies on the step, not on the floor
 PARTS: tuple[str, ...] = (*FLIPPER_NAMES, "track_left", "track_right", "hull")
@@ -96,8 +96,8 @@ def trace_step_episode(
     import gymnasium as gym
 
     import crawler_gym  # noqa: F401  (registers the ids)
-    from crawler_gym.control import make_policy
     from crawler_gym.contract import PROPRIO
+    from crawler_gym.control import make_policy
 
     angles = list(STEP_ANGLES_DEG)
     if float(approach_deg) not in angles:

@@ -1,7 +1,10 @@
-"""What the reproduction runs: policy / robot variants, and the ``module:factory`` policies they name.
+"""What the reproduction runs: policy / robot variants.
 
-The factories are the evaluation protocol's ``package.module:factory`` policy specs: episodes are
-cached by that name, so this module is part of the evaluation cache's code fingerprint.
+The controller variants it names are ``module:factory`` policies of the library
+(:data:`FACTORIES`, :mod:`crawler_gym.control.variants`), so their code is in the library's code
+fingerprint and their episodes are cached like any built-in policy's; nothing here decides an
+episode. (They were ``crawler_gym.paper.variants:<factory>`` while the package held the study; the
+committed ``evaluate/paper/results.json`` names them at their new place.)
 """
 
 from __future__ import annotations
@@ -9,12 +12,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from crawler_gym.evaluation.metrics import EpisodeRecord
 from crawler_gym.evaluation.suites import Suite, SuiteEntry
-from crawler_gym.paper.suite import TASKS, task_of
 from crawler_gym.robot.spec import FIRST_HULL_SPEC
+from evaluate.paper_study.suite import TASKS, task_of
+
+FACTORIES = "crawler_gym.control.variants"
 
 # The robot's numbers that differ between the first hull and the default one (a variant's overrides).
 FIRST_HULL_CHANGES: dict[str, float] = {
@@ -42,46 +46,17 @@ class Variant:
         return self.angles_deg is None or task != "step_approach" or float(entry.terrain["approach_deg"]) in self.angles_deg
 
 
-def geometric_horizon_0_30(env: Any) -> Any:
-    """The controller with the first version's 0.3 s look-ahead (a ``module:factory`` policy spec)."""
-    from crawler_gym.control import make_policy
-
-    return make_policy("geometric", env, horizon_s=0.3)
-
-
-def geometric_joint_plane(env: Any) -> Any:
-    """The controller with its skeleton on the joint's plane (the first version's reading of eq. (5))."""
-    from crawler_gym.control import make_policy
-
-    return make_policy("geometric", env, skeleton_plane="joint")
-
-
-def fixed_raised(env: Any) -> Any:
-    """All four flippers held fully raised: the most compact the robot can be (corridor diagnosis)."""
-    from crawler_gym.control import make_policy
-
-    spec = make_policy("fixed", env).spec
-    return make_policy("fixed", env, angle_deg=spec.flipper_max_deg)
-
-
-def geometric_level_roll(env: Any) -> Any:
-    """The controller with its target roll held at 0 (a mechanism test, not the paper's method)."""
-    from crawler_gym.control import make_policy
-
-    return make_policy("geometric", env, level_roll=True)
-
-
 BOUNDARY_ANGLES_DEG: tuple[float, ...] = (45.0, 50.0, 55.0)
 MAIN_VARIANTS: tuple[Variant, ...] = (
     Variant("geometric", "geometric controller (ours)", "geometric"),
     Variant("synced", "synced baseline (left = right, centre line)", "synced"),
 )
 DIAGNOSTIC_VARIANTS: tuple[Variant, ...] = (
-    Variant("horizon_0.30", "look-ahead 0.3 s (first version)", f"{__name__}:geometric_horizon_0_30",
+    Variant("horizon_0.30", "look-ahead 0.3 s (first version)", f"{FACTORIES}:geometric_horizon_0_30",
             tasks=("step_approach", "corridor_wall"), group="reading"),
-    Variant("joint_plane", "skeleton on the joint plane (first version)", f"{__name__}:geometric_joint_plane",
+    Variant("joint_plane", "skeleton on the joint plane (first version)", f"{FACTORIES}:geometric_joint_plane",
             tasks=("step_approach", "corridor_wall"), group="reading"),
-    Variant("level_roll", "target roll held at 0 (mechanism test)", f"{__name__}:geometric_level_roll",
+    Variant("level_roll", "target roll held at 0 (mechanism test)", f"{FACTORIES}:geometric_level_roll",
             tasks=("step_approach",), group="mechanism"),
     Variant("mu_0.6", "friction 0.6 (default 0.8)", "geometric", ("step_approach",), BOUNDARY_ANGLES_DEG,
             {"belt_friction": 0.6, "lateral_friction": 0.6}, "physics"),
@@ -98,7 +73,7 @@ DIAGNOSTIC_VARIANTS: tuple[Variant, ...] = (
     Variant("speed_2.0", "flipper speed 2 rad/s (default 1)", "geometric", ("step_approach",), BOUNDARY_ANGLES_DEG,
             {"flipper_max_speed_radps": 2.0}, "physics"),
     Variant("fixed_level", "fixed flippers, level", "fixed", ("corridor_wall",), group="corridor"),
-    Variant("fixed_raised", "fixed flippers, fully raised (+90 deg)", f"{__name__}:fixed_raised", ("corridor_wall",),
+    Variant("fixed_raised", "fixed flippers, fully raised (+90 deg)", f"{FACTORIES}:fixed_raised", ("corridor_wall",),
             group="corridor"),
 )  # fmt: skip
 

@@ -1,9 +1,9 @@
 """Reproduce the paper's experiments (section 3) with the reference controller and write the report.
 
 Examples:
-  crawler-gym paper                 # everything -> evaluate/paper/ (~10 min on 2 cores)
-  crawler-gym paper --quick         # one level per case, no diagnostics (~2 min)
-  crawler-gym paper --write-suite   # regenerate the built-in suite paper.yaml only
+  python -m evaluate.paper_study                 # everything -> evaluate/paper/ (~10 min on 2 cores)
+  python -m evaluate.paper_study --quick         # one level per case, no diagnostics (~2 min)
+  python -m evaluate.paper_study --write-suite   # regenerate the built-in suite paper.yaml only
 
 Writes RESULTS.md (ours beside the paper, the failure boundary, diagnoses), results.json and the
 figures (fig5_step45.png, fig_step_sweep.png, fig_step_failure*.png). Finished episodes are cached in
@@ -17,11 +17,11 @@ import argparse
 import shlex
 import sys
 
-from crawler_gym.paper.reproduce import DEFAULT_COMMAND, DEFAULT_OUT_DIR
+from evaluate.paper_study.reproduce import DEFAULT_COMMAND, DEFAULT_OUT_DIR
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``crawler-gym paper`` options."""
+    """The ``python -m evaluate.paper_study`` options."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     from crawler_gym.evaluation.cli_eval import add_episode_run_arguments
 
@@ -33,9 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from crawler_gym.paper.reproduce import reproduce
-    from crawler_gym.paper.suite import write_paper_suite
-    from crawler_gym.paper.summary import boundary_text
+    from evaluate.paper_study.reproduce import reproduce
+    from evaluate.paper_study.suite import write_paper_suite
+    from evaluate.paper_study.summary import boundary_text
 
     if args.write_suite:
         print(write_paper_suite())
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="crawler-gym paper", description=__doc__.splitlines()[0], epilog=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m evaluate.paper_study", description=__doc__.splitlines()[0], epilog=__doc__)
     add_arguments(parser)
     return run(parser.parse_args(argv))
 

@@ -10,15 +10,15 @@ from typing import Any
 
 from crawler_gym.evaluation.metrics import EpisodeRecord, jsonable
 from crawler_gym.evaluation.plots import save_figure
-from crawler_gym.paper.figures import figure_corridor_contacts, figure_frames, figure_step_sweep, figure_time_series
-from crawler_gym.paper.report import OUTPUT_FILES, render_report
-from crawler_gym.paper.suite import PAPER_CLAIMS, REPRODUCTION_SEEDS, TASKS, paper_suite_data
-from crawler_gym.paper.summary import CaseSummary, failure_boundary, first_failed_episode, summarize
-from crawler_gym.paper.trace import trace_step_episode, yaw_tracking
-from crawler_gym.paper.variants import DIAGNOSTIC_VARIANTS, MAIN_VARIANTS, run_variant
+from evaluate.paper_study.figures import figure_corridor_contacts, figure_frames, figure_step_sweep, figure_time_series
+from evaluate.paper_study.report import OUTPUT_FILES, render_report
+from evaluate.paper_study.suite import PAPER_CLAIMS, REPRODUCTION_SEEDS, TASKS, paper_suite_data
+from evaluate.paper_study.summary import CaseSummary, failure_boundary, first_failed_episode, summarize
+from evaluate.paper_study.trace import trace_step_episode, yaw_tracking
+from evaluate.paper_study.variants import DIAGNOSTIC_VARIANTS, MAIN_VARIANTS, run_variant
 
 DEFAULT_OUT_DIR = "evaluate/paper"
-DEFAULT_COMMAND = "crawler-gym paper"
+DEFAULT_COMMAND = "python -m evaluate.paper_study"
 FIG5_ANGLE_DEG = 45.0
 FAILURE_FRAME_EVERY_S = 0.25
 
@@ -61,7 +61,7 @@ def reproduce(
         raise ValueError(f"output folder {str(out)!r} is a file; give a folder (created if missing)")
     started, cpu0 = time.time(), time.process_time()
     seeds = {t: 1 for t in TASKS} if quick else dict(REPRODUCTION_SEEDS)
-    suite = parse_suite(paper_suite_data(seeds), source="crawler_gym.paper.suite")
+    suite = parse_suite(paper_suite_data(seeds), source="evaluate.paper_study.suite")
     variants = list(MAIN_VARIANTS) + ([] if quick or not diagnostics else list(DIAGNOSTIC_VARIANTS))
     out.mkdir(parents=True, exist_ok=True)
 

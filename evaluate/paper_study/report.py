@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 
 from crawler_gym.evaluation.stats import wilson_interval
-from crawler_gym.paper.suite import IRREGULAR_HEIGHTS_M
-from crawler_gym.paper.summary import CaseSummary, boundary_text
-from crawler_gym.paper.trace import PARTS
-from crawler_gym.paper.variants import BOUNDARY_ANGLES_DEG
+from evaluate.paper_study.suite import IRREGULAR_HEIGHTS_M
+from evaluate.paper_study.summary import CaseSummary, boundary_text
+from evaluate.paper_study.trace import PARTS
+from evaluate.paper_study.variants import BOUNDARY_ANGLES_DEG
 
 OUTPUT_FILES = {"report": "RESULTS.md", "json": "results.json", "fig5": "fig5_step45.png",
                 "failure": "fig_step_failure.png", "failure_frames": "fig_step_failure_frames.png",
@@ -36,7 +36,7 @@ _LOAD_SHOWN_N = 5.0  # loads below this are left out of "how it fails"
 @functools.cache
 def snippets() -> dict[str, Template]:
     """The template's snippets by name (text before the first one is the template's own comment)."""
-    text = resources.files("crawler_gym.paper").joinpath("templates/RESULTS.md").read_text(encoding="utf-8")
+    text = resources.files("evaluate.paper_study").joinpath("templates/RESULTS.md").read_text(encoding="utf-8")
     parts = _SNIPPET_MARK.split(text)[1:]
     return {name: Template(body.rstrip("\n")) for name, body in zip(parts[::2], parts[1::2])}
 
@@ -331,9 +331,9 @@ def _corridor_lines(results: Mapping[str, Any], variants: Mapping[str, Any], sum
 def _corridor_widths_text(reference: Sequence[CaseSummary], turn_deg: float = 90.0) -> str:
     """The reference's contacts at ``turn_deg`` turns by width, the width from which it touches no
     wall, and the geometry that explains the narrower ones."""
-    from crawler_gym.paper.suite import cases
     from crawler_gym.robot.spec import DEFAULT_SPEC
     from crawler_gym.terrain.limits import corner_min_width_m, footprint_m, turn_in_place_width_m
+    from evaluate.paper_study.suite import cases
 
     if not reference:
         return ""

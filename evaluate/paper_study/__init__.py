@@ -3,12 +3,12 @@ Control Method Based on Terrain Geometry", section 3) with the reference control
 
 A client of the library: it builds suites, runs them with :func:`crawler_gym.evaluation.evaluate`,
 traces episodes through the env's public :attr:`~crawler_gym.envs.CrawlerEnv.sim` and writes a
-report. One command, ``crawler-gym paper`` (:mod:`crawler_gym.paper.cli`), regenerates everything
+report. One command, ``python -m evaluate.paper_study`` (:mod:`evaluate.paper_study.cli`), regenerates everything
 under ``evaluate/paper/``: ``RESULTS.md`` (ours beside the paper), ``results.json``,
 ``fig5_step45.png`` (the paper's Fig. 5 for task (a) at 45 deg) and ``fig_step_sweep.png``.
 
 Tasks (the suite ``paper.yaml`` among the built-in suites is written by
-:func:`crawler_gym.paper.suite.write_paper_suite`):
+:func:`evaluate.paper_study.suite.write_paper_suite`):
 
 * (a) a 0.30 m step up at approach angles 0-60 deg in 5 deg steps, its right side met first as in
   the paper's Fig. 5; ``seeds`` levels per angle (the level seed sets the speed, 0.2-0.4 m/s, and
