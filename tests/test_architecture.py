@@ -160,3 +160,50 @@ def test_nothing_cites_a_file_outside_the_project() -> None:
             if OUTSIDE_FILE.search(line):
                 citations.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()}")
     assert not citations, "citations of files outside the project:\n" + "\n".join(citations)
+
+
+# The wheel holds the library only: the project's workshop (train/, evaluate/) and its tests sit
+# beside it in the checkout. A module of the package that read, wrote or defaulted to a repository
+# path would work in the checkout and fail from the wheel; one that imported the workshop would not
+# import at all. Docstrings and comments may point a reader of the source to the project's guides.
+REPOSITORY_PATH = re.compile(r"(?<![\w./-])(?:evaluate|baselines|docs)/")
+WORKSHOP = {"train", "evaluate", "tests"}
+
+
+def _code_strings(tree: ast.AST) -> list[tuple[int, str]]:
+    """Every string constant of the code (f-string parts included), docstrings left out."""
+    docstrings = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+                docstrings.add(id(first.value))
+    return [
+        (node.lineno, node.value) for node in ast.walk(tree)
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings
+    ]  # fmt: skip
+
+
+def test_the_scan_finds_repository_paths_in_code_not_in_docstrings() -> None:
+    tree = ast.parse('"""See docs/x.md."""\nA = "evaluate/results"\ndef f(n):\n    """In baselines/."""\n'
+                     '    return f"{n} docs/benchmark.md"\nB = ("runs/eval", "/home/me/docs/x", "my_evaluate/y")\n')
+    found = [(line, text) for line, text in _code_strings(tree) if REPOSITORY_PATH.search(text)]
+    assert found == [(2, "evaluate/results"), (5, " docs/benchmark.md")]
+
+
+def test_no_module_of_the_package_names_a_repository_path() -> None:
+    named = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        named += [f"{path.relative_to(ROOT)}:{line}: {text!r}" for line, text in _code_strings(tree) if REPOSITORY_PATH.search(text)]
+    assert not named, "repository paths in the package's code:\n" + "\n".join(named)
+
+
+def test_nothing_in_the_package_imports_the_workshop_or_the_tests() -> None:
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""] if (
+                isinstance(node, ast.ImportFrom) and not node.level) else []  # fmt: skip
+            found += [f"{path.relative_to(ROOT)}:{node.lineno}: {n}" for n in names if n.split(".")[0] in WORKSHOP]
+    assert not found, "the package imports the workshop:\n" + "\n".join(found)

@@ -42,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="policy spec (default geometric); repeat for several runs (training seeds) of one policy")
     parser.add_argument("--suite", default="smoke", help="smoke | standard | validation | robustness | paper | path to a suite .yaml")
     parser.add_argument("--out", default="runs/eval/results",
-                        help="folder for <policy>__<suite>.json (the leaderboard's is evaluate/results)")
+                        help="folder for <policy>__<suite>.json (`crawler-gym leaderboard` ranks such files)")
     parser.add_argument("--plots-dir", default="runs/eval/plots", help="folder for the PNG plots")
     parser.add_argument("--no-plots", action="store_true", help="do not draw plots")
     parser.add_argument("--name", default=None,
@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='JSON of extra gym.make kwargs, e.g. \'{"action_mode": "residual"}\'')
     parser.add_argument("--backend", choices=BACKEND_NAMES, default="local",
                         help="where episodes run: local worker processes, or a Ray cluster (RAY_ADDRESS; unset: a local "
-                             "Ray instance; --workers then caps the episodes in flight; see docs/cluster.md)")
+                             "Ray instance; --workers then caps the episodes in flight)")
     add_episode_run_arguments(parser)  # fmt: skip
 
 
