@@ -1,13 +1,17 @@
-"""The package stands on its own: the core imports no extra, and a wheel installed elsewhere runs
-the main commands with its packaged suites and training configs."""
+"""The package stands on its own: the core imports no extra, the wheel holds the library and none
+of the project's workshop, and installed elsewhere it runs the main commands with its packaged
+suites and training configs."""
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import os
+import re
 import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -65,17 +69,60 @@ def _build_wheel(tmp_path: Path) -> Path:
     return next((tmp_path / "dist").glob("crawler_gym-*.whl"))
 
 
-@pytest.mark.slow  # builds and installs a wheel, runs an episode and 512 training steps (~40 s)
-def test_a_wheel_installed_elsewhere_runs_eval_train_and_leaderboard(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _build_wheel(tmp_path_factory.mktemp("wheel"))
+
+
+# The repository's own rooms, which the wheel must not carry (nor name in its code).
+REPOSITORY_PATH = re.compile(r"(?<![\w./-])(?:evaluate|baselines|docs)/")
+
+
+def _code_strings(source: str) -> list[str]:
+    """The string constants of a module's code, docstrings left out (they may point to the guides)."""
+    tree = ast.parse(source)
+    docstrings = {
+        id(node.body[0].value) for node in ast.walk(tree)
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body
+        and isinstance(node.body[0], ast.Expr) and isinstance(node.body[0].value, ast.Constant)
+    }  # fmt: skip
+    return [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docstrings]
+
+
+def test_the_wheel_holds_the_library_and_none_of_the_workshop(wheel: Path) -> None:
+    names = zipfile.ZipFile(wheel).namelist()
+    top = {name.split("/")[0] for name in names}
+    assert top == {"crawler_gym", wheel.name.split("-")[0] + "-" + wheel.name.split("-")[1] + ".dist-info"}
+    files = [name for name in names if name.startswith("crawler_gym/")]
+    # what a user runs: the envs, the protocol, its suites, the training entry and its default configs
+    for shipped in ("crawler_gym/envs/crawler_env.py", "crawler_gym/evaluation/protocol.py", "crawler_gym/evaluation/cli_leaderboard.py",
+                    "crawler_gym/data/suites/standard.yaml", "crawler_gym/data/train/ppo.yml", "crawler_gym/data/train/sac.yml",
+                    "crawler_gym/training/run.py", "crawler_gym/training/ledger.py", "crawler_gym/bench/__init__.py"):  # fmt: skip
+        assert shipped in files, shipped
+    # no test fixture, experiment config, board writer, paper study or card writer
+    workshop = [name for name in files if re.search(r"/(experiments|paper|tests?)/|fakes|testing\.py|cards\.py|suite_design|"
+                                                      r"cost_plots|cell_plots|cost_score|robustness\.py", name)]  # fmt: skip
+    assert not workshop, workshop
+    sources = {name: zipfile.ZipFile(wheel).read(name).decode() for name in files if name.endswith(".py")}
+    assert len(sources) == len(list((REPO / "crawler_gym").rglob("*.py")))
+    named = [f"{name}: {text!r}" for name, source in sources.items() for text in _code_strings(source) if REPOSITORY_PATH.search(text)]
+    assert not named, named
+    imports = [name for name, source in sources.items() if re.search(r"^\s*(from|import) (train|evaluate|tests)\b", source, re.M)]
+    assert not imports, imports
+
+
+@pytest.mark.slow  # installs the wheel, runs an episode and 512 training steps (~40 s)
+def test_a_wheel_installed_elsewhere_runs_eval_train_and_leaderboard(tmp_path: Path, wheel: Path) -> None:
     pytest.importorskip("stable_baselines3")
     site = tmp_path / "site"
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(_build_wheel(tmp_path))],
+        [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
         check=True, capture_output=True, text=True,
     )  # fmt: skip
     work = tmp_path / "work"
     work.mkdir()
-    (work / "tiny.yaml").write_text(TINY_SUITE)
+    suite = tmp_path / "tiny.yaml"  # outside the working directory, which starts empty
+    suite.write_text(TINY_SUITE)
     # PYTHONPATH comes before the venv's editable finder, so the wheel's copy is the one imported.
     env = {**os.environ, "PYTHONPATH": str(site), "MPLBACKEND": "Agg"}
     script = str(site / "bin" / "crawler-gym")
@@ -88,11 +135,15 @@ def test_a_wheel_installed_elsewhere_runs_eval_train_and_leaderboard(tmp_path: P
     where = run("-c", "import crawler_gym; from crawler_gym.evaluation.suites import load_suite; "
                       "print(crawler_gym.__file__); print(len(load_suite('smoke')))")  # fmt: skip
     assert where.splitlines() == [str(site / "crawler_gym" / "__init__.py"), "24"]
-    assert "1 episodes" in run(script, "eval", "--policy", "geometric", "--suite", "tiny.yaml", "--workers", "1", "--no-progress")
+    # the main job on its defaults but the suite (one episode) and the cache
+    assert "1 episodes" in run(script, "eval", "--policy", "geometric", "--suite", str(suite), "--workers", "1", "--no-progress",
+                               "--no-cache")  # fmt: skip
     assert (work / "runs" / "eval" / "results" / "geometric__tiny.json").is_file()
+    assert sorted(p.name for p in work.iterdir()) == ["runs"]  # nothing else written where it ran
     run(script, "train", "--algo", "ppo", "--env", "CrawlerStep-v0", "--timesteps", "512", "--n-envs", "1",
         "--no-progress-bar", "--run-dir", "runs/ppo")  # fmt: skip
     assert (work / "runs" / "ppo" / "model.zip").is_file()
     assert "crawler_gym/data/train/ppo.yml" in (work / "runs" / "ppo" / "config.yml").read_text()
-    run(script, "leaderboard", "--results-dir", "runs/eval/results", "--out", "LEADERBOARD.md", "--readme", "-")
-    assert "geometric" in (work / "LEADERBOARD.md").read_text()
+    out = run(script, "leaderboard", "runs/eval/results", "--out", "LEADERBOARD.md")
+    board = (work / "LEADERBOARD.md").read_text()
+    assert "## Suite `tiny`" in board and "| geometric | reference |" in board and board in out
