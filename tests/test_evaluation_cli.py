@@ -104,15 +104,15 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     out = capsys.readouterr().out
     rows = [line for line in out.splitlines() if any(f" | {kind} | " in line for kind in ("reference", "agent", "baseline"))]
     assert [row.split(" | ")[0].strip("| ") for row in rows[:3]] == ["geometric", "level", "random"]
-    assert "## Suite `fakecli`" in out and "Score over 3 cells, normalised by `geometric`." in out
+    assert "## Suite `fakecli`" in out and "one level a cell leaves the level bootstrap nothing to resample" in out
     assert "difference to `geometric` (points)" in out and "evaluate/" not in out
     files = [str(results / "level__fakecli.json"), str(results / "random__fakecli.json")]
     compared = tmp_path / "compared.md"
     assert cli_leaderboard.run(_parse(cli_leaderboard, [*files, "--reference", "random", "--out", str(compared)])) == 0
     written = compared.read_text()
-    assert "normalised by `random`" in written and "difference to `random` (points)" in written and "geometric" not in written
-    level_row = next(line for line in written.splitlines() if line.startswith("| level |"))
-    assert "| 1.00 [1.00, 1.00] (levels) |" in level_row  # the same episodes as the reference: a score of 1 exactly
+    assert "difference to `random` (points)" in written and "geometric" not in written
+    headline = next(line for line in written.splitlines() if line.startswith("| level | 33.3 %"))
+    assert "| +0.0 [+0.0, +0.0] |" in headline  # the same episodes as the reference: no difference at all
     with pytest.raises(ValueError, match=r"--reference 'geometric' is no row of the results given; their rows: level, random"):
         cli_leaderboard.run(_parse(cli_leaderboard, files))
     with pytest.raises(FileNotFoundError, match="no results file or folder 'missing.json'"):

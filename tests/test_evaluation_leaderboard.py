@@ -192,3 +192,31 @@ def test_render_empty_folder_and_missing_folder(tmp_path: Path) -> None:
     assert "No results yet" in render_leaderboard(tmp_path)
     with pytest.raises(ResultsError, match="does not exist"):
         render_leaderboard(tmp_path / "missing")
+
+
+def test_the_wheels_comparison_ranks_any_results_files_against_a_reference(tmp_path: Path) -> None:
+    from crawler_gym.evaluation.leaderboard import load_results_dir, render_comparison
+
+    _write_all(tmp_path)
+    text = render_comparison(load_results_dir(tmp_path), reps=2000)
+    table = [line for line in text.splitlines() if line.startswith("| ") and " | unit | " not in line][1:5]
+    assert [line.split(" | ")[0].strip("| ") for line in table] == ["geometric", "ppo", "random", "fixed"]
+    # geometric's mean over the 3 tasks is (1.0 + 0.0 + 0.6) / 3; ppo's 3 runs (0.8, 0, 0.6) over it = 0.875
+    assert "| 0.88 [" in table[1] and "Score over 3 cells, normalised by `geometric`." in text
+    assert "### Headline: success with each family weighted once (`unit`)" in text and "(docs/benchmark.md)" not in text
+    assert "evaluate/" not in text and "plots/" not in text  # no figure, no repository path
+
+    # one level a cell: one run has nothing to resample, three runs keep their interval over runs
+    single = tmp_path / "single"
+    single.mkdir()
+    for policy, kind, runs in [("geometric", "reference", [0]), ("ppo", "agent", [0, 1, 2])]:
+        records = [r for run in runs for r in _episodes(policy, "step", 0.1, 1 if run else 0, total=1, run=run)]
+        records += [r for run in runs for r in _episodes(policy, "slope", 0.5, 1, total=1, run=run)]
+        meta = make_metadata(policy, kind, "unit", seeds=runs, command="c", env="e", commit="abc1234")
+        write_results(results_path(single, policy, "unit"), records, meta)
+    text = render_comparison(load_results_dir(single), reps=200)
+    main_table = [line.split(" | ") for line in text.splitlines() if line.endswith(" | `c` |")]
+    scores = {cells[0].strip("| "): cells[4] for cells in main_table}
+    # ppo: step 2 of 3 runs, slope 3 of 3 -> (2/3 + 1) / 2 over the reference's (0 + 1) / 2 = 1.67
+    assert scores["geometric"] == "n/a" and scores["ppo"].startswith("1.67 [")
+    assert "n/a: one run and one level a cell, nothing to resample." in text
