@@ -35,6 +35,14 @@ entries:
 """
 
 
+@pytest.fixture(autouse=True)
+def _fake_env_is_scorable(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The rl-zoo runs here trained on the stand-in env, outside crawler_gym (scored in this process: --workers 1)."""
+    from crawler_gym.evaluation import models
+
+    monkeypatch.setattr(models, "SCORABLE_ENV_PACKAGES", (*models.SCORABLE_ENV_PACKAGES, "tests"))
+
+
 @pytest.fixture(scope="module")
 def zoo_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """``python -m rl_zoo3.train`` on the fake env with ``control: full`` (6 actions) and normalised observations."""
