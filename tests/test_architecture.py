@@ -176,7 +176,7 @@ def _code_strings(tree: ast.AST) -> list[tuple[int, str]]:
     for node in ast.walk(tree):
         if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
             first = node.body[0]
-            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
                 docstrings.add(id(first.value))
     return [
         (node.lineno, node.value) for node in ast.walk(tree)
@@ -195,7 +195,8 @@ def test_no_module_of_the_package_names_a_repository_path() -> None:
     named = []
     for path in sorted(PACKAGE.rglob("*.py")):
         tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        named += [f"{path.relative_to(ROOT)}:{line}: {text!r}" for line, text in _code_strings(tree) if REPOSITORY_PATH.search(text)]
+        where = path.relative_to(ROOT)
+        named += [f"{where}:{line}: {text!r}" for line, text in _code_strings(tree) if REPOSITORY_PATH.search(text)]
     assert not named, "repository paths in the package's code:\n" + "\n".join(named)
 
 

@@ -113,7 +113,7 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert "difference to `random` (points)" in written and "geometric" not in written
     headline = next(line for line in written.splitlines() if line.startswith("| level | 33.3 %"))
     assert "| +0.0 [+0.0, +0.0] |" in headline  # the same episodes as the reference: no difference at all
-    with pytest.raises(ValueError, match=r"--reference 'geometric' is no row of the results given; their rows: level, random"):
+    with pytest.raises(ValueError, match=r"--reference 'geometric' is no row of the results given; their rows: level, rand"):
         cli_leaderboard.run(_parse(cli_leaderboard, files))
     with pytest.raises(FileNotFoundError, match="no results file or folder 'missing.json'"):
         cli_leaderboard.run(_parse(cli_leaderboard, ["missing.json"]))

@@ -86,7 +86,10 @@ def _code_strings(source: str) -> list[str]:
         if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body
         and isinstance(node.body[0], ast.Expr) and isinstance(node.body[0].value, ast.Constant)
     }  # fmt: skip
-    return [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docstrings]
+    return [
+        n.value for n in ast.walk(tree)
+        if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docstrings
+    ]  # fmt: skip
 
 
 def test_the_wheel_holds_the_library_and_none_of_the_workshop(wheel: Path) -> None:
@@ -95,19 +98,23 @@ def test_the_wheel_holds_the_library_and_none_of_the_workshop(wheel: Path) -> No
     assert top == {"crawler_gym", wheel.name.split("-")[0] + "-" + wheel.name.split("-")[1] + ".dist-info"}
     files = [name for name in names if name.startswith("crawler_gym/")]
     # what a user runs: the envs, the protocol, its suites, the training entry and its default configs
-    for shipped in ("crawler_gym/envs/crawler_env.py", "crawler_gym/evaluation/protocol.py", "crawler_gym/evaluation/cli_leaderboard.py",
-                    "crawler_gym/data/suites/standard.yaml", "crawler_gym/data/train/ppo.yml", "crawler_gym/data/train/sac.yml",
-                    "crawler_gym/training/run.py", "crawler_gym/training/ledger.py", "crawler_gym/bench/__init__.py"):  # fmt: skip
-        assert shipped in files, shipped
+    shipped = ["envs/crawler_env.py", "evaluation/protocol.py", "evaluation/cli_leaderboard.py",
+               "data/suites/standard.yaml", "data/train/ppo.yml", "data/train/sac.yml", "training/run.py",
+               "training/ledger.py", "bench/__init__.py"]
+    assert [f"crawler_gym/{name}" for name in shipped if f"crawler_gym/{name}" not in files] == []
     # no test fixture, experiment config, board writer, paper study or card writer
-    workshop = [name for name in files if re.search(r"/(experiments|paper|tests?)/|fakes|testing\.py|cards\.py|suite_design|"
-                                                      r"cost_plots|cell_plots|cost_score|robustness\.py", name)]  # fmt: skip
+    workshop_file = re.compile(
+        r"/(experiments|paper|tests?)/|fakes|testing\.py|cards\.py|suite_design|cost_plots|cell_plots|cost_score|robustness\.py"
+    )
+    workshop = [name for name in files if workshop_file.search(name)]
     assert not workshop, workshop
     sources = {name: zipfile.ZipFile(wheel).read(name).decode() for name in files if name.endswith(".py")}
     assert len(sources) == len(list((REPO / "crawler_gym").rglob("*.py")))
-    named = [f"{name}: {text!r}" for name, source in sources.items() for text in _code_strings(source) if REPOSITORY_PATH.search(text)]
+    named = [f"{name}: {t!r}" for name, code in sources.items() for t in _code_strings(code)
+             if REPOSITORY_PATH.search(t)]  # fmt: skip
     assert not named, named
-    imports = [name for name, source in sources.items() if re.search(r"^\s*(from|import) (train|evaluate|tests)\b", source, re.M)]
+    workshop_import = re.compile(r"^\s*(from|import) (train|evaluate|tests)\b", re.M)
+    imports = [name for name, source in sources.items() if workshop_import.search(source)]
     assert not imports, imports
 
 
@@ -136,8 +143,8 @@ def test_a_wheel_installed_elsewhere_runs_eval_train_and_leaderboard(tmp_path: P
                       "print(crawler_gym.__file__); print(len(load_suite('smoke')))")  # fmt: skip
     assert where.splitlines() == [str(site / "crawler_gym" / "__init__.py"), "24"]
     # the main job on its defaults but the suite (one episode) and the cache
-    assert "1 episodes" in run(script, "eval", "--policy", "geometric", "--suite", str(suite), "--workers", "1", "--no-progress",
-                               "--no-cache")  # fmt: skip
+    main_job = ["eval", "--policy", "geometric", "--suite", str(suite), "--workers", "1", "--no-progress", "--no-cache"]
+    assert "1 episodes" in run(script, *main_job)
     assert (work / "runs" / "eval" / "results" / "geometric__tiny.json").is_file()
     assert sorted(p.name for p in work.iterdir()) == ["runs"]  # nothing else written where it ran
     run(script, "train", "--algo", "ppo", "--env", "CrawlerStep-v0", "--timesteps", "512", "--n-envs", "1",

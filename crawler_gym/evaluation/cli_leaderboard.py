@@ -48,11 +48,15 @@ def run(args: argparse.Namespace) -> int:
     for path, result in by_file.items():  # one row a (policy, suite): a second file would replace the first unseen
         first = seen.setdefault((result.policy, result.suite), path)
         if first != path:
-            raise ValueError(f"{path} and {first} both hold policy {result.policy!r} on suite {result.suite!r}; give one")
+            raise ValueError(
+                f"{path} and {first} both hold policy {result.policy!r} on suite {result.suite!r}; give one"
+            )
     results = list(by_file.values())
     policies = sorted({r.policy for r in results})
     if args.reference not in policies:
-        raise ValueError(f"--reference {args.reference!r} is no row of the results given; their rows: {', '.join(policies)}")
+        raise ValueError(
+            f"--reference {args.reference!r} is no row of the results given; their rows: {', '.join(policies)}"
+        )
     text = render_comparison(results, args.reference)
     if args.out is not None:
         output_file(args.out, "--out").write_text(text)

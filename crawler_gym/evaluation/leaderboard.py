@@ -389,24 +389,31 @@ def render_comparison(
         edges = suite_edges(suite, suite_results)
         rows, used = compute_rows(ranked, edges, reference_policy, reps=reps)
         # one level a cell (the robustness suite): the level bootstrap has nothing to resample
-        single = {r.policy for r in ranked if r.records and all(
-            outcomes.size == 1 for cells in _task_outcomes(r.records, edges).values() for outcomes in cells.values())}  # fmt: skip
-        rows = [dataclasses.replace(r, score=None, score_method="") if r.score_method == "levels" and r.policy in single else r
-                for r in rows]  # fmt: skip
+        single = {r.policy for r in ranked if r.records and _one_level_a_cell(r.records, edges)}
+        rows = [
+            dataclasses.replace(r, score=None, score_method="") if r.score_method == "levels" and r.policy in single
+            else r for r in rows
+        ]  # fmt: skip
         rows.sort(key=lambda r: (-(r.score.estimate if r.score else -math.inf), -r.success.estimate, r.policy))
         used = used if any(r.score is not None for r in rows) else ()
         lines += [f"## Suite `{suite}`", ""]
-        lines += (render_rows(rows) if rows else ["No complete results on this suite: the files below are partial."]) + [""]
+        none = ["No complete results on this suite: the files below are partial."]
+        lines += (render_rows(rows) if rows else none) + [""]
         if used:
             lines += [f"Score over {len(used)} cells, normalised by `{reference_policy}`."
                       + (" n/a: one run and one level a cell, nothing to resample." if single else ""), ""]  # fmt: skip
         elif rows and single:
             lines += ["No normalised score: one level a cell leaves the level bootstrap nothing to resample.", ""]
         elif rows:
-            lines += [f"No normalised score: no complete results of the reference `{reference_policy}` on this suite.", ""]
+            missing = f"No normalised score: no complete results of the reference `{reference_policy}` on this suite."
+            lines += [missing, ""]
         lines += provenance(rows)
         if rows:
             reference = reference_in(ranked, reference_policy)
             lines += ranking.render_ranking(headline_rows(ranked, reference_policy), reference, suite)
         lines += render_partial(suite_results, suite)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _one_level_a_cell(records: Sequence[EpisodeRecord], edges: Sequence[float]) -> bool:
+    return all(outcomes.size == 1 for cells in _task_outcomes(records, edges).values() for outcomes in cells.values())

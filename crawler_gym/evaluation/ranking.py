@@ -305,7 +305,9 @@ def _table(header: Sequence[str], body: Sequence[Sequence[str]]) -> list[str]:
     return lines + ["| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |" for cells in body]
 
 
-def render_ranking(rows: Sequence[RankingRow], reference: str | None, suite: str, protocol_doc: str | None = None) -> list[str]:
+def render_ranking(
+    rows: Sequence[RankingRow], reference: str | None, suite: str, protocol_doc: str | None = None
+) -> list[str]:
     """The headline table and the cost table of one suite, with their notes, as Markdown lines
     (``protocol_doc``: a guide to the protocol the headline note cites, e.g. the project's own)."""
     if not rows:
