@@ -377,7 +377,7 @@ def build(name: str, runs: list[Path], out_root: Path = Path("baselines")) -> Pa
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m train.cards", description=__doc__)
     parser.add_argument("--name", required=True, help="baseline name, e.g. ppo or residual-ppo")
     parser.add_argument("--runs", nargs="+", type=Path, help="run folders, one per seed")
     parser.add_argument("--out", type=Path, default=Path("baselines"))
