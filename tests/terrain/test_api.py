@@ -21,6 +21,7 @@ from crawler_gym.terrain import (
 )
 from crawler_gym.terrain.common import edge_crossing
 from crawler_gym.terrain.geometry import box_row, box_top_z
+from tests.paths import REPO_ROOT
 
 
 @pytest.mark.parametrize("family", FAMILIES)
@@ -175,11 +176,9 @@ def test_course_helpers_on_a_straight_course() -> None:
 
 
 def test_docs_parameter_tables_are_current() -> None:
-    from pathlib import Path
-
     from crawler_gym.terrain import parameter_tables_markdown
 
-    readme = Path(__file__).resolve().parents[1] / "docs" / "terrain" / "README.md"
+    readme = REPO_ROOT / "docs" / "terrain" / "README.md"
     if not readme.exists():
         pytest.skip("docs/terrain/README.md not in this checkout")
     assert parameter_tables_markdown() in readme.read_text(), (

@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,6 +20,7 @@ from crawler_gym.evaluation.metrics import (
     difficulty_bucket,
     family_of,
 )
+from tests.paths import REPO_ROOT
 
 
 def _info(**overrides: Any) -> dict[str, Any]:
@@ -294,7 +294,7 @@ def test_every_maintained_results_file_loads() -> None:
     from crawler_gym.contract import POLICY_NAMES
     from crawler_gym.evaluation.suites import load_suite
 
-    results = load_results_dir(Path(__file__).resolve().parents[1] / "evaluate" / "results")
+    results = load_results_dir(REPO_ROOT / "evaluate" / "results")
     rows = {(r.suite, r.policy) for r in results}
     # every built-in policy has its row on the leaderboard's suites, and every file is complete
     assert {(suite, p) for suite in ("standard", "robustness") for p in POLICY_NAMES} <= rows

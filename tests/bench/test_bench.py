@@ -11,6 +11,7 @@ import pytest
 
 from crawler_gym import bench
 from crawler_gym.cli import main
+from tests.paths import REPO_ROOT
 
 
 def test_bench_prints_a_table_and_writes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -124,7 +125,7 @@ def test_scaling_section_runs_two_processes(tmp_path: Path) -> None:
 
 def test_the_substep_cost_script_compares_trees_with_one_output_line() -> None:
     """tools/substep_cost.py (the old-vs-new ratio of docs/traction.md) runs and prints both workloads."""
-    script = Path(__file__).resolve().parents[1] / "tools" / "substep_cost.py"
+    script = REPO_ROOT / "tools" / "substep_cost.py"
     out = subprocess.run([sys.executable, str(script), "probe"], capture_output=True, text=True, timeout=120, check=True).stdout
     line = next(line for line in out.splitlines() if line.startswith("probe "))
     costs = [float(part.split("us/substep")[0].split(":")[-1]) for part in line.split(" | ")]

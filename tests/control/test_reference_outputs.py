@@ -11,17 +11,17 @@ the default controller and four variants. ``tools/geometric_reference.py`` wrote
 from __future__ import annotations
 
 import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from crawler_gym.control.geometric import GeometricController
+from tests.paths import REPO_ROOT, TEST_DATA
 
-DATA = np.load(Path(__file__).parent / "data" / "geometric_reference.npz")
+DATA = np.load(TEST_DATA / "geometric_reference.npz")
 # The recorder (tools/geometric_reference.py) names the controllers it recorded and their fields:
 # the test checks exactly those, and that the file holds them.
-_spec = importlib.util.spec_from_file_location("geometric_reference", Path(__file__).parents[1] / "tools" / "geometric_reference.py")
+_spec = importlib.util.spec_from_file_location("geometric_reference", REPO_ROOT / "tools" / "geometric_reference.py")
 _recorder = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_recorder)
 VARIANTS = _recorder.VARIANTS

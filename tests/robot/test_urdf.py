@@ -20,8 +20,9 @@ from crawler_gym.robot.urdf import (
     mesh_files,
     urdf_text,
 )
+from tests.paths import REPO_ROOT
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
+ASSETS = REPO_ROOT / "assets"
 
 
 def test_committed_assets_match_default_spec(tmp_path: Path) -> None:

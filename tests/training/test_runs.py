@@ -15,8 +15,8 @@ pytest.importorskip("stable_baselines3")
 
 from crawler_gym.training.config import DEFAULT_CONFIG_DIR, load_config  # noqa: E402
 from crawler_gym.training.run import TrainArgs, train  # noqa: E402
+from tests.paths import REPO_ROOT
 
-REPO = Path(__file__).resolve().parents[1]
 TINY = {
     "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": "dict(net_arch=[32])"},
     "sac": {"learning_starts": 32, "batch_size": 32, "buffer_size": 1000, "train_freq": 8,
@@ -320,7 +320,7 @@ def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):
 
     from crawler_gym.training.cards import evaluation_lines
 
-    committed = REPO / "evaluate" / "results"
+    committed = REPO_ROOT / "evaluate" / "results"
     for suite in ("standard", "robustness"):
         data = json.loads((committed / f"geometric__{suite}.json").read_text())
         (tmp_path / f"geometric__{suite}.json").write_text(json.dumps(data))
@@ -349,7 +349,7 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
 
     # the reference's standard-suite episodes stand in for its validation results (a results file is
     # checked against the suite it names, so they keep naming theirs)
-    data = json.loads((REPO / "evaluate" / "results" / "geometric__standard.json").read_text())
+    data = json.loads((REPO_ROOT / "evaluate" / "results" / "geometric__standard.json").read_text())
     (tmp_path / "geometric__validation.json").write_text(json.dumps(data))
     data["metadata"].update(policy="cnn-300k", kind="agent", policy_specs=["cnn-300k"])
     for i, record in enumerate(data["records"]):
