@@ -19,23 +19,15 @@ from crawler_gym.control.geometric import (
     roll_pitch_from_gradient,
     rotation_matrix,
 )
-from crawler_gym.contract import PATCH_GRID, PROPRIO, PROPRIO_SIZE
+from crawler_gym.contract import PATCH_GRID, PROPRIO_SIZE
 from crawler_gym.robot.spec import DEFAULT_SPEC
+from tests.control.observations import patch_observation as make_obs
 
 R = DEFAULT_SPEC.pulley_radius_m
 L_F = DEFAULT_SPEC.flipper_length_m
 JOINT_X = DEFAULT_SPEC.body_length_m / 2
 X, Y = np.moveaxis(PATCH_GRID.cell_centres_base(), -1, 0)
 RES = PATCH_GRID.resolution_m
-
-
-def make_obs(heights, v_mps=0.0, omega_radps=0.0, roll_rad=0.0, pitch_rad=0.0, flipper_angles_rad=(0, 0, 0, 0)):
-    proprio = np.zeros(PROPRIO_SIZE, dtype=np.float32)
-    proprio[PROPRIO["roll"]] = roll_rad
-    proprio[PROPRIO["pitch"]] = pitch_rad
-    proprio[PROPRIO["flipper_angles"]] = flipper_angles_rad
-    proprio[PROPRIO["command"]] = (v_mps, omega_radps)
-    return {"proprio": proprio, "heightmap": np.asarray(heights, dtype=np.float32)}
 
 
 def flat(offset_m=0.0):

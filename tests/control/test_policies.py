@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from crawler_gym.contract import PATCH_GRID, POLICY_NAMES, PROPRIO, PROPRIO_SIZE
+from crawler_gym.contract import PATCH_GRID, POLICY_NAMES
 from crawler_gym.control import (
     FixedPolicy,
     GeometricController,
@@ -19,6 +19,7 @@ from crawler_gym.control import (
 )
 from crawler_gym.envs.actions import ActionMapper
 from crawler_gym.robot.spec import DEFAULT_SPEC
+from tests.control.observations import patch_observation
 
 R = DEFAULT_SPEC.pulley_radius_m
 X = PATCH_GRID.cell_centres_base()[..., 0]
@@ -27,11 +28,7 @@ DT = 0.05
 
 
 def make_obs(heights, v_mps=0.3, omega_radps=0.0, flipper_angles_rad=(0.0, 0.0, 0.0, 0.0), pitch_rad=0.0):
-    proprio = np.zeros(PROPRIO_SIZE, dtype=np.float32)
-    proprio[PROPRIO["pitch"]] = pitch_rad
-    proprio[PROPRIO["flipper_angles"]] = flipper_angles_rad
-    proprio[PROPRIO["command"]] = (v_mps, omega_radps)
-    return {"proprio": proprio, "heightmap": np.asarray(heights, dtype=np.float32)}
+    return patch_observation(heights, v_mps, omega_radps, pitch_rad=pitch_rad, flipper_angles_rad=flipper_angles_rad)
 
 
 FLAT = np.full(PATCH_GRID.shape, -R)

@@ -22,13 +22,6 @@ WINDOW_S = 1.0
 TOLERANCE = 0.10
 
 
-@pytest.fixture(scope="module")
-def sim():
-    s = Simulation()
-    yield s
-    s.close()
-
-
 def _window_ratios(sim: Simulation, v_mps: float, yaw_rate: float, flipper_rad: float, closed_loop: bool,
                    seconds: float = 6.0) -> np.ndarray:
     """Measured / wanted yaw rate over consecutive 1 s windows after the settling time."""

@@ -12,13 +12,6 @@ from crawler_gym.sim import Simulation
 from crawler_gym.sim.scenarios import CONTROL_DT_S, incline_boxes, pose_on_incline
 
 
-@pytest.fixture(scope="module")
-def sim():
-    s = Simulation()
-    yield s
-    s.close()
-
-
 def _run(sim: Simulation, seconds: float) -> None:
     n = round(CONTROL_DT_S / sim.physics_dt_s)
     for _ in range(round(seconds / CONTROL_DT_S)):

@@ -14,13 +14,6 @@ from crawler_gym.sim.scenarios import CONTROL_DT_S, StepClimbSchedule, step_boxe
 STEP_X_M = 1.0
 
 
-@pytest.fixture(scope="module")
-def sim():
-    s = Simulation()
-    yield s
-    s.close()
-
-
 def test_flippers_follow_targets_within_the_speed_limit_in_the_air(sim: Simulation) -> None:
     sim.load_terrain(np.zeros((0, 10)))
     sim.reset_robot((0.0, 0.0, 1.0), 0.0)

@@ -16,13 +16,6 @@ from crawler_gym.sim import Simulation
 from crawler_gym.sim.scenarios import incline_boxes, pose_on_incline
 
 
-@pytest.fixture(scope="module")
-def sim():
-    s = Simulation()
-    yield s
-    s.close()
-
-
 def _settled_on_incline(sim: Simulation, incline_deg: float, heading_deg: float, across_offset_m: float = 0.0,
                         width_m: float = 6.0) -> None:  # fmt: skip
     incline = math.radians(incline_deg)

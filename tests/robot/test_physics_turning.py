@@ -21,13 +21,6 @@ TOLERANCE = 0.05
 RAISED = (0.5, 0.5, 0.5, 0.5)  # only the main tracks on the ground
 
 
-@pytest.fixture(scope="module")
-def sim():
-    s = Simulation()
-    yield s
-    s.close()
-
-
 def _yaw_ratio(sim: Simulation, v_mps: float, omega_radps: float, seconds: float = 5.0) -> tuple[float, float]:
     """(yaw rate / no-slip yaw rate, mean speed of the body centre) after 1 s to get going."""
     sim.load_terrain(np.zeros((0, 10)))

@@ -38,15 +38,15 @@ def short_run_args(tmp_path: Path, algo: str, mode: str, **kw) -> TrainArgs:
     )  # fmt: skip
 
 
-def logged_scalars(run_dir: Path, tag: str) -> list[float]:
-    """Every value of the TensorBoard scalar ``tag`` in the run's event files (tensorboard imported
-    here: a module using this still collects without it)."""
+def logged_scalars(run_dir: Path) -> dict[str, list[float]]:
+    """Every TensorBoard scalar of the run by tag, its values over the run's event files (tensorboard
+    is imported here, so that a module using this collects without it)."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    values = []
+    scalars: dict[str, list[float]] = {}
     for event_file in (run_dir / "tb").rglob("events.out.tfevents.*"):
         acc = EventAccumulator(str(event_file))
         acc.Reload()
-        if tag in acc.Tags()["scalars"]:
-            values += [e.value for e in acc.Scalars(tag)]
-    return values
+        for tag in acc.Tags()["scalars"]:
+            scalars.setdefault(tag, []).extend(e.value for e in acc.Scalars(tag))
+    return scalars

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from crawler_gym.training.curriculum import CurriculumParams, DifficultyCurriculum
+from tests.training.short_runs import logged_scalars
 
 
 class _Scripted(gym.Env):
@@ -83,7 +84,6 @@ def test_a_crawler_env_gets_the_curriculum_level() -> None:
 def test_training_with_the_curriculum_logs_its_level(tmp_path) -> None:
     pytest.importorskip("stable_baselines3")
     import yaml
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     from crawler_gym.training.run import TrainArgs, train
 
@@ -95,12 +95,7 @@ def test_training_with_the_curriculum_logs_its_level(tmp_path) -> None:
                               config_path=str(config), eval_freq=10_000, eval_episodes=1, checkpoint_freq=10_000,
                               progress_bar=False, vec_env="dummy", curriculum=True))  # fmt: skip
     assert yaml.safe_load((run_dir / "args.yml").read_text())["curriculum"] is True
-    values = []
-    for event_file in (run_dir / "tb").rglob("events.out.tfevents.*"):
-        acc = EventAccumulator(str(event_file))
-        acc.Reload()
-        if "crawler/difficulty" in acc.Tags()["scalars"]:
-            values += [e.value for e in acc.Scalars("crawler/difficulty")]
+    values = logged_scalars(run_dir).get("crawler/difficulty", [])
     # 32-step episodes end out of time, short of the goal: the level starts at 0 and stays there (without
     # the curriculum each episode would draw its difficulty uniformly in [0, 1])
     assert values and max(values) == pytest.approx(0.0)

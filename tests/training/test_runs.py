@@ -13,7 +13,7 @@ pytest.importorskip("stable_baselines3")
 
 from crawler_gym.training.config import DEFAULT_CONFIG_DIR, load_config  # noqa: E402
 from crawler_gym.training.run import train  # noqa: E402
-from tests.training.short_runs import short_run_args  # noqa: E402
+from tests.training.short_runs import logged_scalars, short_run_args  # noqa: E402
 
 
 @pytest.mark.slow
@@ -25,13 +25,7 @@ def test_short_run_writes_a_complete_run_folder(tmp_path, algo, mode):
     assert list((run_dir / "checkpoints").glob("model_*_steps.zip"))
     events = list((run_dir / "tb").rglob("events.out.tfevents.*"))
     assert events
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
-    tags = set()
-    for event_file in events:
-        acc = EventAccumulator(str(event_file))
-        acc.Reload()
-        tags |= set(acc.Tags()["scalars"])
+    tags = set(logged_scalars(run_dir))
     assert {"crawler/success_rate", "crawler/tip_over_rate", "crawler/progress", "crawler/flipper_collisions",
             "reward_terms/progress", "reward_terms/tilt"} <= tags
 

@@ -11,6 +11,7 @@ import yaml
 from crawler_gym.contract import CONTROL_DT_S
 from crawler_gym.training.config import load_config, parse_env_wrapper
 from crawler_gym.training.wrappers import ResidualPenalty
+from tests.training.short_runs import logged_scalars
 
 PATH = "crawler_gym.training.wrappers.ResidualPenalty"
 
@@ -61,8 +62,6 @@ def test_env_wrapper_takes_rl_zoo_entries_and_names_what_is_allowed(tmp_path):
 @pytest.mark.slow
 def test_a_training_with_the_penalty_logs_its_term(tmp_path):
     pytest.importorskip("stable_baselines3")
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
     from crawler_gym.training.run import TrainArgs, train
 
     config = tmp_path / "ppo.yml"
@@ -74,12 +73,7 @@ def test_a_training_with_the_penalty_logs_its_term(tmp_path):
         algo="ppo", env_id="CrawlerStep-v0", timesteps=128, action_mode="residual", run_dir=str(tmp_path / "run"),
         config_path=str(config), eval_freq=64, eval_episodes=1, progress_bar=False, vec_env="dummy", curriculum=True,
     ))  # fmt: skip
-    values = []
-    for event_file in (run_dir / "tb").rglob("events.out.tfevents.*"):
-        acc = EventAccumulator(str(event_file))
-        acc.Reload()
-        if "reward_terms/residual" in acc.Tags()["scalars"]:
-            values += [e.value for e in acc.Scalars("reward_terms/residual")]
+    values = logged_scalars(run_dir).get("reward_terms/residual", [])
     # a Gaussian policy's sampled residual is never exactly zero, so every episode pays something
     assert values and all(v < 0 for v in values)
     assert yaml.safe_load((run_dir / "config.yml").read_text())["env_wrapper"] == [[PATH, {"weight": 1.0}]]
