@@ -3,7 +3,7 @@
     PYTHONPATH=<tree> python tools/geometric_reference.py [OUT]
 
 Run with the tree whose controller is the reference (8fa299f for the file in tests/): the test
-``tests/test_control_reference_outputs.py`` then checks that a faster implementation plans the same.
+``tests/control/test_reference_outputs.py`` then checks that a faster implementation plans the same.
 Records observations from the six envs (the controller plus a small seeded random residual, one
 observation every 25 steps of three episodes an env), keeps the 20 with the widest spread of angles
 and those of every 20th of the rest, adds 4 synthetic patches, and stores each variant's plans made

@@ -65,7 +65,7 @@ def test_unknown_skeleton_plane_raises():
 def test_expansion_margin_frees_the_stairs_dead_point():
     # Validation stairs level (0.14 m rise, 0.41 m run) on a smooth belt (no grousers, the load at
     # the pulleys: the belt this stall was found on; the default belt's grousers climb it, see
-    # tests/test_physics_edge_grip.py): with the paper's h_F (margin 0) the front flipper tips press
+    # tests/robot/test_physics_edge_grip.py): with the paper's h_F (margin 0) the front flipper tips press
     # the next riser just below its nosing and the robot stalls there; with a one-cell margin h_F
     # sees the nosing and the flippers land on it (see GeometricController). On the observation's patch:
     # the dead point comes from its 4 cm cells; the level's map puts h_F on 2 cm cells and has none here.

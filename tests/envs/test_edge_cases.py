@@ -148,7 +148,7 @@ BAD_ARGUMENTS = [
     ("stuck_time_s", 0.0, ValueError, r"stuck_time_s=0\.0"),
     ("stuck_time_s", "8", TypeError, r"stuck_time_s='8' \(str\) must be a finite number in \(0, inf\)"),  # None is allowed: never "stuck"
     ("time_budget_factor", 0.5, ValueError, r"time_budget_factor=0\.5 must be a finite number in \[1, inf\)"),
-    ("time_budget_factor", True, TypeError, r"time_budget_factor=True \(bool\)"),  # more in test_envs_time_budget.py
+    ("time_budget_factor", True, TypeError, r"time_budget_factor=True \(bool\)"),  # more in test_time_budget.py
     ("robot_spec", {"body_length_m": 0.45}, TypeError, r"robot_spec=.* \(dict\) must be a crawler_gym\.robot\.RobotSpec"),
     ("render_size", (0, 120), ValueError, r"render_size\[0\] \(width\)=0 must be an int >= 1"),
     ("render_size", (160, 120.0), TypeError, r"render_size\[1\] \(height\)=120\.0 \(float\) must be an int"),

@@ -1,6 +1,6 @@
 """Choosing where episodes run, and the mistakes a user can make there: an unknown backend, Ray not
 installed, a Ray address that is malformed or that nothing answers. Each is one line before any
-episode runs, with nothing left behind. (Episodes on Ray: tests/test_evaluation_ray.py.)"""
+episode runs, with nothing left behind. (Episodes on Ray: tests/evaluation/test_ray.py.)"""
 
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ TEST_RANGE = (2**31, 2**32)
 
 
 def test_standard_suite_shape() -> None:
-    """Benchmark v1: factorial cells (suite_design.py; the grids themselves: tests/test_suite_design.py)
+    """Benchmark v1: factorial cells (suite_design.py; the grids themselves: tests/workshop/test_suite_design.py)
     of five families, 8 level seeds a cell, every level at difficulty 0.5 with its cell's overrides."""
     suite = load_suite("standard")
     assert suite.split == "test" and suite.bucket_edges == (0.0, 1.0)
