@@ -62,16 +62,18 @@ from crawler_gym.evaluation.results import (  # noqa: F401
     write_results,
 )
 from crawler_gym.evaluation.stats import (
+    DEFAULT_SEED,
     Interval,
+    bootstrap_rng,
     mean_interval,
-    mean_of_stack,
+    percentile_interval,
     probability_of_improvement,
+    stratum_replicates,
     wilson_interval,
 )
 
 REFERENCE_POLICY = "geometric"
 DEFAULT_REPS = 20_000
-BOOTSTRAP_SEED = 20240601  # fixed so that regenerating LEADERBOARD.md gives the same text
 
 
 def default_kind(policy_spec: str) -> str:
@@ -152,17 +154,12 @@ def level_bootstrap_interval(
     """
     if scores.matrix.size == 0:
         raise ValueError("no tasks to score")
-    estimate = float(scores.matrix.mean())
-    stack = np.empty((reps, len(scores.runs), len(scores.tasks)), dtype=np.float64)
-    for i, run in enumerate(scores.runs):
-        for j, task in enumerate(scores.tasks):
-            outcomes = scores.outcomes[run][task]
-            draws = outcomes[rng.integers(0, outcomes.size, size=(reps, outcomes.size))].mean(axis=1)
-            stack[:, i, j] = draws / scores.reference_mean
-    replicates = mean_of_stack(stack)
-    alpha = (1.0 - confidence) / 2.0
-    lo, hi = np.percentile(replicates, [100 * alpha, 100 * (1 - alpha)])
-    return Interval(estimate, float(lo), float(hi))
+    cells = [(run, task) for run in scores.runs for task in scores.tasks]  # a stratum each
+    outcomes = np.concatenate([scores.outcomes[run][task] for run, task in cells])
+    strata = [cell for cell in cells for _ in scores.outcomes[cell[0]][cell[1]]]
+    cell_means = stratum_replicates(outcomes, strata, rng, reps).means()[:, :, 0]
+    replicates = (cell_means / scores.reference_mean).mean(axis=1)  # each cell once
+    return percentile_interval(float(scores.matrix.mean()), replicates, confidence)
 
 
 @dataclass(frozen=True)
@@ -192,7 +189,7 @@ def compute_rows(
     edges: Sequence[float] = DEFAULT_BUCKET_EDGES,
     reference_policy: str = REFERENCE_POLICY,
     reps: int = DEFAULT_REPS,
-    seed: int = BOOTSTRAP_SEED,
+    seed: int = DEFAULT_SEED,
 ) -> tuple[list[Row], tuple[Task, ...]]:
     """Rows for one suite's results, sorted by normalised score, then success; and the tasks scored.
 
@@ -216,7 +213,7 @@ def compute_rows(
         if reference_rates:
             scores = normalised_scores(records, reference_rates, edges)
             if scores.matrix.size:
-                rng = np.random.default_rng(seed)
+                rng = bootstrap_rng(seed)
                 if len(scores.runs) >= 2:
                     score, method = mean_interval(scores.matrix, rng, reps), "runs"
                 else:

@@ -45,10 +45,15 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from crawler_gym.evaluation.metrics import EpisodeRecord
-from crawler_gym.evaluation.stats import Interval
-
-RANKING_SEED = 20240601  # the leaderboard's bootstrap seed: the same text on every regeneration
-RANKING_REPS = 10_000
+from crawler_gym.evaluation.stats import (
+    DEFAULT_RESAMPLES,
+    DEFAULT_SEED,
+    Interval,
+    bootstrap_rng,
+    percentile_interval,
+    stratified_bootstrap,
+    stratified_mean,
+)
 
 
 @dataclass(frozen=True)
@@ -96,21 +101,11 @@ def discriminating_cells(records_by_policy: Mapping[str, Sequence[EpisodeRecord]
     return {cell for cell, seen in outcomes.items() if len(seen) > 1}
 
 
-def _rng(seed: int) -> np.random.Generator:
-    return np.random.default_rng(seed)
-
-
-def _percentile(estimate: float, replicates: np.ndarray, confidence: float) -> Interval:
-    alpha = (1.0 - confidence) / 2.0
-    low, high = np.percentile(replicates, [100.0 * alpha, 100.0 * (1.0 - alpha)])
-    return Interval(float(estimate), float(low), float(high))
-
-
 def success_cost(
     records: Sequence[EpisodeRecord],
     field: str,
-    seed: int = RANKING_SEED,
-    reps: int = RANKING_REPS,
+    seed: int = DEFAULT_SEED,
+    reps: int = DEFAULT_RESAMPLES,
     confidence: float = 0.95,
 ) -> Interval | None:
     """Mean of ``field`` over the successful episodes reporting it, with a level bootstrap within families.
@@ -128,19 +123,16 @@ def success_cost(
             by_family.setdefault(r.family, []).append(float(value))
     if not by_family:
         return None
-    rng = _rng(seed)
-    totals = np.zeros(reps)
-    count = 0
-    for family in sorted(by_family):  # a fixed order: the draws do not depend on the records' order
-        values = np.asarray(by_family[family])
-        draws = rng.integers(0, values.size, size=(reps, values.size))
-        totals += values[draws].sum(axis=1)
-        count += values.size
-    estimate = float(np.mean(np.concatenate([np.asarray(v) for v in by_family.values()])))
-    return _percentile(estimate, totals / count, confidence)
+    families = [family for family, values in by_family.items() for _ in values]
+    values = np.concatenate([np.asarray(v) for v in by_family.values()])
+    # Strata draw in sorted order: the draws do not depend on the records' order.
+    replicates = stratified_bootstrap(values, families, bootstrap_rng(seed), reps, weighting="rows")
+    return percentile_interval(float(np.mean(values)), replicates, confidence)
 
 
-def success_costs(records: Sequence[EpisodeRecord], seed: int = RANKING_SEED, reps: int = RANKING_REPS) -> dict[str, Interval | None]:
+def success_costs(
+    records: Sequence[EpisodeRecord], seed: int = DEFAULT_SEED, reps: int = DEFAULT_RESAMPLES
+) -> dict[str, Interval | None]:
     """Every shown cost of one row (:data:`COST_COLUMNS`), ``None`` where the records lack it."""
     return {c.field: success_cost(records, c.field, seed, reps) for c in COST_COLUMNS}
 
@@ -179,8 +171,8 @@ def _level_success(records: Sequence[EpisodeRecord]) -> dict[tuple[str, str], fl
 def paired_headlines(
     records_by_policy: Mapping[str, Sequence[EpisodeRecord]],
     reference: str | None,
-    seed: int = RANKING_SEED,
-    reps: int = RANKING_REPS,
+    seed: int = DEFAULT_SEED,
+    reps: int = DEFAULT_RESAMPLES,
     confidence: float = 0.95,
     cells: set[tuple[str, str]] | None = None,
 ) -> dict[str, Headline]:
@@ -207,24 +199,20 @@ def paired_headlines(
     # (the rows tie whatever is counted, and a rate of the whole suite says more than none).
     shared = counted or shared
     families = sorted({family for family, _ in shared})
-    estimates = np.zeros(len(policies))
-    replicates = np.zeros((len(policies), reps))
-    rng = _rng(seed)
-    for family in families:
-        levels = sorted(level for f, level in shared if f == family)
-        table = np.array([[per_level[p][(family, level)] for level in levels] for p in policies])  # (policies, levels)
-        draws = rng.integers(0, len(levels), size=(reps, len(levels)))  # the same levels for every policy
-        estimates += table.mean(axis=1)
-        replicates += table[:, draws].mean(axis=2)
-    estimates /= len(families)
-    replicates /= len(families)
+    ordered = sorted(shared)  # by family, then level: one row a level, one column a policy
+    table = np.array([[per_level[p][level] for p in policies] for level in ordered])
+    strata = [family for family, _ in ordered]
+    estimates = stratified_mean(table, strata)
+    replicates = stratified_bootstrap(table, strata, bootstrap_rng(seed), reps).T  # the same levels for every policy
     out: dict[str, Headline] = {}
     ref_index = policies.index(reference) if reference is not None else None
     for i, policy in enumerate(policies):
         difference = None
         if ref_index is not None:
-            difference = _percentile(estimates[i] - estimates[ref_index], replicates[i] - replicates[ref_index], confidence)
-        out[policy] = Headline(policy, _percentile(estimates[i], replicates[i], confidence), difference, len(shared),
+            gap = estimates[i] - estimates[ref_index]
+            difference = percentile_interval(gap, replicates[i] - replicates[ref_index], confidence)
+        success = percentile_interval(estimates[i], replicates[i], confidence)
+        out[policy] = Headline(policy, success, difference, len(shared),
                                len({cell_of[level] for level in shared}), len(shown), tuple(families))  # fmt: skip
     return out
 

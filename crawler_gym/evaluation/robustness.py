@@ -13,11 +13,11 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from crawler_gym.evaluation.metrics import EpisodeRecord
+from crawler_gym.evaluation.stats import DEFAULT_SEED, bootstrap_rng, paired_difference_interval
 from crawler_gym.evaluation.suite_design import ROBUSTNESS_CONDITIONS
 
 CONDITIONS: tuple[str, ...] = tuple(name for name, _, _ in ROBUSTNESS_CONDITIONS)
 NOMINAL = "nominal"
-ROBUSTNESS_SEED = 20240601
 ROBUSTNESS_REPS = 5000
 
 
@@ -40,15 +40,14 @@ def condition_success(records: Sequence[EpisodeRecord]) -> dict[str, dict[tuple[
 
 
 def paired_effect(condition: Mapping[object, float], nominal: Mapping[object, float], reps: int = ROBUSTNESS_REPS,
-                  seed: int = ROBUSTNESS_SEED) -> tuple[float, float, float] | None:
+                  seed: int = DEFAULT_SEED) -> tuple[float, float, float] | None:
     """Mean of (condition - nominal) over the levels both ran, with its 95 % bootstrap interval."""
     levels = sorted(set(condition) & set(nominal), key=str)
     if not levels:
         return None
-    diff = np.array([condition[k] - nominal[k] for k in levels])
-    draws = np.random.default_rng(seed).integers(0, diff.size, size=(reps, diff.size))
-    low, high = np.percentile(diff[draws].mean(axis=1), [2.5, 97.5])
-    return float(diff.mean()), float(low), float(high)
+    condition_values, nominal_values = [condition[k] for k in levels], [nominal[k] for k in levels]
+    effect = paired_difference_interval(condition_values, nominal_values, rng=bootstrap_rng(seed), reps=reps)
+    return effect.estimate, effect.low, effect.high
 
 
 def render_robustness(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], suite: str) -> list[str]:
