@@ -68,7 +68,7 @@ from typing import Any
 import numpy as np
 
 from crawler_gym.contract import ENV_TABLE, REQUIRED_INFO_KEYS, TERMINATION_REASONS
-from crawler_gym.evaluation.stats import Interval, mean_interval, wilson_interval
+from crawler_gym.evaluation.stats import Interval, bootstrap_rng, mean_interval, wilson_interval
 
 # Name used in counts for an episode that ended by truncation (time limit) with no reason set.
 TRUNCATED_REASON = "time_limit"
@@ -99,9 +99,9 @@ COST_FIELDS: tuple[str, ...] = (
     "distance_driven_m", "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
     "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad", "rms_angular_rate_radps", "rms_flipper_jerk_radps3", "stall_time_s",
 )  # fmt: skip
-# The cost intervals' bootstrap: replicates, and a fixed seed so that a summary is a pure function of its records.
+# The cost intervals' bootstrap replicates; the generator is seeded (stats.bootstrap_rng) so that a summary
+# is a pure function of its records.
 COST_BOOTSTRAP_REPS = 2000
-COST_BOOTSTRAP_SEED = 0
 
 
 def family_of(env_id: str, terrain: Mapping[str, Any] | None = None) -> str:
@@ -400,15 +400,15 @@ class CostMean:
 
 def cost_means(records: Sequence[EpisodeRecord], confidence: float = 0.95) -> dict[str, CostMean | None]:
     """Each of :data:`COST_FIELDS`: its mean over the ``records`` where it is not None (episodes
-    resampled with replacement, :data:`COST_BOOTSTRAP_REPS` times from a generator seeded with
-    :data:`COST_BOOTSTRAP_SEED` per cost); None where no record has it."""
+    resampled with replacement, :data:`COST_BOOTSTRAP_REPS` times from ``stats.bootstrap_rng()``, one
+    fresh generator per cost); None where no record has it."""
     out: dict[str, CostMean | None] = {}
     for name in COST_FIELDS:
         values = [float(v) for v in (getattr(r, name) for r in records) if v is not None]
         if not values:
             out[name] = None
             continue
-        rng = np.random.default_rng(COST_BOOTSTRAP_SEED)
+        rng = bootstrap_rng()
         interval = mean_interval(np.asarray(values)[:, None], rng, COST_BOOTSTRAP_REPS, confidence)
         out[name] = CostMean(mean=interval, episodes=len(values))
     return out
