@@ -241,3 +241,232 @@ def test_mean_interval_resamples_runs_within_tasks() -> None:
     assert (0.2 + 1.0) / 2 - 1e-12 <= interval.low < interval.estimate < interval.high <= (0.9 + 1.0) / 2 + 1e-12
     single = stats.mean_interval(scores[:1], np.random.default_rng(0), reps=100)
     assert single.low == single.high == pytest.approx(0.6)  # one seed: no seed uncertainty to estimate
+
+
+# --- one generator --------------------------------------------------------------------------------
+
+
+def test_wilson_of_eight_of_eight() -> None:
+    # k = n: the lower end is n / (n + z^2) = 8 / 11.8414588 = 0.6756 (the upper end stays at 1).
+    interval = stats.wilson_interval(8, 8)
+    assert interval.low == pytest.approx(8.0 / (8.0 + 1.959963985**2), abs=1e-9)
+    assert round(interval.low, 3) == 0.676 and interval.high == 1.0
+
+
+def test_bootstrap_rng_is_the_default_seed_and_none_means_it() -> None:
+    assert stats.DEFAULT_SEED == 20240601
+    expected = np.random.default_rng(20240601).integers(0, 1000, size=8)
+    assert np.array_equal(stats.bootstrap_rng().integers(0, 1000, size=8), expected)
+    values = np.arange(10.0)
+    assert np.array_equal(stats.stratified_bootstrap(values, reps=50), stats.stratified_bootstrap(values, None, stats.bootstrap_rng(), 50))
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True, "1"])
+def test_bootstrap_rng_rejects_bad_seeds(seed: object) -> None:
+    with pytest.raises(ValueError, match="seed must be a non-negative integer"):
+        stats.bootstrap_rng(seed)  # type: ignore[arg-type]
+
+
+def test_a_seed_instead_of_a_generator_is_refused() -> None:
+    with pytest.raises(TypeError, match="numpy.random.Generator"):
+        stats.stratified_bootstrap(np.arange(3.0), rng=7)  # type: ignore[arg-type]
+
+
+# --- levels with strata ---------------------------------------------------------------------------
+
+
+def test_stratified_bootstrap_resamples_within_strata() -> None:
+    # Stratum "a" holds only 0, stratum "b" only 1: every replicate keeps 3 rows of a and 1 of b.
+    values = np.array([0.0, 1.0, 0.0, 0.0])
+    strata = ["a", "b", "a", "a"]
+    by_strata = stats.stratified_bootstrap(values, strata, stats.bootstrap_rng(), 500)
+    by_rows = stats.stratified_bootstrap(values, strata, stats.bootstrap_rng(), 500, weighting="rows")
+    assert by_strata.shape == by_rows.shape == (500,)
+    assert np.all(by_strata == 0.5)  # each stratum once: (0 + 1) / 2
+    assert np.all(by_rows == 0.25)  # every row once: 1 / 4
+    assert stats.stratified_mean(values, strata) == 0.5
+    assert stats.stratified_mean(values, strata, weighting="rows") == 0.25
+
+
+def test_stratified_bootstrap_draws_one_stratum_after_another_in_sorted_order() -> None:
+    # The documented draw order, on which the committed board's intervals depend.
+    rng = np.random.default_rng(3)
+    values = rng.random((9, 2))
+    strata = ["z", "a", "z", "m", "a", "a", "z", "m", "z"]
+    ours = stats.stratified_bootstrap(values, strata, np.random.default_rng(5), 400)
+    manual = np.random.default_rng(5)
+    total = np.zeros((400, 2))
+    for label in ("a", "m", "z"):
+        rows = values[[i for i, s in enumerate(strata) if s == label]]
+        draws = manual.integers(0, len(rows), size=(400, len(rows)))
+        total += rows[draws].mean(axis=1)
+    assert ours.shape == (400, 2)
+    assert np.allclose(ours, total / 3, rtol=0, atol=1e-15)
+
+
+def test_columns_share_the_drawn_levels() -> None:
+    # Column 1 is column 0 plus 0.1 on every level: paired draws keep the gap in every replicate.
+    base = np.random.default_rng(0).random(30)
+    replicates = stats.stratified_bootstrap(np.column_stack([base, base + 0.1]), reps=300)
+    assert np.allclose(replicates[:, 1] - replicates[:, 0], 0.1, rtol=0, atol=1e-12)
+    assert np.ptp(replicates[:, 0]) > 0.05  # while each column alone varies
+
+
+def test_paired_difference_of_identical_rows_is_exactly_zero() -> None:
+    values = np.random.default_rng(1).random(40)
+    strata = ["a"] * 25 + ["b"] * 15
+    interval = stats.paired_difference_interval(values, values.copy(), strata, reps=1000)
+    assert (interval.estimate, interval.low, interval.high) == (0.0, 0.0, 0.0)
+
+
+def test_paired_difference_interval_is_the_interval_of_the_differences() -> None:
+    a = np.array([1.0, 1.0, 0.0, 1.0, 1.0, 0.0])
+    b = np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
+    interval = stats.paired_difference_interval(a, b, rng=stats.bootstrap_rng(2), reps=4000)
+    direct = stats.stratified_interval(a - b, rng=stats.bootstrap_rng(2), reps=4000)
+    assert interval == direct
+    assert interval.estimate == pytest.approx(2.0 / 6.0)
+    # The differences are (0, 1, 0, 1, 0, 0): a resample's mean lies on k / 6.
+    assert 0.0 <= interval.low < interval.estimate < interval.high <= 5.0 / 6.0
+
+
+def test_level_bootstrap_covers_a_known_mean() -> None:
+    # Two families, 40 easy levels (success probability 0.2) and 20 hard ones (0.7): each family once,
+    # the true mean is 0.45. Over 200 independent samples the number of 95 % intervals covering it has
+    # a binomial standard deviation of sqrt(200 x 0.95 x 0.05) = 3.1 around 190; the percentile bootstrap
+    # of a mean of Bernoulli draws covers a little less than nominal (its variance is (n - 1) / n of the
+    # true one, and the means are discrete: 186 and 187 of 200 measured with two sample seeds). So
+    # [180, 198], -3.2 / +2.6 standard deviations of the nominal count, admits sampling noise and that
+    # known shortfall, and fails the wrong weighting: pooling the rows covers 129-140 of 200 here.
+    truth = 0.45
+    strata = ["easy"] * 40 + ["hard"] * 20
+    rng = np.random.default_rng(12)
+    covered = pooled = 0
+    for trial in range(200):
+        values = np.concatenate([rng.random(40) < 0.2, rng.random(20) < 0.7]).astype(float)
+        interval = stats.stratified_interval(values, strata, stats.bootstrap_rng(trial), reps=2000)
+        covered += interval.low <= truth <= interval.high
+        rows = stats.stratified_interval(values, strata, stats.bootstrap_rng(trial), reps=2000, weighting="rows")
+        pooled += rows.low <= truth <= rows.high
+    assert 180 <= covered <= 198, covered
+    assert pooled < 180, pooled
+
+
+@pytest.mark.parametrize(
+    ("values", "strata", "message"),
+    [
+        (np.zeros((2, 2, 2)), None, r"\(rows,\) or \(rows, columns\)"),
+        (np.zeros(0), None, "empty"),
+        (np.zeros((3, 0)), None, "empty"),
+        (np.array([0.0, np.nan]), None, "NaN"),
+        (np.zeros(3), ["a", "b"], "2 labels for 3 rows"),
+        (np.zeros(2), ["a", 1], "sortable"),
+        (np.zeros(2), [["a"], ["b"]], "hashable"),
+    ],
+)
+def test_stratified_bootstrap_rejects_bad_input(values: np.ndarray, strata: list | None, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        stats.stratified_bootstrap(values, strata, reps=10)
+
+
+def test_bad_reps_weighting_and_pairs_are_refused() -> None:
+    with pytest.raises(ValueError, match="reps must be an integer >= 1, got 0"):
+        stats.stratified_bootstrap(np.zeros(3), reps=0)
+    with pytest.raises(ValueError, match="weighting must be one of"):
+        stats.stratified_bootstrap(np.zeros(3), weighting="cells")
+    with pytest.raises(ValueError, match="one length"):
+        stats.paired_difference_interval(np.zeros(3), np.zeros(4))
+    with pytest.raises(ValueError, match="1-D"):
+        stats.stratified_interval(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="replicates must be a non-empty 1-D array"):
+        stats.percentile_interval(0.0, np.zeros(0))
+
+
+# --- seeds x levels (hierarchical) ----------------------------------------------------------------
+
+
+def _seed_dominated(seeds: int = 5, levels: int = 40) -> tuple[np.ndarray, list[str]]:
+    """Scores whose seeds differ by far more than their levels: offsets sd 0.2, level noise sd 0.02."""
+    rng = np.random.default_rng(21)
+    matrix = 0.5 + rng.normal(0.0, 0.2, size=(seeds, 1)) + rng.normal(0.0, 0.02, size=(seeds, levels))
+    return matrix, ["a"] * (levels // 2) + ["b"] * (levels - levels // 2)
+
+
+def test_hierarchical_interval_widens_when_seeds_differ() -> None:
+    matrix, strata = _seed_dominated()
+    hierarchical = stats.hierarchical_interval(matrix, strata, reps=4000)
+    flat = stats.stratified_interval(matrix.mean(axis=0), strata, reps=4000)  # seeds averaged first
+    assert hierarchical.estimate == pytest.approx(flat.estimate, abs=1e-12)
+    # Flat: level noise 0.02 / sqrt(5 seeds x 40 levels) -> width about 3.9 x 0.0014 = 0.006 (0.004 here).
+    # Hierarchical: five seed offsets (sample sd 0.29 here) -> about 3.9 x 0.29 / sqrt(5) = 0.5 (0.42 here).
+    assert flat.high - flat.low < 0.02
+    assert hierarchical.high - hierarchical.low > 0.15
+    assert hierarchical.low <= flat.low and flat.high <= hierarchical.high
+
+
+def test_hierarchical_bootstrap_is_the_two_stage_resample_written_out() -> None:
+    # One replicate at a time: draw each policy's seeds, then each stratum's levels (shared), average.
+    rng = np.random.default_rng(8)
+    groups = [rng.random((3, 7)), rng.random((2, 7))]
+    strata = ["b", "a", "b", "a", "a", "c", "b"]
+    ours = stats.hierarchical_bootstrap(groups, strata, np.random.default_rng(2), 50)
+    manual = np.random.default_rng(2)
+    seed_draws = [manual.integers(0, g.shape[0], size=(50, g.shape[0])) for g in groups]
+    columns = {label: [i for i, s in enumerate(strata) if s == label] for label in ("a", "b", "c")}
+    level_draws = {label: manual.integers(0, len(cols), size=(50, len(cols))) for label, cols in columns.items()}
+    for r in range(50):
+        for g, matrix in enumerate(groups):
+            seeds = matrix[seed_draws[g][r]]
+            per_stratum = [seeds[:, np.array(columns[k])[level_draws[k][r]]].mean() for k in ("a", "b", "c")]
+            assert ours[r, g] == pytest.approx(np.mean(per_stratum), abs=1e-12)
+
+
+def test_hierarchical_with_one_seed_is_the_level_bootstrap_after_the_seed_draw() -> None:
+    row = np.random.default_rng(4).random(12)
+    strata = ["x", "y", "z"] * 4
+    ours = stats.hierarchical_bootstrap(row[None, :], strata, np.random.default_rng(9), 300)
+    manual = np.random.default_rng(9)
+    manual.integers(0, 1, size=(300, 1))  # the seed draw comes first (documented order)
+    expected = stats.stratified_bootstrap(row, strata, manual, 300)
+    assert np.allclose(ours, expected, rtol=0, atol=1e-15)
+
+
+def test_hierarchical_difference_is_paired_over_levels() -> None:
+    # Every level has its own difficulty, shared by both policies; policy A is 0.1 better everywhere and
+    # the seeds of each policy agree: the levels' difficulty cancels and the difference is a point.
+    difficulty = np.random.default_rng(6).random(24)
+    a = np.tile(difficulty + 0.1, (3, 1))
+    b = np.tile(difficulty, (4, 1))
+    interval = stats.hierarchical_difference_interval(a, b, ["p", "q"] * 12, reps=2000)
+    assert interval.estimate == pytest.approx(0.1)
+    assert interval.low == pytest.approx(0.1, abs=1e-12) and interval.high == pytest.approx(0.1, abs=1e-12)
+    # Seeds are resampled per policy: two seeds far apart make the difference uncertain.
+    spread = np.vstack([b[0] - 0.2, b[0] + 0.2])
+    wide = stats.hierarchical_difference_interval(a, spread, ["p", "q"] * 12, reps=2000)
+    assert wide.low < 0.0 and wide.high > 0.15
+
+
+def test_hierarchical_bootstrap_shapes_and_determinism() -> None:
+    matrix, strata = _seed_dominated(4, 10)
+    one = stats.hierarchical_bootstrap(matrix, strata, reps=200)
+    assert one.shape == (200,)
+    assert np.array_equal(one, stats.hierarchical_bootstrap(matrix, strata, stats.bootstrap_rng(), 200))
+    assert not np.array_equal(one, stats.hierarchical_bootstrap(matrix, strata, stats.bootstrap_rng(1), 200))
+    two = stats.hierarchical_bootstrap([matrix, matrix[:2]], strata, reps=200)
+    assert two.shape == (200, 2)
+    assert stats.hierarchical_mean(matrix, strata) == pytest.approx(matrix.mean(), abs=1e-12)  # equal strata
+
+
+@pytest.mark.parametrize(
+    ("groups", "message"),
+    [
+        ([], "no \\(seeds, levels\\) matrix"),
+        ([np.zeros(3)], "matrix 0 must be \\(seeds, levels\\)"),
+        ([np.zeros((2, 3)), np.zeros((2, 4))], "same levels"),
+        ([np.array([[0.0, np.nan]])], "NaN"),
+        ([np.zeros((0, 3))], "matrix 0 must be"),
+    ],
+)
+def test_hierarchical_bootstrap_rejects_bad_input(groups: list, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        stats.hierarchical_bootstrap(groups, reps=10)
