@@ -38,7 +38,11 @@ _EXPORTS: dict[str, str] = {
     "iqm_interval": "stats",
     "probability_of_improvement": "stats",
     "probability_of_improvement_interval": "stats",
-    "normalised_score": "stats",
+    "bootstrap_rng": "stats",
+    "stratified_interval": "stats",
+    "paired_difference_interval": "stats",
+    "hierarchical_interval": "stats",
+    "hierarchical_difference_interval": "stats",
 }
 
 __all__ = sorted(_EXPORTS)
