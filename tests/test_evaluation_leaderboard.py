@@ -123,7 +123,7 @@ def test_rows_scores_sorting_and_improvement(tmp_path: Path) -> None:
     assert by["ppo"].score.estimate == pytest.approx((4.2 / 9) / (1.6 / 3))
     assert by["ppo"].score_method == "runs" and by["ppo"].seeds == 3
     matrix = np.array([[0.3, 0.6, 0.0], [0.6, 0.8, 0.0], [0.9, 1.0, 0.0]]) / (1.6 / 3)
-    expected = stats.mean_interval(matrix, np.random.default_rng(20240601), 4000)
+    expected = stats.mean_interval(matrix, stats.bootstrap_rng(), 4000)
     assert (by["ppo"].score.low, by["ppo"].score.high) == pytest.approx((expected.low, expected.high))
     assert by["geometric"].score.estimate == pytest.approx(1.0) and by["geometric"].score_method == "levels"
     # One run: levels resampled. step 0.1 is 10 of 10 (always 1), step 0.9 0 of 10 (always 0); slope
