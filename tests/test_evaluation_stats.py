@@ -474,7 +474,7 @@ def test_hierarchical_bootstrap_rejects_bad_input(groups: list, message: str) ->
 
 def test_the_statistics_exported_by_crawler_gym_evaluation_resolve() -> None:
     # `from crawler_gym.evaluation import *` failed while the exports named a function stats no longer has.
-    import crawler_gym.evaluation as evaluation
+    from crawler_gym import evaluation
 
     names = [name for name, module in evaluation._EXPORTS.items() if module == "stats"]
     assert {"wilson_interval", "iqm_interval", "bootstrap_rng", "hierarchical_interval"} <= set(names)

@@ -1,8 +1,9 @@
 """Every statistic the project reports: Wilson intervals, IQM, stratified, paired and hierarchical bootstrap.
 
-One seeded generator (:func:`bootstrap_rng`, seeded with :data:`DEFAULT_SEED`) and one default
-number of replicates (:data:`DEFAULT_RESAMPLES`) serve every table and plot, so regenerating a table
-gives the same text and two tables never disagree about how they resample.
+Every table and plot resamples through this module, from one generator (:func:`bootstrap_rng`,
+seeded with :data:`DEFAULT_SEED`), so regenerating a table gives the same text. New work uses
+:data:`DEFAULT_RESAMPLES` replicates; the v1 board's tables keep the counts they were published with
+(named where they are used), because a different count moves interval ends by Monte Carlo noise.
 
 Three shapes of input, by what a row is:
 
@@ -44,7 +45,7 @@ import numpy as np
 import scipy.stats
 
 DEFAULT_SEED = 20240601  # fixed so that regenerating a table gives the same text
-DEFAULT_RESAMPLES = 10_000  # replicates: a 95 % end's Monte Carlo error is about 0.03 of the estimate's standard error
+DEFAULT_RESAMPLES = 10_000  # a 95 % end's Monte Carlo error: about 0.03 bootstrap standard errors
 WEIGHTINGS = ("strata", "rows")  # a stratified mean: each stratum once, or every row once
 
 # Bootstrap replicates are evaluated in blocks so memory stays bounded (reps x runs x tasks floats).
@@ -282,7 +283,9 @@ def _as_level_values(values: np.ndarray, name: str = "values") -> np.ndarray:
     return array.reshape(array.shape[0], -1)
 
 
-def _strata_rows(strata: Sequence[Hashable] | None, num_rows: int, what: str = "row") -> list[tuple[Hashable, np.ndarray]]:
+def _strata_rows(
+    strata: Sequence[Hashable] | None, num_rows: int, what: str = "row"
+) -> list[tuple[Hashable, np.ndarray]]:
     """(label, indices of its rows) per stratum, in sorted label order; one stratum when ``strata`` is None."""
     if strata is None:
         return [(None, np.arange(num_rows))]
@@ -374,7 +377,9 @@ def stratified_bootstrap(
     return replicates[:, 0] if np.ndim(values) == 1 else replicates
 
 
-def stratified_mean(values: np.ndarray, strata: Sequence[Hashable] | None = None, weighting: str = "strata") -> np.ndarray:
+def stratified_mean(
+    values: np.ndarray, strata: Sequence[Hashable] | None = None, weighting: str = "strata"
+) -> float | np.ndarray:
     """The stratified mean of ``values``' rows (a float for 1-D values, one per column for 2-D)."""
     _check_weighting(weighting)
     table = _as_level_values(values)
@@ -416,7 +421,7 @@ def paired_difference_interval(
     a = np.asarray(values_a, dtype=np.float64)
     b = np.asarray(values_b, dtype=np.float64)
     if a.ndim != 1 or a.shape != b.shape:
-        raise ValueError(f"values_a and values_b must be 1-D of one length (one value a level), got {a.shape} and {b.shape}")
+        raise ValueError(f"values_a and values_b must be 1-D of one length (a value a level), got {a.shape}, {b.shape}")
     return stratified_interval(a - b, strata, rng, reps, confidence, weighting)
 
 
@@ -463,6 +468,9 @@ def hierarchical_bootstrap(
     any number of seeds); ``strata``: one label per level (column). Each policy's seeds are drawn
     independently; the drawn levels are shared by every seed and policy, so a difference of two
     policies' replicates is paired over levels. Returns (reps,) for one matrix, (reps, policies) else.
+
+    With few seeds the interval is too narrow: a resample of n seeds keeps (n - 1) / n of their
+    variance and 3 seeds have only 10 distinct resamples; benchmark v2 asks for at least 5.
     """
     _check_weighting(weighting)
     matrices, single = _as_seed_level_matrices(groups)
