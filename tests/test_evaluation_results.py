@@ -22,6 +22,7 @@ from crawler_gym.evaluation.leaderboard import (
     write_results,
 )
 from crawler_gym.evaluation.metrics import EpisodeRecord
+from crawler_gym.evaluation.results import PLAIN_RESULTS_FORMAT, _write_pair, episodes_path, read_stored
 from crawler_gym.evaluation.suites import load_suite
 
 SMOKE = load_suite("smoke")  # 24 entries, built in: the authority a results file is checked against
@@ -50,11 +51,17 @@ def _write(folder: Path, policy: str, records: list[EpisodeRecord], kind: str = 
     return write_results(path, records, meta)
 
 
-def _tampered(tmp_path: Path, change: Any) -> Path:
+def _tampered(tmp_path: Path, change: Any, layout: str = "current") -> Path:
+    """A results file whose stored form ``change`` edited (as a format-1 dict), in either layout."""
     path = _write(tmp_path, "agent", _records("agent"))
-    data = json.loads(path.read_text())
+    stored, raw_records = read_stored(path)
+    data = {"format": PLAIN_RESULTS_FORMAT, "metadata": stored["metadata"], "records": raw_records}
     change(data)
-    path.write_text(json.dumps(data))
+    if layout == "plain":  # one JSON file, as written before the episodes moved beside the header
+        episodes_path(path).unlink()
+        path.write_text(json.dumps(data))
+    else:
+        _write_pair(path, data["metadata"], data["records"])
     return path
 
 
@@ -74,14 +81,20 @@ def _tampered(tmp_path: Path, change: Any) -> Path:
         (lambda d: d["metadata"].update(policy=""), r"metadata 'policy' is '' \(str\); expected a non-empty str"),
         (lambda d: d["metadata"].update(bucket_edges=[0.5, 0.1]), r"metadata 'bucket_edges' is \[0.5, 0.1\].*increasing"),
         (lambda d: d["metadata"].update(command=None), r"metadata 'command' is None \(NoneType\); expected str"),
-        (lambda d: d.update(records={}), r"'records' must be a list"),
     ],
 )
-def test_every_field_is_type_checked_on_load(tmp_path: Path, change: Any, message: str) -> None:
-    path = _tampered(tmp_path, change)
+@pytest.mark.parametrize("layout", ["current", "plain"])
+def test_every_field_is_type_checked_on_load(tmp_path: Path, change: Any, message: str, layout: str) -> None:
+    path = _tampered(tmp_path, change, layout)
     with pytest.raises(ResultsError, match=message) as error:
         read_results(path)
     assert str(path) in str(error.value)
+
+
+def test_records_of_a_plain_file_must_be_a_list(tmp_path: Path) -> None:
+    path = _tampered(tmp_path, lambda d: d.update(records={}), "plain")
+    with pytest.raises(ResultsError, match=rf"{path}: 'records' must be a list of episode records, got dict"):
+        read_results(path)
 
 
 def test_an_episode_run_twice_is_an_error(tmp_path: Path) -> None:
@@ -179,4 +192,5 @@ def test_concurrent_writers_never_share_a_temporary_file(tmp_path: Path) -> None
     assert errors == []
     assert read_results(target).records == records
     assert json.loads(cached.read_text())["record"] == records[0].to_dict()
-    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == ["agent__smoke.json", "episode.json"]  # no temporary left
+    no_temporary_left = ["agent__smoke.episodes.jsonl.xz", "agent__smoke.json", "episode.json"]
+    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == no_temporary_left

@@ -1,6 +1,24 @@
 """Results files: writing them atomically, and reading them with every field checked.
 
-Results file: ``evaluate/results/<policy>__<suite>.json``::
+A results file is two files side by side: a JSON header ``<policy>__<suite>.json`` that reads well
+in a diff, and its episodes ``<policy>__<suite>.episodes.jsonl.xz``, one
+:meth:`EpisodeRecord.to_dict` a line, xz-compressed (a quarter of gzip's size less: gzip's 32 KB
+window misses an entry's repeats, which come a whole run of records later). Read one with
+``xz -dc ppo__standard.episodes.jsonl.xz | head``. The header::
+
+    {
+      "format": "crawler_gym.results/2",
+      "summary": {"episodes": 2184, "successes": 1795},
+      "episodes": {"file": "ppo__standard.episodes.jsonl.xz", "sha256": "..."},
+      "metadata": {...}                   # as below
+    }
+
+The same records always give the same bytes (no time stamp or file name in the xz stream), and the
+header names its episodes' hash, so an episodes file from another write is an error, not a silent
+mix. Files of the first format (one JSON file, the records in it under ``"records"``) are read
+too; :func:`rewrite_results` turns one into the current format.
+
+Format 1 (``"crawler_gym.results/1"``), and the metadata of both::
 
     {
       "format": "crawler_gym.results/1",
@@ -40,8 +58,10 @@ from __future__ import annotations
 
 import datetime as _dt
 import functools
+import hashlib
 import itertools
 import json
+import lzma
 import os
 import re
 import subprocess
@@ -56,7 +76,9 @@ from typing import Any
 from crawler_gym.evaluation.fingerprint import code_fingerprint
 from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, jsonable
 
-RESULTS_FORMAT = "crawler_gym.results/1"
+RESULTS_FORMAT = "crawler_gym.results/2"  # a JSON header beside its episodes (jsonl.xz)
+PLAIN_RESULTS_FORMAT = "crawler_gym.results/1"  # one JSON file holding its records (read, no longer written)
+EPISODES_SUFFIX = ".episodes.jsonl.xz"
 KINDS: tuple[str, ...] = ("reference", "baseline", "agent")
 _SAFE_RE = re.compile(r"[^A-Za-z0-9_.-]+")
 _REQUIRED_METADATA = ("policy", "kind", "suite", "seeds", "command")
@@ -80,6 +102,12 @@ def results_path(results_dir: str | Path, policy: str, suite: str) -> Path:
     return Path(results_dir) / f"{safe_name(policy)}__{safe_name(suite)}.json"
 
 
+def episodes_path(header: str | Path) -> Path:
+    """The episodes file beside a results header: ``x/ppo__standard.json`` -> ``x/ppo__standard.episodes.jsonl.xz``."""
+    header = Path(header)
+    return header.with_name(header.name.removesuffix(".json") + EPISODES_SUFFIX)
+
+
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` so that a reader sees the old file or the new one, never half of one.
 
@@ -96,6 +124,26 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
         os.replace(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` as :func:`atomic_write_text` writes text, the new file's mode from the umask.
+
+    The temporary file is created by ``os.open`` with mode 0o666, which the umask trims as for any
+    file a user creates (``tempfile.mkstemp`` would make it 0600, unreadable by a colleague or CI).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(6).hex()}.tmp")  # no other writer's name
+    handle = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(handle, "wb") as out:
+            out.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
         raise
     return path
 
@@ -198,38 +246,120 @@ class Results:
 
 
 def write_results(path: str | Path, records: Sequence[EpisodeRecord], metadata: Mapping[str, Any]) -> Path:
-    """Write a results file (atomically: a reader never sees half a file)."""
+    """Write a results file, its header at ``path`` and its episodes beside it (:func:`episodes_path`).
+
+    Each of the two is written atomically, the episodes first: a reader sees the old pair, the new
+    pair, or (between the two renames) a header whose hash its episodes do not match, an error.
+    """
     missing = [k for k in _REQUIRED_METADATA if k not in metadata]
     if missing:
         raise ValueError(f"results metadata lacks {missing}; build it with make_metadata()")
-    data = {"format": RESULTS_FORMAT, "metadata": jsonable(dict(metadata)), "records": [r.to_dict() for r in records]}
-    return atomic_write_text(path, json.dumps(data, indent=1, sort_keys=False) + "\n")
+    return _write_pair(Path(path), jsonable(dict(metadata)), [r.to_dict() for r in records])
+
+
+def _write_pair(path: Path, metadata: dict[str, Any], raw_records: list[dict[str, Any]]) -> Path:
+    """The current format's two files from a metadata block and records in their JSON form."""
+    lines = "".join(json.dumps(raw, separators=(",", ":")) + "\n" for raw in raw_records)
+    packed = lzma.compress(lines.encode("utf-8"), format=lzma.FORMAT_XZ, check=lzma.CHECK_CRC64, preset=6)
+    episodes = atomic_write_bytes(episodes_path(path), packed)
+    header = {  # the short blocks first: a diff of two evaluations shows them at the top
+        "format": RESULTS_FORMAT,
+        "summary": {"episodes": len(raw_records), "successes": sum(raw.get("success") is True for raw in raw_records)},
+        "episodes": {"file": episodes.name, "sha256": hashlib.sha256(packed).hexdigest()},
+        "metadata": metadata,
+    }
+    return atomic_write_text(path, json.dumps(header, indent=1, sort_keys=False) + "\n")
+
+
+def rewrite_results(path: str | Path) -> Path:
+    """Rewrite a results file of either format in the current one, records and metadata unchanged.
+
+    A first-format file ``x.json`` becomes the header ``x.json`` and ``x.episodes.jsonl.xz``. The
+    records are carried over as stored (their JSON form, not re-derived), after the file is read
+    and checked as :func:`read_results` does.
+    """
+    path = Path(path)
+    read_results(path)  # refuse a file that does not check out, before replacing anything
+    data, raw_records = read_stored(path)
+    return _write_pair(path, data["metadata"], raw_records)
 
 
 def read_results(path: str | Path) -> Results:
     """Read a results file and check it (see the module docstring); raises :class:`ResultsError`."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ResultsError(f"results file {str(path)!r} does not exist") from None
-    except json.JSONDecodeError as error:
-        raise ResultsError(f"{path}: not valid JSON ({error})") from None
-    if not isinstance(data, dict) or data.get("format") != RESULTS_FORMAT:
-        raise ResultsError(f"{path}: not a crawler_gym results file (expected format {RESULTS_FORMAT!r})")
-    metadata = data.get("metadata")
-    if not isinstance(metadata, dict):
-        raise ResultsError(f"{path}: 'metadata' must be a mapping")
-    raw_records = data.get("records", [])
-    if not isinstance(raw_records, list):
-        raise ResultsError(f"{path}: 'records' must be a list of episode records, got {type(raw_records).__name__}")
+    data, raw_records = read_stored(path)
+    metadata = data["metadata"]
     try:
         _check_metadata(metadata)
         records = [_record(i, raw, metadata) for i, raw in enumerate(raw_records)]
+        if data["format"] == RESULTS_FORMAT:
+            _check_summary(data, records)
         coverage = _coverage(records, metadata)
     except ResultsError as error:
         raise ResultsError(f"{path}: {error}") from None
     return Results(metadata=metadata, records=records, path=path, coverage=coverage)
+
+
+def read_stored(path: Path) -> tuple[dict[str, Any], list[Any]]:
+    """A results file's JSON (its ``metadata`` a mapping) and its records as stored, of either format."""
+    if path.name.endswith(EPISODES_SUFFIX):
+        raise ResultsError(f"{path} holds the episodes of a results file; read its header {path.name.removesuffix(EPISODES_SUFFIX)}.json")
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ResultsError(f"results file {str(path)!r} does not exist") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise ResultsError(f"{path}: not valid JSON ({error})") from None
+    formats = (RESULTS_FORMAT, PLAIN_RESULTS_FORMAT)
+    if not isinstance(data, dict) or data.get("format") not in formats:
+        raise ResultsError(f"{path}: not a crawler_gym results file (expected format {' or '.join(map(repr, formats))})")
+    if not isinstance(data.get("metadata"), dict):
+        raise ResultsError(f"{path}: 'metadata' must be a mapping")
+    if data["format"] == PLAIN_RESULTS_FORMAT:
+        raw_records = data.get("records", [])
+        if not isinstance(raw_records, list):
+            raise ResultsError(f"{path}: 'records' must be a list of episode records, got {type(raw_records).__name__}")
+        return data, raw_records
+    return data, _read_episodes(path, data)
+
+
+def _read_episodes(header_path: Path, header: Mapping[str, Any]) -> list[Any]:
+    """The records of a current-format file, from the episodes file its header names and hashes."""
+    listed = header.get("episodes")
+    if not isinstance(listed, dict) or not all(isinstance(listed.get(k), str) for k in ("file", "sha256")):
+        raise ResultsError(f"{header_path}: 'episodes' must be a mapping with the episodes' 'file' name and 'sha256'")
+    if Path(listed["file"]).name != listed["file"]:
+        raise ResultsError(f"{header_path}: episodes file {listed['file']!r} must be a bare file name (beside the header)")
+    path = header_path.with_name(listed["file"])
+    try:
+        packed = path.read_bytes()
+    except FileNotFoundError:
+        raise ResultsError(f"{header_path}: its episodes file {str(path)!r} does not exist (a results file is both)") from None
+    try:
+        text = lzma.decompress(packed, format=lzma.FORMAT_XZ).decode("utf-8")
+    except (lzma.LZMAError, UnicodeDecodeError) as error:
+        raise ResultsError(f"{path}: not a readable xz file of JSON lines ({error})") from None
+    digest = hashlib.sha256(packed).hexdigest()
+    if digest != listed["sha256"]:
+        raise ResultsError(
+            f"{path} has sha256 {digest}, but its header {header_path} says {listed['sha256']}: "
+            "the episodes changed or come from another write; write both again (crawler-gym eval) or restore both"
+        )
+    raw_records = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        try:
+            raw_records.append(json.loads(line))
+        except json.JSONDecodeError as error:
+            raise ResultsError(f"{path}: line {number} is not valid JSON ({error})") from None
+    return raw_records
+
+
+def _check_summary(data: Mapping[str, Any], records: Sequence[EpisodeRecord]) -> None:
+    """A current-format header's summary counts what its (checked) episodes hold."""
+    counted = {"episodes": len(records), "successes": sum(r.success for r in records)}
+    summary = data.get("summary")
+    if not isinstance(summary, dict) or any(summary.get(k) != v for k, v in counted.items()):
+        raise ResultsError(f"'summary' is {summary!r}, but the episodes hold {counted}")
 
 
 def load_results_dir(results_dir: str | Path) -> list[Results]:
