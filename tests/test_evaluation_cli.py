@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import subprocess
 import sys
@@ -12,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from crawler_gym.evaluation import cli_eval, cli_leaderboard
+from crawler_gym.evaluation.results import read_stored
 from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
 from crawler_gym.usage import UsageError
 
@@ -61,9 +61,9 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     # level flippers: 0.10 m climbed, 0.25 and 0.35 m tip over -> 1 of 3 overall
     total_line = next(line for line in out.splitlines() if line.startswith("all "))
     assert " 33.3 % " in total_line and "goal 1, tipped_over 2" in total_line
-    data = json.loads((tmp_path / "results" / "level__fakecli.json").read_text())
+    data, raw_records = read_stored(tmp_path / "results" / "level__fakecli.json")
     assert data["metadata"]["kind"] == "agent" and data["metadata"]["command"].startswith("crawler-gym eval --policy crawler_gym")
-    assert [r["success"] for r in data["records"]] == [True, False, False]
+    assert [r["success"] for r in raw_records] == [True, False, False]
     assert (tmp_path / "plots" / "level__fakecli_traversability.png").stat().st_size > 5000
 
     board = tmp_path / "LEADERBOARD.md"

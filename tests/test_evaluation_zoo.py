@@ -4,7 +4,6 @@ crawler-gym train run folders, through evaluate() and `crawler-gym eval`."""
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import pickle
 import shutil
@@ -20,6 +19,7 @@ import yaml
 from crawler_gym.evaluation import cli_eval
 from crawler_gym.evaluation.policies import load_policy, model_setup
 from crawler_gym.evaluation.protocol import evaluate
+from crawler_gym.evaluation.results import read_stored
 from crawler_gym.evaluation.testing import QUALIFIED_FAKE_ENV_ID
 from crawler_gym.training.config import DEFAULT_CONFIG_DIR
 
@@ -109,11 +109,11 @@ def test_an_rl_zoo_hub_folder_through_the_cli(zoo_run: Path, suite: Path, tmp_pa
     argv = ["--policy", str(hub / "ppo-FakeCrawler-v0.zip"), "--suite", str(suite), "--workers", "1", "--out", str(out),
             "--no-plots", "--no-cache", "--no-progress"]  # fmt: skip
     assert cli_eval.run(parser.parse_args(argv)) == 0
-    data = json.loads((out / "ppo-FakeCrawler-v0__fakezoo.json").read_text())
+    data, raw_records = read_stored(out / "ppo-FakeCrawler-v0__fakezoo.json")
     assert data["metadata"]["env"] == "trained on FakeCrawler-v0"
     assert data["metadata"]["suite_entries"] == ["low", "mid", "high"]
     from_log_layout = [r.to_dict() for r in evaluate(str(zoo_run), str(suite), n_workers=1, progress=False, name="ppo-FakeCrawler-v0")]
-    assert data["records"] == from_log_layout
+    assert raw_records == from_log_layout
 
 
 def test_replaced_statistics_beside_a_model_rerun_its_episodes(zoo_run: Path, suite: Path, tmp_path: Path) -> None:

@@ -273,17 +273,22 @@ def test_rl_zoo_trains_a_crawler_env(tmp_path):
 def test_export_keeps_a_seed_exported_from_the_same_training(tmp_path):
     # Evaluations are cached by the model's hash: exporting the seeds again (a card built after the
     # next seed finished) must not re-save the ones already there; a run trained further must be.
-    from crawler_gym.training.cards import export_model
+    from crawler_gym.training.cards import CURVE_TAGS, export_model, read_curves, read_scalars
 
     run_dir = train(_args(tmp_path, "ppo", "absolute"))
     out = tmp_path / "baseline" / "seed0"
     first = export_model(run_dir, out).read_bytes()
-    assert list((out / "tb").rglob("events.out.tfevents.*"))  # the curves can be redrawn from the export
+    # the curves can be redrawn from the export: the card's points, exactly as TensorBoard logged them
+    assert not (out / "tb").exists() and (out / "curves.csv").exists()
+    from_csv, from_log = read_curves(out / "curves.csv"), read_scalars(run_dir)
+    assert set(from_csv) == {tag for tag, _ in CURVE_TAGS}
+    for tag, (steps, values) in from_csv.items():
+        assert steps.tolist() == from_log[tag][0].tolist() and values.tolist() == from_log[tag][1].tolist()
     assert export_model(run_dir, out).read_bytes() == first
     train(_args(tmp_path, "ppo", "absolute", timesteps=64, resume=str(run_dir / "model.zip")))
-    (out / "tb" / "events.out.tfevents.of-another-training").write_text("")  # stale curves beside the model
+    (out / "stale-file-of-another-training").write_text("")
     assert export_model(run_dir, out).read_bytes() != first
-    assert not (out / "tb" / "events.out.tfevents.of-another-training").exists()  # the new export replaced the folder
+    assert not (out / "stale-file-of-another-training").exists()  # the new export replaced the folder
 
 
 def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch):
@@ -311,7 +316,15 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
     assert "--runs runs/v1/ppo-s0 runs/v1/ppo-s1" in card
     # the config its command named, as a path from the folder the card was written in (the repository's root)
     assert "(from `ppo.yml`)" in card and "--config ppo.yml " in card
-    assert "Not evaluated yet" in card and "tensorboard --logdir baselines/ppo" in card
+    assert "Not evaluated yet" in card and "each seed's `curves.csv`" in card and "tensorboard --logdir <run folder>/tb" in card
+
+
+def _plain_results(path: Path) -> dict:
+    """A committed results file as one format-1 dict, to edit into stand-ins (the cards read both formats)."""
+    from crawler_gym.evaluation.results import PLAIN_RESULTS_FORMAT, read_stored
+
+    data, raw_records = read_stored(path)
+    return {"format": PLAIN_RESULTS_FORMAT, "metadata": data["metadata"], "records": raw_records}
 
 
 def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):
@@ -322,7 +335,7 @@ def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):
 
     committed = REPO / "evaluate" / "results"
     for suite in ("standard", "robustness"):
-        data = json.loads((committed / f"geometric__{suite}.json").read_text())
+        data = _plain_results(committed / f"geometric__{suite}.json")
         (tmp_path / f"geometric__{suite}.json").write_text(json.dumps(data))
         # a stand-in agent: the reference's episodes, failing every other stairs level
         data["metadata"].update(policy="agent-x", kind="agent", policy_specs=["agent-x"])
@@ -349,7 +362,7 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
 
     # the reference's standard-suite episodes stand in for its validation results (a results file is
     # checked against the suite it names, so they keep naming theirs)
-    data = json.loads((REPO / "evaluate" / "results" / "geometric__standard.json").read_text())
+    data = _plain_results(REPO / "evaluate" / "results" / "geometric__standard.json")
     (tmp_path / "geometric__validation.json").write_text(json.dumps(data))
     data["metadata"].update(policy="cnn-300k", kind="agent", policy_specs=["cnn-300k"])
     for i, record in enumerate(data["records"]):

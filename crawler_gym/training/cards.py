@@ -11,12 +11,15 @@ The models are re-saved with a fresh optimizer (Adam's moment estimates are two 
 and are not needed to evaluate or fine-tune), so each is about a third of the run's ``model.zip``.
 A seed already exported from the same training (its ``summary.json`` unchanged) is not re-saved:
 a zip's bytes change with every save, and evaluations already run on it would be cached in vain.
-Each seed keeps its TensorBoard log (``tb/``), so the curves can be redrawn from the committed files.
+Each seed keeps the points of the card's curves (``curves.csv``: tag, step, value), so the curves can
+be redrawn from the committed files; the run's full TensorBoard log stays in its run folder.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import os
 import platform
@@ -35,7 +38,7 @@ CURVE_TAGS = (
     ("eval/mean_reward", "validation return"),
 )
 RUN_FILES = ("vecnormalize.pkl", "config.yml", "args.yml", "summary.json", "segments.json", "evaluations.npz")
-RUN_FOLDERS = ("tb",)  # TensorBoard events: the curves and every scalar of the run
+CURVES_FILE = "curves.csv"  # each seed's points of the CURVE_TAGS, in place of its TensorBoard events (MBs a seed)
 
 
 def export_model(run_dir: Path, out_dir: Path) -> Path:
@@ -60,9 +63,7 @@ def export_model(run_dir: Path, out_dir: Path) -> Path:
     for name in RUN_FILES:
         if (run_dir / name).exists():
             shutil.copy2(run_dir / name, out_dir / name)
-    for name in RUN_FOLDERS:
-        if (run_dir / name).is_dir():
-            shutil.copytree(run_dir / name, out_dir / name, dirs_exist_ok=True)
+    write_curves(read_scalars(run_dir), out_dir / CURVES_FILE)
     return exported
 
 
@@ -81,6 +82,45 @@ def read_scalars(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
                 steps.append(event.step)
                 values.append(event.value)
     return {tag: (np.asarray(s), np.asarray(v)) for tag, (s, v) in out.items()}
+
+
+def write_curves(scalars: dict[str, tuple[np.ndarray, np.ndarray]], path: Path) -> Path:
+    """The card's curves (:data:`CURVE_TAGS`) of one run as CSV rows ``tag,step,value``.
+
+    TensorBoard stores scalars as float32; each value is written as the shortest text that reads
+    back to the same float32, so :func:`read_curves` returns exactly what :func:`read_scalars` did.
+    """
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(("tag", "step", "value"))
+    for tag, _ in CURVE_TAGS:
+        steps, values = scalars.get(tag, ((), ()))
+        for step, value in zip(steps, values):
+            if float(np.float32(value)) != float(value):
+                raise ValueError(f"{tag} at step {step}: {value!r} is not a float32, as a TensorBoard scalar is")
+            writer.writerow((tag, int(step), str(np.float32(value))))
+    path.write_text(out.getvalue())
+    return path
+
+
+def read_curves(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """A seed's ``curves.csv`` as :func:`read_scalars` gives its TensorBoard log: tag -> (steps, values)."""
+    out: dict[str, tuple[list, list]] = {}
+    with path.open(newline="") as handle:
+        rows = csv.reader(handle)
+        if next(rows, None) != ["tag", "step", "value"]:
+            raise ValueError(f"{path}: expected the header row 'tag,step,value'")
+        for tag, step, value in rows:
+            steps, values = out.setdefault(tag, ([], []))
+            steps.append(int(step))
+            values.append(float(np.float32(value)))
+    return {tag: (np.asarray(s), np.asarray(v)) for tag, (s, v) in out.items()}
+
+
+def seed_curves(seed_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """A committed seed's curves: its ``curves.csv``, or its TensorBoard log (a seed exported before the CSV)."""
+    path = seed_dir / CURVES_FILE
+    return read_curves(path) if path.exists() else read_scalars(seed_dir)
 
 
 def _ema(values: np.ndarray, weight: float = 0.8) -> np.ndarray:
@@ -147,8 +187,9 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         "## Training curves",
         f"![training curves]({curve.name})",
         "",
-        "Every scalar of these runs, SB3's and the env's (success, tip-over and flipper-collision rates, "
-        f"progress, each reward term): `tensorboard --logdir baselines/{name}` (each seed's `tb/`).",
+        f"The curves' points: each seed's `{CURVES_FILE}`. Every scalar of these runs, SB3's and the env's (success, "
+        "tip-over and flipper-collision rates, progress, each reward term): `tensorboard --logdir <run folder>/tb` "
+        "for the run folders above (not committed).",
         "",
         "## Evaluation",
     ]
@@ -341,13 +382,13 @@ def run_name(args: dict[str, Any]) -> str:
 
 
 def refresh_card(name: str, out_root: Path = Path("baselines")) -> Path:
-    """Rewrite ``out_root/name/MODEL_CARD.md`` (and its curves, from each seed's ``tb/``) from the committed ``seed*/`` folders; models untouched."""
+    """Rewrite ``out_root/name/MODEL_CARD.md`` (and its curves, from each seed's ``curves.csv``) from the committed ``seed*/`` folders; models untouched."""
     out = out_root / name
     seeds = sorted(p for p in out.glob("seed*") if (p / "args.yml").exists() and (p / "model.zip").exists())
     if not seeds:
         raise FileNotFoundError(f"no seed*/ folders with args.yml and model.zip under {out}")
-    if any((s / "tb").is_dir() for s in seeds):
-        plot_curves({s.name: read_scalars(s) for s in seeds}, name, out / "curves.png")
+    if any((s / CURVES_FILE).exists() or (s / "tb").is_dir() for s in seeds):
+        plot_curves({s.name: seed_curves(s) for s in seeds}, name, out / "curves.png")
     card = out / "MODEL_CARD.md"
     card.write_text(_card(name, seeds, [s / "model.zip" for s in seeds], out / "curves.png", evaluation_lines(name), _comparisons(out)))
     return card
