@@ -3,7 +3,12 @@ and written atomically by any number of concurrent writers."""
 
 from __future__ import annotations
 
+import hashlib
 import json
+import lzma
+import os
+import re
+import stat
 import threading
 from pathlib import Path
 from typing import Any
@@ -22,7 +27,13 @@ from crawler_gym.evaluation.leaderboard import (
     write_results,
 )
 from crawler_gym.evaluation.metrics import EpisodeRecord
-from crawler_gym.evaluation.results import PLAIN_RESULTS_FORMAT, _write_pair, episodes_path, read_stored
+from crawler_gym.evaluation.results import (
+    PLAIN_RESULTS_FORMAT,
+    _write_pair,
+    episodes_path,
+    read_stored,
+    rewrite_results,
+)
 from crawler_gym.evaluation.suites import load_suite
 
 SMOKE = load_suite("smoke")  # 24 entries, built in: the authority a results file is checked against
@@ -194,3 +205,92 @@ def test_concurrent_writers_never_share_a_temporary_file(tmp_path: Path) -> None
     assert json.loads(cached.read_text())["record"] == records[0].to_dict()
     no_temporary_left = ["agent__smoke.episodes.jsonl.xz", "agent__smoke.json", "episode.json"]
     assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == no_temporary_left
+
+
+# --- the stored layout: a JSON header beside its episodes (xz JSON lines) ----------------------------
+
+
+def test_a_results_file_round_trips_as_a_header_beside_its_episodes(tmp_path: Path) -> None:
+    records = _records("agent")
+    path = _write(tmp_path, "agent", records)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["agent__smoke.episodes.jsonl.xz", "agent__smoke.json"]
+    header = json.loads(path.read_text())
+    assert header["format"] == "crawler_gym.results/2" and "records" not in header
+    assert header["summary"] == {"episodes": 24, "successes": 12}
+    assert header["episodes"]["file"] == "agent__smoke.episodes.jsonl.xz"
+    assert header["episodes"]["sha256"] == hashlib.sha256(episodes_path(path).read_bytes()).hexdigest()
+    lines = lzma.decompress(episodes_path(path).read_bytes()).decode().splitlines()
+    assert [json.loads(line) for line in lines] == [r.to_dict() for r in records]  # one record a line, as stored
+    loaded = read_results(path)
+    assert loaded.records == records and loaded.metadata == header["metadata"] and loaded.coverage.complete
+
+
+def test_the_same_results_give_the_same_bytes(tmp_path: Path) -> None:
+    records = _records("agent")
+    meta = make_metadata("agent", "agent", "smoke", [0], "cmd", commit="abc1234")
+    first = write_results(tmp_path / "a" / "agent__smoke.json", records, meta)
+    second = write_results(tmp_path / "b" / "agent__smoke.json", records, meta)
+    assert first.read_bytes() == second.read_bytes()
+    assert episodes_path(first).read_bytes() == episodes_path(second).read_bytes()
+
+
+def test_a_format_1_file_is_read_and_rewritten_unchanged(tmp_path: Path) -> None:
+    records = _records("agent")
+    meta = make_metadata("agent", "agent", "smoke", [0], "cmd", commit="abc1234")
+    path = tmp_path / "agent__smoke.json"
+    plain = {"format": PLAIN_RESULTS_FORMAT, "metadata": meta, "records": [r.to_dict() for r in records]}
+    path.write_text(json.dumps(plain, indent=1))  # as write_results wrote it before the episodes moved out
+    old = read_results(path)
+    assert old.records == records and old.metadata == meta
+    assert [r.policy for r in load_results_dir(tmp_path)] == ["agent"]
+    rewrite_results(path)
+    assert json.loads(path.read_text())["format"] == "crawler_gym.results/2" and episodes_path(path).exists()
+    assert read_stored(path)[1] == plain["records"] and read_results(path).records == records
+    assert path.read_bytes() == write_results(tmp_path / "again" / path.name, records, meta).read_bytes()
+
+
+def test_a_corrupt_episodes_file_is_an_error_naming_it(tmp_path: Path) -> None:
+    path = _write(tmp_path, "agent", _records("agent"))
+    episodes = episodes_path(path)
+    packed = episodes.read_bytes()
+    episodes.write_bytes(packed[: len(packed) // 2])  # a copy cut short
+    with pytest.raises(ResultsError, match=rf"^{re.escape(str(episodes))}: not a readable xz file of JSON lines"):
+        read_results(path)
+    episodes.write_bytes(b"not xz at all")
+    with pytest.raises(ResultsError, match=rf"^{re.escape(str(episodes))}: not a readable xz file"):
+        read_results(path)
+    episodes.unlink()
+    with pytest.raises(ResultsError, match=rf"its episodes file '{re.escape(str(episodes))}' does not exist"):
+        read_results(path)
+    with pytest.raises(ResultsError, match=r"holds the episodes of a results file; read its header agent__smoke.json"):
+        read_results(episodes)
+
+
+def test_episodes_from_another_write_are_an_error_naming_both_files(tmp_path: Path) -> None:
+    path = _write(tmp_path, "agent", _records("agent"))
+    header = path.read_text()
+    _write(tmp_path, "agent", _records("agent", succeed_every=1))  # the episodes of another evaluation
+    path.write_text(header)
+    with pytest.raises(ResultsError, match="but its header .* says") as error:
+        read_results(path)
+    assert str(path) in str(error.value) and str(episodes_path(path)) in str(error.value)
+
+
+def test_a_summary_that_disagrees_with_the_episodes_is_an_error(tmp_path: Path) -> None:
+    path = _write(tmp_path, "agent", _records("agent"))
+    header = json.loads(path.read_text())
+    header["summary"]["successes"] = 24
+    path.write_text(json.dumps(header))
+    counts = (r"'summary' is \{'episodes': 24, 'successes': 24\}, "
+              r"but the episodes hold \{'episodes': 24, 'successes': 12\}")
+    with pytest.raises(ResultsError, match=counts):
+        read_results(path)
+
+
+def test_the_episodes_file_honours_the_umask(tmp_path: Path) -> None:
+    previous = os.umask(0o027)
+    try:
+        path = _write(tmp_path, "agent", _records("agent"))
+    finally:
+        os.umask(previous)
+    assert stat.S_IMODE(episodes_path(path).stat().st_mode) == 0o640
