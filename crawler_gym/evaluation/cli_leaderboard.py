@@ -3,7 +3,8 @@
 To submit a row: evaluate your policy on the standard suite into evaluate/results
 (``crawler-gym eval --policy my.zip --suite standard --name my-agent --out evaluate/results
 --plots-dir evaluate/plots``; without ``--out`` results go to the untracked ``runs/eval/``), run
-``crawler-gym leaderboard``, and commit the results JSON together with LEADERBOARD.md.
+``crawler-gym leaderboard``, and commit the results files (each ``.json`` header with its
+``.episodes.jsonl.xz``) together with LEADERBOARD.md.
 """
 
 from __future__ import annotations

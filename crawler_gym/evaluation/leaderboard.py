@@ -340,7 +340,8 @@ def render_leaderboard(
         "",
         "Submit a row: `crawler-gym eval --policy <model.zip | package.module:factory> --suite standard --name <name>` "
         "(repeat `--policy` for each training seed) and the same with `--suite robustness`, then `crawler-gym leaderboard`, "
-        "and commit `evaluate/results/<name>__standard.json` and `<name>__robustness.json` with this file. The protocol, "
+        "and commit `evaluate/results/<name>__standard.*` and `<name>__robustness.*` (each a `.json` header and its "
+        "`.episodes.jsonl.xz`) with this file. The protocol, "
         "the suites and the ranking: docs/benchmark.md. An SB3 zip runs pickled code when loaded: evaluate only model "
         "files you trust.",
         "",
