@@ -316,7 +316,8 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
     assert "--runs runs/v1/ppo-s0 runs/v1/ppo-s1" in card
     # the config its command named, as a path from the folder the card was written in (the repository's root)
     assert "(from `ppo.yml`)" in card and "--config ppo.yml " in card
-    assert "Not evaluated yet" in card and "each seed's `curves.csv`" in card and "tensorboard --logdir <run folder>/tb" in card
+    assert "Not evaluated yet" in card and "each seed's `curves.csv`" in card
+    assert "tensorboard --logdir <run folder>/tb" in card  # the full log stays in the run folder
 
 
 def _plain_results(path: Path) -> dict:

@@ -15,7 +15,13 @@ import json
 import sys
 from pathlib import Path
 
-from crawler_gym.evaluation.results import PLAIN_RESULTS_FORMAT, read_stored, episodes_path, read_results, rewrite_results
+from crawler_gym.evaluation.results import (
+    PLAIN_RESULTS_FORMAT,
+    episodes_path,
+    read_results,
+    read_stored,
+    rewrite_results,
+)
 
 
 def _stored(path: Path) -> tuple[str, str]:
@@ -48,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
             count = convert(path)
             converted, kept, records = converted + (count >= 0), kept + (count < 0), records + abs(count)
             print(f"{path}: {abs(count)} records, {'converted, identical' if count >= 0 else 'already current'}")
-    print(f"{converted} files converted and {kept} already current, {records} records: metadata and records identical")
+    print(f"{converted} files converted, metadata and records identical; {kept} already current and read; {records} records")
     return 0
 
 

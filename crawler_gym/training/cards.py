@@ -382,7 +382,8 @@ def run_name(args: dict[str, Any]) -> str:
 
 
 def refresh_card(name: str, out_root: Path = Path("baselines")) -> Path:
-    """Rewrite ``out_root/name/MODEL_CARD.md`` (and its curves, from each seed's ``curves.csv``) from the committed ``seed*/`` folders; models untouched."""
+    """Rewrite ``out_root/name/MODEL_CARD.md`` (and its curves, from each seed's ``curves.csv``) from the
+    committed ``seed*/`` folders; models untouched."""
     out = out_root / name
     seeds = sorted(p for p in out.glob("seed*") if (p / "args.yml").exists() and (p / "model.zip").exists())
     if not seeds:
