@@ -142,4 +142,5 @@ def test_two_train_runs_get_two_results_files(zoo_run: Path, suite: Path, tmp_pa
         model = _train_run(zoo_run, tmp_path / "runs" / run)
         argv = ["--policy", str(model), "--suite", str(suite), "--workers", "1", "--out", str(out), "--no-plots", "--no-cache", "--no-progress"]
         assert cli_eval.run(parser.parse_args(argv)) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["ppo-absolute-FakeCrawler-v0-s0__fakezoo.json", "sac-absolute-FakeCrawler-v0-s0__fakezoo.json"]
+    stems = ["ppo-absolute-FakeCrawler-v0-s0__fakezoo", "sac-absolute-FakeCrawler-v0-s0__fakezoo"]
+    assert sorted(p.name for p in out.iterdir()) == [f"{stem}{suffix}" for stem in stems for suffix in (".episodes.jsonl.xz", ".json")]
