@@ -1,9 +1,10 @@
-"""Model cards (training/cards.py): the commands that reproduce a run, the code it trained on, its
+"""Model cards (train/cards.py): the commands that reproduce a run, the code it trained on, its
 benchmark headline beside the reference, comparisons of variants, and exports that leave models alone."""
 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
@@ -32,17 +33,22 @@ def test_card_names_each_training_code_once_with_its_commits(tmp_path):
 def test_export_keeps_a_seed_exported_from_the_same_training(tmp_path):
     # Evaluations are cached by the model's hash: exporting the seeds again (a card built after the
     # next seed finished) must not re-save the ones already there; a run trained further must be.
-    from train.cards import export_model
+    from train.cards import CURVE_TAGS, export_model, read_curves, read_scalars
 
     run_dir = train(short_run_args(tmp_path, "ppo", "absolute"))
     out = tmp_path / "baseline" / "seed0"
     first = export_model(run_dir, out).read_bytes()
-    assert list((out / "tb").rglob("events.out.tfevents.*"))  # the curves can be redrawn from the export
+    # the curves can be redrawn from the export: the card's points, exactly as TensorBoard logged them
+    assert not (out / "tb").exists() and (out / "curves.csv").exists()
+    from_csv, from_log = read_curves(out / "curves.csv"), read_scalars(run_dir)
+    assert set(from_csv) == {tag for tag, _ in CURVE_TAGS}
+    for tag, (steps, values) in from_csv.items():
+        assert steps.tolist() == from_log[tag][0].tolist() and values.tolist() == from_log[tag][1].tolist()
     assert export_model(run_dir, out).read_bytes() == first
     train(short_run_args(tmp_path, "ppo", "absolute", timesteps=64, resume=str(run_dir / "model.zip")))
-    (out / "tb" / "events.out.tfevents.of-another-training").write_text("")  # stale curves beside the model
+    (out / "stale-file-of-another-training").write_text("")
     assert export_model(run_dir, out).read_bytes() != first
-    assert not (out / "tb" / "events.out.tfevents.of-another-training").exists()  # the new export replaced the folder
+    assert not (out / "stale-file-of-another-training").exists()  # the new export replaced the folder
 
 
 def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch):
@@ -70,7 +76,16 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
     assert "--runs runs/v1/ppo-s0 runs/v1/ppo-s1" in card
     # the config its command named, as a path from the folder the card was written in (the repository's root)
     assert "(from `ppo.yml`)" in card and "--config ppo.yml " in card
-    assert "Not evaluated yet" in card and "tensorboard --logdir baselines/ppo" in card
+    assert "Not evaluated yet" in card and "each seed's `curves.csv`" in card
+    assert "tensorboard --logdir <run folder>/tb" in card  # the full log stays in the run folder
+
+
+def _plain_results(path: Path) -> dict:
+    """A committed results file as one format-1 dict, to edit into stand-ins (the cards read both formats)."""
+    from crawler_gym.evaluation.results import PLAIN_RESULTS_FORMAT, read_stored
+
+    data, raw_records = read_stored(path)
+    return {"format": PLAIN_RESULTS_FORMAT, "metadata": data["metadata"], "records": raw_records}
 
 
 def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):
@@ -81,7 +96,7 @@ def test_the_card_reports_the_benchmark_headline_beside_the_reference(tmp_path):
 
     committed = REPO_ROOT / "evaluate" / "results"
     for suite in ("standard", "robustness"):
-        data = json.loads((committed / f"geometric__{suite}.json").read_text())
+        data = _plain_results(committed / f"geometric__{suite}.json")
         (tmp_path / f"geometric__{suite}.json").write_text(json.dumps(data))
         # a stand-in agent: the reference's episodes, failing every other stairs level
         data["metadata"].update(policy="agent-x", kind="agent", policy_specs=["agent-x"])
@@ -108,7 +123,7 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
 
     # the reference's standard-suite episodes stand in for its validation results (a results file is
     # checked against the suite it names, so they keep naming theirs)
-    data = json.loads((REPO_ROOT / "evaluate" / "results" / "geometric__standard.json").read_text())
+    data = _plain_results(REPO_ROOT / "evaluate" / "results" / "geometric__standard.json")
     (tmp_path / "geometric__validation.json").write_text(json.dumps(data))
     data["metadata"].update(policy="cnn-300k", kind="agent", policy_specs=["cnn-300k"])
     for i, record in enumerate(data["records"]):
@@ -172,11 +187,6 @@ def test_the_cards_commands_run_from_the_repository_wherever_the_training_ran(mo
          "config_path": "/elsewhere/frozen/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml",
          "run_dir": str(tmp_path / "runs" / "v2" / "s2"), "resume": str(tmp_path / "runs" / "v2" / "s2" / "checkpoints" / "m.zip")}  # fmt: skip
     command = _train_command(a)
-    # recorded before the experiment configs moved out of the package: shown where they are now
-    assert "--config train/experiments/ppo-residual-small-scale.yml " in command
-    moved = {**a, "config_path": "/elsewhere/frozen/train/experiments/ppo-residual-small-scale.yml"}
-    assert "--config train/experiments/ppo-residual-small-scale.yml " in _train_command(moved)
-    default = {**a, "config_path": "/elsewhere/frozen/crawler_gym/data/train/ppo.yml"}
-    assert "--config crawler_gym/data/train/ppo.yml " in _train_command(default)
+    assert "--config crawler_gym/data/train/experiments/ppo-residual-small-scale.yml " in command
     assert command.endswith("--run-dir runs/v2/s2 --resume runs/v2/s2/checkpoints/m.zip")
     assert "--run-dir /outside/run" in _train_command({**a, "run_dir": "/outside/run", "resume": None})  # kept as it was
