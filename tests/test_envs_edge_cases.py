@@ -284,7 +284,8 @@ HEADLESS_SCRIPT = textwrap.dedent(
 
     attempts = {
         "make": lambda: gym.make("CrawlerStep-v0", render_mode="human"),
-        "check_env": lambda: check_env(gym.make("CrawlerStep-v0")),
+        "check_env": lambda: check_env(gym.make("CrawlerStep-v0").unwrapped),
+        "human_listed": lambda: print("human listed:", "human" in gym.make("CrawlerStep-v0").metadata["render_modes"]),
         "simulation": lambda: Simulation(gui=True),
     }
     for name, attempt in attempts.items():
@@ -308,7 +309,9 @@ def test_human_render_without_a_display_raises_instead_of_ending_the_process(dis
     assert run.returncode == 0, run.stdout + run.stderr
     lines = run.stdout.splitlines()
     assert lines[-1] == "process survived"
-    for name in ("make", "check_env", "simulation"):
+    # Where no window can open, an env lists only rgb_array, so Gymnasium's check_env (which makes each listed mode) passes.
+    assert "check_env NO ERROR" in lines and "human listed: False" in lines
+    for name in ("make", "simulation"):
         (line,) = [line for line in lines if line.startswith(name + " ")]
         assert "RuntimeError:" in line and "DISPLAY" in line
         assert "render_mode='rgb_array'" in line and "PyBullet DIRECT with its Tiny renderer" in line

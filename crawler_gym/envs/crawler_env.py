@@ -111,10 +111,14 @@ class CrawlerEnv(gym.Env, EzPickle):
         self.terrain_overrides = check.terrain_overrides("terrain", terrain)
         self._check_terrain_overrides()
         self.render_mode = check.choice("render_mode", render_mode, [*self.metadata["render_modes"], None])
-        if render_mode == "human":
-            from crawler_gym.sim.display import require_gui_display
+        from crawler_gym.sim.display import gui_display_available, require_gui_display
 
+        if render_mode == "human":
             require_gui_display()  # fail here, not at the first reset
+        # The class lists every mode (gym.make reads it); an env lists the modes it can render here,
+        # as Gymnasium's check_env makes each listed one: without a display, "human" cannot open a window.
+        if not gui_display_available():
+            self.metadata = {**self.metadata, "render_modes": [m for m in self.metadata["render_modes"] if m != "human"]}
         self.speed_range_mps = check.speed_range(speed_range_mps, robot_spec)
         self.heightmap_noise_m = check.real("heightmap_noise_m", heightmap_noise_m, 0.0)
         self.proprio_noise_std = check.real("proprio_noise_std", proprio_noise_std, 0.0)

@@ -39,3 +39,12 @@ def require_gui_display() -> None:
         raise RuntimeError(f"PyBullet's GUI cannot connect to the X display DISPLAY={display!r}; {HEADLESS_ALTERNATIVE}")
     xlib.XCloseDisplay.argtypes = [ctypes.c_void_p]
     xlib.XCloseDisplay(handle)
+
+
+def gui_display_available() -> bool:
+    """Whether :func:`require_gui_display` passes here (a PyBullet window can open)."""
+    try:
+        require_gui_display()
+    except RuntimeError:
+        return False
+    return True
