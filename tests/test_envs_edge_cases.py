@@ -95,9 +95,10 @@ def test_a_failed_reset_leaves_the_env_usable_for_a_correct_one():
     np.testing.assert_array_equal(env.sim.robot_state().position_m, position)
     env.step(ZERO_ACTION)  # the episode it had is still running
     with pytest.raises(ValueError, match="height_m"):
-        env.reset(options={"terrain": {"height_m": 9.0}})  # refused by the terrain generator, mid-reset
-    with pytest.raises(ResetNeeded, match=r"last reset\(\) raised"):
-        env.step(ZERO_ACTION)
+        env.reset(options={"terrain": {"height_m": 9.0}})  # refused by the terrain generator, before anything changed
+    position = env.sim.robot_state().position_m.copy()
+    env.step(ZERO_ACTION)  # the episode it had is still running, as after the refusal above
+    assert not np.array_equal(env.sim.robot_state().position_m, position)
     _, info = env.reset(seed=3, options={"terrain": {"height_m": 0.2}})
     assert info["terrain"]["height_m"] == pytest.approx(0.2)
     _, reference = _bare(difficulty=0.5).reset(seed=3, options={"terrain": {"height_m": 0.2}})

@@ -7,6 +7,7 @@ observation (proprioception + elevation patch in the base frame).
 
 from __future__ import annotations
 
+import copy
 import inspect
 import math
 from typing import Any
@@ -157,23 +158,31 @@ class CrawlerEnv(gym.Env, EzPickle):
 
         # Checked before anything changes: a reset refused for its arguments leaves the env as it was.
         options = check.reset_options(options, self.split)
-        super().reset(seed=check.seed(seed))
+        # A level refused for its terrain options (known only once generated) changes nothing either:
+        # the generator is put back, so the next reset draws what it would have drawn without this one.
+        previous_rng = (copy.deepcopy(self._np_random), self._np_random_seed)
+        try:
+            super().reset(seed=check.seed(seed))
+            difficulty = options.get("difficulty", self.difficulty)
+            if difficulty is None:
+                difficulty = float(self.np_random.uniform(0.0, 1.0))
+            level_seed = options.get("level_seed")
+            if level_seed is None:
+                level_seed = sample_level_seed(self.split, self.np_random)
+            overrides = {**self.terrain_overrides, **options["terrain"]}
+            terrain = generate_terrain(
+                self.family,
+                np.random.default_rng(int(level_seed)),
+                difficulty=difficulty,
+                overrides=overrides,
+                spec=self.robot_spec,
+                level_seed=int(level_seed),
+            )
+        except Exception:
+            self._np_random, self._np_random_seed = previous_rng
+            raise
         self._refused_step = "the last reset() raised an error"  # until this one has finished
-        difficulty = options.get("difficulty", self.difficulty)
-        if difficulty is None:
-            difficulty = float(self.np_random.uniform(0.0, 1.0))
-        level_seed = options.get("level_seed")
-        if level_seed is None:
-            level_seed = sample_level_seed(self.split, self.np_random)
-        overrides = {**self.terrain_overrides, **options["terrain"]}
-        self.terrain = generate_terrain(
-            self.family,
-            np.random.default_rng(int(level_seed)),
-            difficulty=difficulty,
-            overrides=overrides,
-            spec=self.robot_spec,
-            level_seed=int(level_seed),
-        )
+        self.terrain = terrain
         self._episode_difficulty = float(difficulty)
         self._course_length_m = self.terrain.course_length_m
 

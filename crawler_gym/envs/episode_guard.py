@@ -16,6 +16,7 @@ from typing import Any
 
 import gymnasium as gym
 from gymnasium.error import ResetNeeded
+from gymnasium.wrappers import PassiveEnvChecker
 
 BEFORE_FIRST_RESET = "step() was called before reset()"
 
@@ -33,7 +34,13 @@ class TruncationGuard(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._truncated = False
 
     def reset(self, **kwargs: Any):
-        result = super().reset(**kwargs)
+        unchecked = [w for w in _passive_checkers(self.env) if not w.checked_reset]
+        try:
+            result = super().reset(**kwargs)
+        except Exception:
+            for checker in unchecked:  # see _passive_checkers: the next reset is the first one again
+                checker.checked_reset = False
+            raise
         self._truncated = False  # only once the reset succeeded: a refused one starts no episode
         return result
 
@@ -44,3 +51,20 @@ class TruncationGuard(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._truncated = bool(result[3])
         return result
 
+
+
+def _passive_checkers(env: gym.Env) -> list[PassiveEnvChecker]:
+    """The PassiveEnvChecker wrappers inside ``env`` (gym.make adds one).
+
+    Why: Gymnasium 1.4's checker marks its first reset checked before running it and keeps that
+    reset's result for the first step's data-reuse check; when that reset raises (bad options), the
+    result stays None and every later step raises ``TypeError: cannot unpack non-iterable NoneType
+    object``. Marking the reset unchecked again makes the next good reset the checked one. Earlier
+    versions keep no result; there this only repeats the reset check once.
+    """
+    found = []
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, PassiveEnvChecker):
+            found.append(env)
+        env = env.env
+    return found
