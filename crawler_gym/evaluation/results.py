@@ -93,11 +93,34 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as out:
             out.write(text)
-        os.replace(tmp_name, path)
+        _publish(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
         raise
     return path
+
+
+def _publish(tmp_path: str | Path, path: str | Path) -> None:
+    """Rename a finished temporary file onto ``path`` with the mode ``open()`` would have given it.
+
+    Why: ``mkstemp`` creates its file 0600, so a results or cache file would be unreadable by a CI
+    user or a colleague sharing the folder; ``0o666 & ~umask`` is what a plain ``open(path, "w")`` makes.
+    """
+    os.chmod(tmp_path, 0o666 & ~_umask())
+    os.replace(tmp_path, path)
+
+
+def _umask() -> int:
+    """The process's umask. Linux reports it in /proc; elsewhere ``os.umask`` must set one to read it."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o077)  # the briefest restrictive one, not 0, should a thread create a file meanwhile
+    os.umask(mask)
+    return mask
 
 
 def git_commit(repo_dir: str | Path | None = None) -> str:
