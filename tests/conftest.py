@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from crawler_gym.evaluation import protocol
@@ -20,3 +22,18 @@ def episode_calls(monkeypatch: pytest.MonkeyPatch) -> list[str]:
 
     monkeypatch.setattr(protocol, "run_episode", counting)
     return calls
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _user_cache_in_a_temporary_folder(tmp_path_factory: pytest.TempPathFactory):
+    """No test writes into the real user cache folder (``crawler-gym eval`` caches there by default);
+    set in os.environ, so the commands the tests start in subprocesses inherit it."""
+    from crawler_gym.evaluation.user_cache import CACHE_ENV_VAR
+
+    previous = os.environ.get(CACHE_ENV_VAR)
+    os.environ[CACHE_ENV_VAR] = str(tmp_path_factory.mktemp("user_cache"))
+    yield
+    if previous is None:
+        os.environ.pop(CACHE_ENV_VAR, None)
+    else:
+        os.environ[CACHE_ENV_VAR] = previous

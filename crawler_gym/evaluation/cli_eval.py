@@ -25,13 +25,16 @@ from pathlib import Path
 from typing import Any
 
 from crawler_gym.evaluation.backends import BACKEND_NAMES
+from crawler_gym.evaluation.user_cache import CACHE_ENV_VAR, episode_cache_dir
 from crawler_gym.usage import UsageError, import_extra, json_object, output_dir
 
 
 def add_episode_run_arguments(parser: argparse.ArgumentParser) -> None:
     """How episodes run (workers, cache, progress): shared by ``crawler-gym eval`` and ``paper``."""
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores; 1 = in process)")
-    parser.add_argument("--cache-dir", default="evaluate/cache", help="per-episode cache keyed by the code, so a re-run resumes")
+    parser.add_argument("--cache-dir", default=str(episode_cache_dir()),
+                        help=f"per-episode cache keyed by the code, so a re-run resumes (default: %(default)s; "
+                             f"${CACHE_ENV_VAR} moves it to ${CACHE_ENV_VAR}/episodes)")
     parser.add_argument("--no-cache", action="store_true", help="run every episode again, keep no cache")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
