@@ -73,6 +73,24 @@ def output_dir(path: str | Path, option: str) -> Path:
     return folder
 
 
+def writable_dir(path: str | Path, option: str) -> Path:
+    """Say why the folder ``path`` names (given as ``option``) could not hold outputs, without creating it.
+
+    Why: a command checks its outputs before its work starts, and one that fails in between must not
+    leave an empty folder behind; the writer creates the folder when it has something to write.
+    """
+    folder = Path(path)
+    existing = folder
+    while not existing.exists() and existing.parent != existing:  # the nearest folder that is there
+        existing = existing.parent
+    if not existing.is_dir():
+        raise UsageError(f"{option} {str(path)!r} is not a folder (it, or a folder above it, is a file)")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        problem = "is not writable" if existing == folder else "cannot be created: permission denied"
+        raise UsageError(f"{option} {str(path)!r} {problem}")
+    return folder
+
+
 def output_file(path: str | Path, option: str) -> Path:
     """Check that the file ``path`` (given as ``option``) can be written: its folder exists or can be made."""
     file = Path(path)

@@ -26,7 +26,7 @@ from typing import Any
 
 from crawler_gym.evaluation.backends import BACKEND_NAMES
 from crawler_gym.evaluation.user_cache import CACHE_ENV_VAR, episode_cache_dir
-from crawler_gym.usage import UsageError, import_extra, json_object, output_dir
+from crawler_gym.usage import UsageError, import_extra, json_object, writable_dir
 
 
 def add_episode_run_arguments(parser: argparse.ArgumentParser) -> None:
@@ -167,11 +167,12 @@ def run(args: argparse.Namespace) -> int:
     from crawler_gym.evaluation.suites import load_suite
 
     specs = list(args.policy or ["geometric"])
-    output_dir(args.out, "--out")
+    # Checked, not created: a run that fails before its results leaves no empty folder (the writers create them).
+    writable_dir(args.out, "--out")
     if not args.no_cache:
-        output_dir(args.cache_dir, "--cache-dir")
+        writable_dir(args.cache_dir, "--cache-dir")
     if not args.no_plots:
-        output_dir(args.plots_dir, "--plots-dir")
+        writable_dir(args.plots_dir, "--plots-dir")
         import_extra("matplotlib", "plotting (or pass --no-plots)")
     suite = load_suite(args.suite)
     name = args.name or default_policy_name(specs)
