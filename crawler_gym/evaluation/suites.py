@@ -173,6 +173,7 @@ def parse_suite(data: Any, source: str = "<dict>") -> Suite:
     _check_unique(entries, where)
     for entry in entries:
         _check_seed_split(entry, split, where)
+        _check_terrain(entry, where)  # every entry before the first episode, not at its turn
     return Suite(
         name=name,
         entries=tuple(entries),
@@ -305,3 +306,17 @@ def _check_seed_split(entry: SuiteEntry, split: str, where: str) -> None:
             f"{where}: entry {entry.entry_id!r} has level_seed {entry.level_seed}, which belongs to the {actual!r} split, "
             f"but the suite evaluates on split {split!r}"
         )
+
+
+def _check_terrain(entry: SuiteEntry, where: str) -> None:
+    """The entry's terrain overrides against its env's family table (an env outside the table is not checked)."""
+    from crawler_gym.contract import ENV_TABLE
+    from crawler_gym.terrain.registry import check_overrides
+
+    family = {e.env_id: e.family for e in ENV_TABLE}.get(entry.env_id.rpartition(":")[2])
+    if family is None or not entry.terrain:
+        return
+    try:
+        check_overrides(family, entry.terrain)
+    except ValueError as error:
+        raise SuiteError(f"{where}: entry {entry.entry_id!r} ({entry.env_id}): {error}") from None

@@ -11,7 +11,7 @@ from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.terrain.common import map_extent
 from crawler_gym.terrain.elevation import DEFAULT_RESOLUTION_M, rasterise_boxes
 from crawler_gym.terrain.families.base import Family
-from crawler_gym.terrain.families.mixed import draw_family
+from crawler_gym.terrain.families.mixed import MIXABLE, check_proportions, draw_family
 from crawler_gym.terrain.params import Param, check_difficulty, resolve_params
 from crawler_gym.terrain.seeds import sample_level_seed, split_of
 from crawler_gym.terrain.terrain import Terrain
@@ -94,6 +94,29 @@ def generate_terrain(
         meta = {"requested_family": "mixed", "proportions": dict(values["proportions"])}
         fam, values = drawn, _resolve(drawn, level_rng, difficulty, values[drawn.name], spec)
     return build_terrain(fam, values, level_rng, spec, int(level_seed), difficulty, resolution_m, meta)
+
+
+def check_overrides(family: str, overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """``overrides`` validated against ``family``'s parameter table without generating a level.
+
+    Unknown names and values outside a parameter's range raise ValueError in one line naming the
+    parameter, the value and what is allowed (for ``mixed``, its proportions and per-family
+    overrides too). What depends on the sampled values (a family's ``finalize``) is left to
+    :func:`generate_terrain`; this check is cheap enough for every entry of a suite at load.
+    """
+    fam = get_family(family)
+    by_name = {p.name: p for p in fam.params}
+    unknown = sorted(set(overrides) - set(by_name))
+    if unknown:
+        raise ValueError(f"unknown {fam.name} parameter(s) {unknown}; allowed: {list(by_name)}")
+    checked = {name: by_name[name].validate(value, fam.name) for name, value in overrides.items()}
+    if fam.name == "mixed":
+        if "proportions" in checked:
+            check_proportions(checked["proportions"])
+        for name in MIXABLE:
+            if name in checked:
+                check_overrides(name, checked[name])
+    return checked
 
 
 def _resolve(fam: Family, rng: np.random.Generator, difficulty: float | None, overrides: Mapping[str, Any],
