@@ -73,15 +73,42 @@ class LocalPoolBackend:
                 yield job, function(job)
             return
         context = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=min(self.n_workers, len(jobs)), mp_context=context) as pool:
-            futures = {pool.submit(function, job): job for job in jobs}
-            try:
-                for future in cf.as_completed(futures):
-                    yield futures[future], future.result()
-            except BaseException:  # an episode's error, Ctrl-C, or the caller closing us (GeneratorExit)
-                for pending in futures:
-                    pending.cancel()
-                raise
+        # The workers ignore Ctrl-C (a terminal sends it to them too): this process stops them instead.
+        pool = cf.ProcessPoolExecutor(max_workers=min(self.n_workers, len(jobs)), mp_context=context, initializer=_ignore_interrupts)
+        futures = {pool.submit(function, job): job for job in jobs}
+        try:
+            for future in cf.as_completed(futures):
+                yield futures[future], future.result()
+        except BaseException:  # an episode's error, Ctrl-C, or the caller closing us (GeneratorExit)
+            # The episodes still running or queued would finish for nobody: no result is taken after this.
+            # (Not Future.cancel first: Python 3.11's pool then fails to mark the cancelled ones broken, in a thread.)
+            _stop_workers(pool)
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _ignore_interrupts() -> None:
+    """A local worker's initializer: SIGINT is the driver's to handle (see :func:`_stop_workers`)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_workers(pool: cf.ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes and wait for them, so that none outlives the driver.
+
+    ``ProcessPoolExecutor`` has no public way before Python 3.14 (``terminate_workers``); its
+    ``_processes`` (pid -> Process) has been there since 3.2.
+    """
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    if not processes and hasattr(pool, "terminate_workers"):
+        pool.terminate_workers()
+        return
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join()
 
 
 class RayBackend:

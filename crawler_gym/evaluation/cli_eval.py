@@ -21,6 +21,7 @@ import argparse
 import json
 import math
 import shlex
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -163,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
     from crawler_gym.evaluation.backends import BackendError
     from crawler_gym.evaluation.leaderboard import default_kind, make_metadata, results_path, write_results
     from crawler_gym.evaluation.metrics import aggregate
-    from crawler_gym.evaluation.protocol import EvaluationError, default_policy_name, evaluate
+    from crawler_gym.evaluation.protocol import EvaluationError, EvaluationInterrupted, default_policy_name, evaluate
     from crawler_gym.evaluation.suites import load_suite
 
     specs = list(args.policy or ["geometric"])
@@ -186,6 +187,9 @@ def run(args: argparse.Namespace) -> int:
         )  # fmt: skip
     except (EvaluationError, BackendError) as error:  # an env the suite cannot make, a failing user policy, no cluster
         raise UsageError(str(error)) from error
+    except EvaluationInterrupted as interrupted:  # Ctrl-C: one line and the shell's status for SIGINT, not a traceback
+        print(f"crawler-gym eval: interrupted; {interrupted}", file=sys.stderr)
+        return 130
 
     by_bucket = aggregate(records, by=("family", "bucket"), bucket_edges=suite.bucket_edges)
     total = aggregate(records, by=())

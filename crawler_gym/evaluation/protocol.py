@@ -69,6 +69,16 @@ class EvaluationError(RuntimeError):
     """An episode that could not be run (names the suite entry)."""
 
 
+class EvaluationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`evaluate`, once the backend has stopped its workers: ``finished`` of
+    ``total`` episodes were done (kept in the cache when ``cached``, so a rerun resumes there)."""
+
+    def __init__(self, finished: int, total: int, cached: bool) -> None:
+        self.finished, self.total, self.cached = finished, total, cached
+        kept = "are cached, rerun to resume" if cached else "are not kept (no cache)"
+        super().__init__(f"{finished} of {total} episodes finished {kept}")
+
+
 # --- one episode ------------------------------------------------------------------------------------
 
 
@@ -317,6 +327,8 @@ def evaluate(
     try:
         for task, data in finished:  # as they finish: this process writes the cache and moves the bar
             _finish(results, task, paths[task.index], EpisodeRecord.from_dict(data), bar)
+    except KeyboardInterrupt:
+        raise EvaluationInterrupted(len(results), len(tasks), cached=cache_root is not None) from None
     finally:
         finished.close()  # on an error: cancels the episodes not yet finished
         if bar is not None:
