@@ -1,4 +1,4 @@
-"""The ``crawler-gym`` command: eval, train, bench, demo, leaderboard, suites, terrain, paper."""
+"""The ``crawler-gym`` command: eval, train, config, bench, demo, leaderboard, suites, terrain, paper."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from crawler_gym.usage import UsageError
 _SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "eval": ("crawler_gym.evaluation.cli_eval", "score a policy on a suite of held-out levels"),
     "train": ("crawler_gym.training.cli", "train a PPO or SAC agent (hyperparameters: crawler_gym/data/train/<algo>.yml)"),
+    "config": ("crawler_gym.training.cli_config", "print a built-in training config's path, or write a copy to edit"),
     "bench": ("crawler_gym.bench", "measure the speed of the physics, terrain, envs and controller"),
     "demo": ("crawler_gym.demo", "record an episode of a policy as a GIF"),
     "leaderboard": ("crawler_gym.evaluation.cli_leaderboard", "regenerate evaluate/LEADERBOARD.md"),

@@ -40,7 +40,7 @@ def _subparsers() -> dict[str, argparse.ArgumentParser]:
 
 # Subcommands whose options are all flags or default to None (``suites``: --write, --out); their
 # None defaults must still be explained in the help ("default: the package's suites").
-WITHOUT_VALUE_DEFAULTS = {"suites"}
+WITHOUT_VALUE_DEFAULTS = {"suites", "config"}
 
 
 @pytest.mark.parametrize("command", list(_SUBCOMMANDS))

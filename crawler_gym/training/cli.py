@@ -19,7 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the config")
     parser.add_argument("--n-envs", type=int, default=None, help="default: n_envs of the config")
     parser.add_argument("--config", dest="config_path", default=None,
-                        help="hyperparameter YAML (default: the built-in crawler_gym/data/train/<algo>.yml)")
+                        help="hyperparameter YAML (default: the built-in <algo>.yml; `crawler-gym config <algo>` prints its path, "
+                             "with --copy DIR writes a copy to edit)")
     parser.add_argument("--run-dir", default=None, help="default: runs/<algo>-<mode>-<env>-s<seed>")
     parser.add_argument("--resume", default=None, help="a model or checkpoint .zip to continue from")
     parser.add_argument("--eval-freq", type=int, default=10_000, help="env steps between validation runs")
