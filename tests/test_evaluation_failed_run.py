@@ -42,7 +42,9 @@ def _eval(policy: str, *extra: str) -> list[str]:
             "--out", "out/results", "--plots-dir", "out/plots", "--cache-dir", "cache", *extra]  # fmt: skip
 
 
-@pytest.mark.parametrize("policy", ["geometrik", "broken_agent:make"], ids=["unknown policy", "policy failing in its episode"])
+@pytest.mark.parametrize(
+    "policy", ["geometrik", "broken_agent:make"], ids=["unknown policy", "policy failing in its episode"]
+)
 def test_a_failed_eval_creates_no_folder(work: Path, capsys: pytest.CaptureFixture[str], policy: str) -> None:
     assert main(_eval(policy)) == 2
     assert "crawler-gym eval: error:" in capsys.readouterr().err

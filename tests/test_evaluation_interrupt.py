@@ -63,13 +63,17 @@ def test_ctrl_c_ends_with_one_line_status_130_and_no_worker_left(tmp_path: Path)
             os.killpg(command.pid, signal.SIGKILL)
     assert _alive(workers) == []  # terminated and joined before the command exited
     assert command.returncode == 130
-    lines = [line for line in stderr.splitlines() if not line.startswith("pybullet build time")]  # PyBullet's import banner
+    # Every line but PyBullet's import banner, which each worker prints.
+    lines = [line for line in stderr.splitlines() if not line.startswith("pybullet build time")]
     assert len(lines) == 1, stderr
-    match = re.fullmatch(r"crawler-gym eval: interrupted; (\d) of 6 episodes finished are cached, rerun to resume", lines[0])
+    match = re.fullmatch(
+        r"crawler-gym eval: interrupted; (\d) of 6 episodes finished are cached, rerun to resume", lines[0]
+    )
     assert match, lines[0]
     assert 1 <= int(match.group(1)) < 6 and int(match.group(1)) == len(list(cache.rglob("*.json")))
     assert not (tmp_path / "out").exists()
-    deadline = time.monotonic() + 10  # multiprocessing's resource tracker (not a worker) ends once it sees the command gone
+    # multiprocessing's resource tracker (not a worker) ends once it sees the command gone.
+    deadline = time.monotonic() + 10
     while _alive(children) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert _alive(children) == []

@@ -13,6 +13,7 @@ from crawler_gym.evaluation.suites import SUITE_NAMES, SuiteError, load_suite, p
 from crawler_gym.terrain.registry import check_overrides
 
 FIRST_TEST_SEED = 2**31
+OUT_OF_RANGE = "stairs.approach_deg=50 is outside the allowed range [0, 45] deg"
 
 
 def _suite(bad_entry: dict) -> dict:
@@ -32,7 +33,7 @@ def test_an_out_of_range_entry_is_refused_at_load_naming_entry_value_and_range(t
     with pytest.raises(SuiteError) as caught:
         load_suite(path)
     message = str(caught.value)
-    assert message == f"{path}: entry 'steep' (CrawlerStairs-v0): stairs.approach_deg=50 is outside the allowed range [0, 45] deg"
+    assert message == f"{path}: entry 'steep' (CrawlerStairs-v0): " + OUT_OF_RANGE
 
 
 @pytest.mark.parametrize(
@@ -59,11 +60,21 @@ def test_eval_refuses_the_suite_before_its_first_episode(
 ) -> None:
     path = tmp_path / "mine.yaml"
     path.write_text(json.dumps(_suite({"terrain": {"approach_deg": 50}})))
-    argv = ["eval", "--suite", str(path), "--workers", "1", "--no-plots", "--no-progress", "--out", str(tmp_path / "out")]
+    argv = [
+        "eval",
+        "--suite",
+        str(path),
+        "--workers",
+        "1",
+        "--no-plots",
+        "--no-progress",
+        "--out",
+        str(tmp_path / "out"),
+    ]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
-    assert err.splitlines() == [f"crawler-gym eval: error: {path}: entry 'steep' (CrawlerStairs-v0): "
-                                "stairs.approach_deg=50 is outside the allowed range [0, 45] deg"]  # fmt: skip
+    expected = f"crawler-gym eval: error: {path}: entry 'steep' (CrawlerStairs-v0): " + OUT_OF_RANGE
+    assert err.splitlines() == [expected]
     assert episode_calls == []
 
 
@@ -74,4 +85,5 @@ def test_the_built_in_suites_pass_the_check(name: str) -> None:
 
 def test_check_overrides_returns_the_normalised_values() -> None:
     assert check_overrides("stairs", {"num_steps": 3.0, "approach_deg": 45}) == {"num_steps": 3, "approach_deg": 45.0}
-    assert check_overrides("mixed", {"proportions": {"step": 1}, "step": {"height_m": 0.2}})["step"] == {"height_m": 0.2}
+    mixed = check_overrides("mixed", {"proportions": {"step": 1}, "step": {"height_m": 0.2}})
+    assert mixed == {"proportions": {"step": 1}, "step": {"height_m": 0.2}}

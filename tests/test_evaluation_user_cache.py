@@ -20,7 +20,9 @@ entries:
   - {id: flat, env_id: CrawlerStep-v0, difficulty: 0.0, level_seed: 2147483648, max_episode_steps: 20}
 """
 
-linux_like = pytest.mark.skipif(sys.platform in ("darwin", "win32"), reason="the XDG folders are Linux's and other Unixes'")
+linux_like = pytest.mark.skipif(
+    sys.platform in ("darwin", "win32"), reason="the XDG folders are Linux's and other Unixes'"
+)
 
 
 def test_the_environment_variable_names_the_cache_folder(monkeypatch, tmp_path):
@@ -55,7 +57,7 @@ def test_eval_from_an_empty_folder_writes_only_its_out_and_caches_in_the_user_ca
     env.update(HOME=str(home), MPLBACKEND="Agg")
     argv = [sys.executable, "-m", "crawler_gym.cli", "eval", "--suite", str(suite), "--out", "out", "--no-plots",
             "--no-progress", "--workers", "1"]  # fmt: skip
-    result = subprocess.run(argv, cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    result = subprocess.run(argv, check=False, cwd=work, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     assert _files(work) == ["out/geometric__tiny.json"]
     cached = _files(home / ".cache" / "crawler_gym" / "episodes")

@@ -18,7 +18,9 @@ def test_it_prints_the_installed_config_path(algo: str, capsys: pytest.CaptureFi
     assert "default:" in printed.read_text()  # the rl-zoo layout: keyed by env id, with a default
 
 
-def test_copy_writes_the_file_once_and_never_replaces_an_edited_one(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_copy_writes_the_file_once_and_never_replaces_an_edited_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     folder = tmp_path / "configs" / "new"  # created
     assert main(["config", "ppo", "--copy", str(folder)]) == 0
     copy = folder / "ppo.yml"
@@ -27,7 +29,10 @@ def test_copy_writes_the_file_once_and_never_replaces_an_edited_one(tmp_path: Pa
     copy.write_text("# mine\n")
     assert main(["config", "ppo", "--copy", str(folder)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == f"crawler-gym config: error: --copy {str(folder)!r}: {copy} exists; edit it, delete it, or choose another folder"
+    assert (
+        err
+        == f"crawler-gym config: error: --copy {str(folder)!r}: {copy} exists; edit it, delete it, or choose another folder"
+    )
     assert copy.read_text() == "# mine\n"
 
 

@@ -30,14 +30,19 @@ def _documented_commands() -> dict[str, str]:
     lines = [line.strip() for line in DOC.read_text().splitlines()]
     found = {}
     for script in TINY:
-        (line,) = [line for line in lines if line.startswith("python ") and (f"{script} " in line or f"'{script}'" in line)]
+        (line,) = [
+            line for line in lines if line.startswith("python ") and (f"{script} " in line or f"'{script}'" in line)
+        ]
         found[script] = line
     return found
 
 
 def test_the_doc_names_record_videos_workaround_and_the_config_command() -> None:
     commands = _documented_commands()
-    assert "--gym-packages crawler_gym" in commands["rl_zoo3.train"] and '"$(crawler-gym config ppo)"' in commands["rl_zoo3.train"]
+    assert (
+        "--gym-packages crawler_gym" in commands["rl_zoo3.train"]
+        and '"$(crawler-gym config ppo)"' in commands["rl_zoo3.train"]
+    )
     assert "--gym-packages crawler_gym" in commands["rl_zoo3.enjoy"]
     assert commands["rl_zoo3.record_video"].startswith('python -c "import crawler_gym, runpy;')
 
@@ -51,7 +56,9 @@ def test_the_documented_rl_zoo_commands_run_from_an_empty_folder(tmp_path: Path)
     env.pop("DISPLAY", None)  # as on a headless machine
 
     def run(command: str) -> str:
-        result = subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+        result = subprocess.run(
+            ["bash", "-c", command], check=False, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+        )
         assert result.returncode == 0, (command, result.stdout[-2000:], result.stderr[-3000:])
         return result.stdout
 
@@ -59,10 +66,14 @@ def test_the_documented_rl_zoo_commands_run_from_an_empty_folder(tmp_path: Path)
     run(commands["rl_zoo3.train"] + TINY["rl_zoo3.train"])
     model = tmp_path / "logs" / "ppo" / "CrawlerStep-v0_1" / "CrawlerStep-v0.zip"
     assert model.is_file() and (model.parent / "CrawlerStep-v0" / "vecnormalize.pkl").is_file()
-    assert "Loading logs/ppo/CrawlerStep-v0_1/CrawlerStep-v0.zip" in run(commands["rl_zoo3.enjoy"] + TINY["rl_zoo3.enjoy"])
+    assert "Loading logs/ppo/CrawlerStep-v0_1/CrawlerStep-v0.zip" in run(
+        commands["rl_zoo3.enjoy"] + TINY["rl_zoo3.enjoy"]
+    )
     run(commands["rl_zoo3.record_video"] + TINY["rl_zoo3.record_video"])
     (video,) = (tmp_path / "videos").glob("*.mp4")
     assert video.stat().st_size > 1000
     (tmp_path / "tiny.yaml").write_text(TINY_SUITE)
-    out = run(f"crawler-gym eval --policy {model.relative_to(tmp_path)} --suite tiny.yaml --workers 1 --no-plots --no-progress")
+    out = run(
+        f"crawler-gym eval --policy {model.relative_to(tmp_path)} --suite tiny.yaml --workers 1 --no-plots --no-progress"
+    )
     assert "1 episodes" in out

@@ -33,6 +33,8 @@ def run(args: argparse.Namespace) -> int:
         with open(target, "xb") as out:  # "x": an edited copy is never replaced
             out.write(source.read_bytes())
     except FileExistsError:
-        raise UsageError(f"--copy {args.copy!r}: {target} exists; edit it, delete it, or choose another folder") from None
+        raise UsageError(
+            f"--copy {args.copy!r}: {target} exists; edit it, delete it, or choose another folder"
+        ) from None
     print(target)
     return 0
