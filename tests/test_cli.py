@@ -41,6 +41,9 @@ def _subparsers() -> dict[str, argparse.ArgumentParser]:
 
 # Subcommands without options: ``suites`` lists the built-in suites.
 WITHOUT_OPTIONS = {"suites"}
+# Subcommands whose options all default to None (``config``: --copy); those must still be explained
+# in the help ("default: ...").
+WITHOUT_VALUE_DEFAULTS = {"config"}
 
 
 @pytest.mark.parametrize("command", list(_SUBCOMMANDS))
@@ -50,6 +53,11 @@ def test_help_shows_every_default(command: str) -> None:
     shown = [a for a in sub._actions if a.nargs != 0 and a.default not in (None, argparse.SUPPRESS)]
     if command in WITHOUT_OPTIONS:
         assert [a.dest for a in sub._actions if a.option_strings] == ["help"], command
+        return
+    if command in WITHOUT_VALUE_DEFAULTS:
+        assert not shown, command
+        unset = [a for a in sub._actions if a.nargs != 0 and a.default is None and a.option_strings]
+        assert unset and all("default" in (a.help or "") for a in unset), command
         return
     assert shown, command
     for action in shown:

@@ -7,6 +7,7 @@ observation (proprioception + elevation patch in the base frame).
 
 from __future__ import annotations
 
+import copy
 import inspect
 import math
 from typing import Any
@@ -111,10 +112,14 @@ class CrawlerEnv(gym.Env, EzPickle):
         self.terrain_overrides = check.terrain_overrides("terrain", terrain)
         self._check_terrain_overrides()
         self.render_mode = check.choice("render_mode", render_mode, [*self.metadata["render_modes"], None])
-        if render_mode == "human":
-            from crawler_gym.sim.display import require_gui_display
+        from crawler_gym.sim.display import gui_display_available, require_gui_display
 
+        if render_mode == "human":
             require_gui_display()  # fail here, not at the first reset
+        # The class lists every mode (gym.make reads it); an env lists the modes it can render here,
+        # as Gymnasium's check_env makes each listed one: without a display, "human" cannot open a window.
+        if not gui_display_available():
+            self.metadata = {**self.metadata, "render_modes": [m for m in self.metadata["render_modes"] if m != "human"]}
         self.speed_range_mps = check.speed_range(speed_range_mps, robot_spec)
         self.heightmap_noise_m = check.real("heightmap_noise_m", heightmap_noise_m, 0.0)
         self.proprio_noise_std = check.real("proprio_noise_std", proprio_noise_std, 0.0)
@@ -153,23 +158,31 @@ class CrawlerEnv(gym.Env, EzPickle):
 
         # Checked before anything changes: a reset refused for its arguments leaves the env as it was.
         options = check.reset_options(options, self.split)
-        super().reset(seed=check.seed(seed))
+        # A level refused for its terrain options (known only once generated) changes nothing either:
+        # the generator is put back, so the next reset draws what it would have drawn without this one.
+        previous_rng = (copy.deepcopy(self._np_random), self._np_random_seed)
+        try:
+            super().reset(seed=check.seed(seed))
+            difficulty = options.get("difficulty", self.difficulty)
+            if difficulty is None:
+                difficulty = float(self.np_random.uniform(0.0, 1.0))
+            level_seed = options.get("level_seed")
+            if level_seed is None:
+                level_seed = sample_level_seed(self.split, self.np_random)
+            overrides = {**self.terrain_overrides, **options["terrain"]}
+            terrain = generate_terrain(
+                self.family,
+                np.random.default_rng(int(level_seed)),
+                difficulty=difficulty,
+                overrides=overrides,
+                spec=self.robot_spec,
+                level_seed=int(level_seed),
+            )
+        except Exception:
+            self._np_random, self._np_random_seed = previous_rng
+            raise
         self._refused_step = "the last reset() raised an error"  # until this one has finished
-        difficulty = options.get("difficulty", self.difficulty)
-        if difficulty is None:
-            difficulty = float(self.np_random.uniform(0.0, 1.0))
-        level_seed = options.get("level_seed")
-        if level_seed is None:
-            level_seed = sample_level_seed(self.split, self.np_random)
-        overrides = {**self.terrain_overrides, **options["terrain"]}
-        self.terrain = generate_terrain(
-            self.family,
-            np.random.default_rng(int(level_seed)),
-            difficulty=difficulty,
-            overrides=overrides,
-            spec=self.robot_spec,
-            level_seed=int(level_seed),
-        )
+        self.terrain = terrain
         self._episode_difficulty = float(difficulty)
         self._course_length_m = self.terrain.course_length_m
 

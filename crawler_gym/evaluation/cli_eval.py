@@ -21,17 +21,21 @@ import argparse
 import json
 import math
 import shlex
+import sys
 from pathlib import Path
 from typing import Any
 
 from crawler_gym.evaluation.backends import BACKEND_NAMES
-from crawler_gym.usage import UsageError, import_extra, json_object, output_dir
+from crawler_gym.evaluation.user_cache import CACHE_ENV_VAR, episode_cache_dir
+from crawler_gym.usage import UsageError, import_extra, json_object, writable_dir
 
 
 def add_episode_run_arguments(parser: argparse.ArgumentParser) -> None:
     """How episodes run (workers, cache, progress): shared by ``crawler-gym eval`` and ``paper``."""
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores; 1 = in process)")
-    parser.add_argument("--cache-dir", default="evaluate/cache", help="per-episode cache keyed by the code, so a re-run resumes")
+    parser.add_argument("--cache-dir", default=str(episode_cache_dir()),
+                        help=f"per-episode cache keyed by the code, so a re-run resumes (default: %(default)s; "
+                             f"${CACHE_ENV_VAR} moves it to ${CACHE_ENV_VAR}/episodes)")
     parser.add_argument("--no-cache", action="store_true", help="run every episode again, keep no cache")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -160,15 +164,16 @@ def run(args: argparse.Namespace) -> int:
     from crawler_gym.evaluation.backends import BackendError
     from crawler_gym.evaluation.leaderboard import default_kind, make_metadata, results_path, write_results
     from crawler_gym.evaluation.metrics import aggregate
-    from crawler_gym.evaluation.protocol import EvaluationError, default_policy_name, evaluate
+    from crawler_gym.evaluation.protocol import EvaluationError, EvaluationInterrupted, default_policy_name, evaluate
     from crawler_gym.evaluation.suites import load_suite
 
     specs = list(args.policy or ["geometric"])
-    output_dir(args.out, "--out")
+    # Checked, not created: a run that fails before its results leaves no empty folder (the writers create them).
+    writable_dir(args.out, "--out")
     if not args.no_cache:
-        output_dir(args.cache_dir, "--cache-dir")
+        writable_dir(args.cache_dir, "--cache-dir")
     if not args.no_plots:
-        output_dir(args.plots_dir, "--plots-dir")
+        writable_dir(args.plots_dir, "--plots-dir")
         import_extra("matplotlib", "plotting (or pass --no-plots)")
     suite = load_suite(args.suite)
     name = args.name or default_policy_name(specs)
@@ -182,6 +187,9 @@ def run(args: argparse.Namespace) -> int:
         )  # fmt: skip
     except (EvaluationError, BackendError) as error:  # an env the suite cannot make, a failing user policy, no cluster
         raise UsageError(str(error)) from error
+    except EvaluationInterrupted as interrupted:  # Ctrl-C: one line and the shell's status for SIGINT, not a traceback
+        print(f"crawler-gym eval: interrupted; {interrupted}", file=sys.stderr)
+        return 130
 
     by_bucket = aggregate(records, by=("family", "bucket"), bucket_edges=suite.bucket_edges)
     total = aggregate(records, by=())

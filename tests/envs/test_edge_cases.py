@@ -95,9 +95,10 @@ def test_a_failed_reset_leaves_the_env_usable_for_a_correct_one():
     np.testing.assert_array_equal(env.sim.robot_state().position_m, position)
     env.step(ZERO_ACTION)  # the episode it had is still running
     with pytest.raises(ValueError, match="height_m"):
-        env.reset(options={"terrain": {"height_m": 9.0}})  # refused by the terrain generator, mid-reset
-    with pytest.raises(ResetNeeded, match=r"last reset\(\) raised"):
-        env.step(ZERO_ACTION)
+        env.reset(options={"terrain": {"height_m": 9.0}})  # refused by the terrain generator, before anything changed
+    position = env.sim.robot_state().position_m.copy()
+    env.step(ZERO_ACTION)  # the episode it had is still running, as after the refusal above
+    assert not np.array_equal(env.sim.robot_state().position_m, position)
     _, info = env.reset(seed=3, options={"terrain": {"height_m": 0.2}})
     assert info["terrain"]["height_m"] == pytest.approx(0.2)
     _, reference = _bare(difficulty=0.5).reset(seed=3, options={"terrain": {"height_m": 0.2}})
@@ -284,7 +285,8 @@ HEADLESS_SCRIPT = textwrap.dedent(
 
     attempts = {
         "make": lambda: gym.make("CrawlerStep-v0", render_mode="human"),
-        "check_env": lambda: check_env(gym.make("CrawlerStep-v0")),
+        "check_env": lambda: check_env(gym.make("CrawlerStep-v0").unwrapped),
+        "human_listed": lambda: print("human listed:", "human" in gym.make("CrawlerStep-v0").metadata["render_modes"]),
         "simulation": lambda: Simulation(gui=True),
     }
     for name, attempt in attempts.items():
@@ -308,7 +310,9 @@ def test_human_render_without_a_display_raises_instead_of_ending_the_process(dis
     assert run.returncode == 0, run.stdout + run.stderr
     lines = run.stdout.splitlines()
     assert lines[-1] == "process survived"
-    for name in ("make", "check_env", "simulation"):
+    # Where no window can open, an env lists only rgb_array, so Gymnasium's check_env (which makes each listed mode) passes.
+    assert "check_env NO ERROR" in lines and "human listed: False" in lines
+    for name in ("make", "simulation"):
         (line,) = [line for line in lines if line.startswith(name + " ")]
         assert "RuntimeError:" in line and "DISPLAY" in line
         assert "render_mode='rgb_array'" in line and "PyBullet DIRECT with its Tiny renderer" in line
