@@ -10,7 +10,9 @@ from pathlib import Path
 
 import pytest
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "rl_zoo.md"
+from tests.paths import REPO_ROOT
+
+DOC = REPO_ROOT / "docs" / "rl_zoo.md"
 # What a quick try adds (the doc says so): a few hundred steps, one rollout of 128.
 TINY = {
     "rl_zoo3.train": " -n 256 --hyperparams n_envs:1 n_steps:128 batch_size:64 --eval-freq -1 --device cpu",
