@@ -14,6 +14,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from crawler_gym.control.geometric import GeometricController, skeleton_joints_xy_m
+from crawler_gym.robot.bullet_fields import CONTACT_LINK_A, CONTACT_NORMAL_FORCE, CONTACT_NORMAL_ON_B
 from crawler_gym.robot.spec import DEFAULT_SPEC, FLIPPER_NAMES
 from crawler_gym.robot.urdf import cached_urdf
 
@@ -89,7 +90,9 @@ def test_expansion_margin_frees_the_stairs_dead_point():
         sim = env.unwrapped.sim
         front = set(sim.flipper_joint_indices[:2])  # FL, FR (a joint's child link has the joint's index)
         contacts = sim.client.getContactPoints(bodyA=sim.robot_id)
-        front_normals_z[margin] = [c[7][2] for c in contacts if c[3] in front and c[9] > 1.0]
+        front_normals_z[margin] = [
+            c[CONTACT_NORMAL_ON_B][2] for c in contacts if c[CONTACT_LINK_A] in front and c[CONTACT_NORMAL_FORCE] > 1.0
+        ]
         env.close()
     assert outcomes[0.0][0] == "stuck" and outcomes[0.0][1] < 0.5
     # Where it stalls, both front flipper tips press a riser face: loaded contacts, normals horizontal.

@@ -13,6 +13,7 @@ import crawler_gym  # noqa: F401  (registers the envs)
 from crawler_gym.envs.randomization import DEFAULT_RANGES, PARAMETERS
 from crawler_gym.robot import DEFAULT_SPEC
 from crawler_gym.robot.belt import BeltParams
+from crawler_gym.robot.bullet_fields import DYNAMICS_LOCAL_INERTIAL_POSITION
 
 
 def _episode(seed: int, steps: int = 20, **kwargs) -> tuple[dict | None, np.ndarray]:
@@ -81,7 +82,7 @@ def test_centre_of_mass_draws_are_whole_millimetres_the_simulated_robot_carries(
             sim = env.unwrapped.sim
             assert sim.spec.com_offset_m == offset
             assert sim.spec.with_changes(com_offset_m=(0.0, 0.0, 0.0)) == DEFAULT_SPEC
-            inertial_origin = sim.client.getDynamicsInfo(sim.robot_id, -1)[3]  # the loaded URDF's base
+            inertial_origin = sim.client.getDynamicsInfo(sim.robot_id, -1)[DYNAMICS_LOCAL_INERTIAL_POSITION]  # the URDF's base
             np.testing.assert_allclose(inertial_origin, sim.spec.base_com_m(), atol=1e-9)
     finally:
         env.close()

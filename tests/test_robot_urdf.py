@@ -11,6 +11,15 @@ import pytest
 import trimesh
 
 from crawler_gym.robot import DEFAULT_SPEC, RobotSpec, write_urdf
+from crawler_gym.robot.bullet_fields import (
+    DYNAMICS_MASS,
+    JOINT_INFO_MAX_FORCE,
+    JOINT_INFO_MAX_VELOCITY,
+    JOINT_INFO_NAME,
+    JOINT_INFO_PARENT_FRAME_POSITION,
+    JOINT_INFO_TYPE,
+    LINK_WORLD_POSITION,
+)
 from crawler_gym.robot.urdf import (
     FLIPPER_JOINTS,
     FLIPPER_LINKS,
@@ -83,24 +92,25 @@ def test_pybullet_loads_the_urdf_with_the_spec_geometry(tmp_path: Path) -> None:
     try:
         robot = pb.loadURDF(str(path), flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
         n_joints = pb.getNumJoints(robot, physicsClientId=cid)
-        joints = {pb.getJointInfo(robot, j, physicsClientId=cid)[1].decode(): j for j in range(n_joints)}
-        total = pb.getDynamicsInfo(robot, -1, physicsClientId=cid)[0]
+        joints = {pb.getJointInfo(robot, j, physicsClientId=cid)[JOINT_INFO_NAME].decode(): j for j in range(n_joints)}
+        total = pb.getDynamicsInfo(robot, -1, physicsClientId=cid)[DYNAMICS_MASS]
         for j in joints.values():
-            total += pb.getDynamicsInfo(robot, j, physicsClientId=cid)[0]
+            total += pb.getDynamicsInfo(robot, j, physicsClientId=cid)[DYNAMICS_MASS]
         assert total == pytest.approx(DEFAULT_SPEC.total_mass_kg, rel=1e-6)
         for name, xy in zip(FLIPPER_JOINTS, DEFAULT_SPEC.flipper_joint_xy_m()):
             info = pb.getJointInfo(robot, joints[name], physicsClientId=cid)
-            assert info[2] == pb.JOINT_REVOLUTE
-            assert info[14][:2] == pytest.approx(xy)  # joint position in the parent (body) frame
-            assert info[10] == pytest.approx(DEFAULT_SPEC.flipper_max_torque_nm)
-            assert info[11] == pytest.approx(DEFAULT_SPEC.flipper_max_speed_radps)
+            assert info[JOINT_INFO_TYPE] == pb.JOINT_REVOLUTE
+            assert info[JOINT_INFO_PARENT_FRAME_POSITION][:2] == pytest.approx(xy)  # joint position in the parent (body) frame
+            assert info[JOINT_INFO_MAX_FORCE] == pytest.approx(DEFAULT_SPEC.flipper_max_torque_nm)
+            assert info[JOINT_INFO_MAX_VELOCITY] == pytest.approx(DEFAULT_SPEC.flipper_max_speed_radps)
         # flipper tips: at +angle every tip rises (eq. (5): z = L_F sin(theta))
         for name in FLIPPER_JOINTS:
             pb.resetJointState(robot, joints[name], 0.5, physicsClientId=cid)
         for name in FLIPPER_JOINTS:
-            com = pb.getLinkState(robot, joints[name], physicsClientId=cid)[0]
+            com = pb.getLinkState(robot, joints[name], physicsClientId=cid)[LINK_WORLD_POSITION]
             z_expected = DEFAULT_SPEC.flipper_length_m / 2 * math.sin(0.5)
-            base_z = pb.getBasePositionAndOrientation(robot, physicsClientId=cid)[0][2] - body_com_offset_m(DEFAULT_SPEC)[2]
+            base_com, _ = pb.getBasePositionAndOrientation(robot, physicsClientId=cid)
+            base_z = base_com[2] - body_com_offset_m(DEFAULT_SPEC)[2]
             assert com[2] - base_z == pytest.approx(z_expected, abs=1e-6), name
     finally:
         pb.disconnect(physicsClientId=cid)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from crawler_gym.robot.bullet_fields import RAY_HIT_POSITION, RAY_OBJECT_ID
 from crawler_gym.terrain import FAMILIES, generate_terrain
 
 sim_module = pytest.importorskip("crawler_gym.sim")
@@ -29,8 +30,8 @@ def test_elevation_matches_bullet_ray_casts(sim, family: str) -> None:
     xy = np.stack([rng.uniform(xmin, xmax, 400), rng.uniform(ymin, ymax, 400)], axis=1)
     top = 10.0
     results = sim.client.rayTestBatch([[x, y, top] for x, y in xy], [[x, y, -1.0] for x, y in xy])
-    hit_z = np.array([r[3][2] if r[0] >= 0 else 0.0 for r in results])
-    on_robot = np.array([r[0] == sim.robot_id for r in results])  # the robot stands at its last pose
+    hit_z = np.array([r[RAY_HIT_POSITION][2] if r[RAY_OBJECT_ID] >= 0 else 0.0 for r in results])
+    on_robot = np.array([r[RAY_OBJECT_ID] == sim.robot_id for r in results])  # the robot stands at its last pose
     # Compare where the map is locally flat or planar (edges blur over a cell).
     emap = terrain.elevation
     res = emap.resolution_m

@@ -4,11 +4,9 @@ from crawler_gym.sim.camera import Camera
 from crawler_gym.sim.simulation import (
     DEFAULT_PHYSICS_DT_S,
     DEFAULT_SOLVER_ITERATIONS,
-    RobotContact,
-    RobotState,
     Simulation,
-    StepTimers,
 )
+from crawler_gym.sim.state import RobotContact, RobotState, StepTimers
 
 __all__ = [
     "DEFAULT_PHYSICS_DT_S",

@@ -19,11 +19,11 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from crawler_gym.robot import bullet_fields as field
 from crawler_gym.robot.belt import BeltModel, BeltParams, skid_steer
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.robot.urdf import (
@@ -36,6 +36,7 @@ from crawler_gym.robot.urdf import (
     cached_urdf,
 )
 from crawler_gym.sim.camera import DEFAULT_CAMERA, Camera, render_robot
+from crawler_gym.sim.state import RobotContact, RobotState, StepTimers
 
 DEFAULT_PHYSICS_DT_S = 1.0 / 120.0
 DEFAULT_SOLVER_ITERATIONS = 15
@@ -50,47 +51,6 @@ _GROUND_HALF_EXTENT_M = 200.0
 _TERRAIN_RGBA = (0.62, 0.60, 0.55, 1.0)
 _WALL_RGBA = (0.40, 0.45, 0.60, 1.0)
 _GROUND_RGBA = (0.75, 0.75, 0.72, 1.0)
-
-
-@dataclass(frozen=True)
-class RobotState:
-    """The robot's state in the world frame (body centre, not centre of mass)."""
-
-    position_m: np.ndarray  # (3,) body centre (on the pulley-axis line)
-    quaternion_xyzw: np.ndarray  # (4,)
-    roll_rad: float
-    pitch_rad: float
-    yaw_rad: float
-    linear_velocity_mps: np.ndarray  # (3,) of the body centre
-    angular_velocity_radps: np.ndarray  # (3,)
-    flipper_angles_rad: np.ndarray  # (4,) FLIPPER_NAMES order
-    flipper_speeds_radps: np.ndarray  # (4,)
-    flipper_torques_nm: np.ndarray  # (4,) applied by the joint motors in the last substep
-
-
-@dataclass(frozen=True)
-class RobotContact:
-    """One contact point between the robot and the world (:meth:`Simulation.robot_contacts`)."""
-
-    link: str  # the robot's link: BODY_LINK (the hull), a TRACK_LINKS or a FLIPPER_LINKS name
-    position_m: np.ndarray  # (3,) the point on the robot, world frame
-    normal: np.ndarray  # (3,) unit contact normal, pointing from the world into the robot
-    normal_force_n: float
-    on_wall: bool  # the other body is a wall box
-
-
-@dataclass
-class StepTimers:
-    """Wall time spent in Bullet's stepSimulation and in the belt model since the last reset."""
-
-    substeps: int = 0
-    bullet_s: float = 0.0
-    belt_s: float = 0.0
-
-    def reset(self) -> None:
-        self.substeps = 0
-        self.bullet_s = 0.0
-        self.belt_s = 0.0
 
 
 def _quat_rotate(q: tuple[float, float, float, float], v: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -206,8 +166,9 @@ class Simulation:
             self._urdf_spec, self._urdf_path = urdf_spec, str(cached_urdf(urdf_spec))
             self._com_offset = body_com_offset_m(urdf_spec)
         self._robot = p.loadURDF(self._urdf_path, flags=flags)
-        names = {p.getJointInfo(self._robot, j)[12].decode(): j for j in range(p.getNumJoints(self._robot))}
-        joint_names = {p.getJointInfo(self._robot, j)[1].decode(): j for j in range(p.getNumJoints(self._robot))}
+        joints = [p.getJointInfo(self._robot, j) for j in range(p.getNumJoints(self._robot))]
+        names = {info[field.JOINT_INFO_LINK_NAME].decode(): j for j, info in enumerate(joints)}
+        joint_names = {info[field.JOINT_INFO_NAME].decode(): j for j, info in enumerate(joints)}
         self._flipper_joints = [joint_names[n] for n in FLIPPER_JOINTS]
         self._flipper_links = [names[n] for n in FLIPPER_LINKS]
         self._flipper_links_set = frozenset(self._flipper_links)
@@ -439,9 +400,9 @@ class Simulation:
             yaw_rad=float(yaw),
             linear_velocity_mps=velocity,
             angular_velocity_radps=np.array(ang),
-            flipper_angles_rad=np.array([j[0] for j in joints]),
-            flipper_speeds_radps=np.array([j[1] for j in joints]),
-            flipper_torques_nm=np.array([j[3] for j in joints]),
+            flipper_angles_rad=np.array([j[field.JOINT_POSITION] for j in joints]),
+            flipper_speeds_radps=np.array([j[field.JOINT_VELOCITY] for j in joints]),
+            flipper_torques_nm=np.array([j[field.JOINT_APPLIED_MOTOR_TORQUE] for j in joints]),
         )
 
     def _contacts(self) -> tuple:
@@ -461,11 +422,12 @@ class Simulation:
         contacts = self._client.getContactPoints(bodyA=self._robot, bodyB=self._terrain_id)
         walls = self._wall_links
         # Bullet reports points up to its breaking threshold (2 cm) apart; touching is penetrating.
-        on_obstacle = any(c[8] <= 0.0 and c[4] not in walls for c in contacts)
+        on_obstacle = any(c[field.CONTACT_DISTANCE] <= 0.0 and c[field.CONTACT_LINK_B] not in walls for c in contacts)
         if not walls:
             return 0, on_obstacle
         flippers = self._flipper_links_set
-        return len({c[3] for c in contacts if c[3] in flippers and c[4] in walls}), on_obstacle
+        touching = {c[field.CONTACT_LINK_A] for c in contacts if c[field.CONTACT_LINK_B] in walls}
+        return len(touching & flippers), on_obstacle
 
     def robot_body_contacts(self) -> dict[str, int]:
         """Contact points now, by robot part: 'hull', 'tracks', 'flippers', and 'walls' (any part
@@ -475,14 +437,14 @@ class Simulation:
         tracks = set(self._track_links)
         flippers = set(self._flipper_links)
         for c in self._contacts():
-            link = c[3]
+            link = c[field.CONTACT_LINK_A]
             if link == -1:
                 counts["hull"] += 1
             elif link in tracks:
                 counts["tracks"] += 1
             elif link in flippers:
                 counts["flippers"] += 1
-            if c[2] == self._terrain_id and c[4] in self._wall_links:
+            if c[field.CONTACT_BODY_B] == self._terrain_id and c[field.CONTACT_LINK_B] in self._wall_links:
                 counts["walls"] += 1
         return counts
 
@@ -491,7 +453,13 @@ class Simulation:
         self._check_open()
         names, walls = self._link_names, self._wall_links
         return [
-            RobotContact(names[c[3]], np.array(c[5]), np.array(c[7]), float(c[9]), c[2] == self._terrain_id and c[4] in walls)
+            RobotContact(
+                names[c[field.CONTACT_LINK_A]],
+                np.array(c[field.CONTACT_POSITION_ON_A]),
+                np.array(c[field.CONTACT_NORMAL_ON_B]),
+                float(c[field.CONTACT_NORMAL_FORCE]),
+                c[field.CONTACT_BODY_B] == self._terrain_id and c[field.CONTACT_LINK_B] in walls,
+            )
             for c in self._contacts()
         ]
 
@@ -511,7 +479,8 @@ class Simulation:
         # Link index -> URDF link name (-1: the base); every world rebuild loads a URDF of the same
         # links (a centre-of-mass offset changes only the base's inertial).
         p = self._client
-        names = {j: p.getJointInfo(self._robot, j)[12].decode() for j in range(p.getNumJoints(self._robot))}
+        joints = [p.getJointInfo(self._robot, j) for j in range(p.getNumJoints(self._robot))]
+        names = {j: info[field.JOINT_INFO_LINK_NAME].decode() for j, info in enumerate(joints)}
         return {-1: BODY_LINK, **names}
 
     def render_rgb(self, width: int = 320, height: int = 240, camera: Camera = DEFAULT_CAMERA) -> np.ndarray:

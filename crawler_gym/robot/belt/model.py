@@ -79,6 +79,25 @@ from collections.abc import Sequence
 
 from crawler_gym.robot.belt.edges import edge_tables, on_edge
 from crawler_gym.robot.belt.params import BeltParams
+from crawler_gym.robot.bullet_fields import (
+    CONTACT_BODY_B,
+    CONTACT_LINK_A,
+    CONTACT_LINK_B,
+    CONTACT_NORMAL_FORCE,
+    CONTACT_NORMAL_ON_B,
+    CONTACT_PAIR,
+    CONTACT_POSITION_ON_A,
+    CONTACT_POSITION_ON_B,
+    JOINT_INFO_PARENT_INDEX,
+    JOINT_INFO_TYPE,
+    LINK_WORLD_ANGULAR_VELOCITY,
+    LINK_WORLD_LINEAR_VELOCITY,
+    LINK_WORLD_ORIENTATION,
+    LINK_WORLD_POSITION,
+    SHAPE_GEOMETRY_TYPE,
+    SHAPE_LOCAL_FRAME_ORIENTATION,
+    SHAPE_LOCAL_FRAME_POSITION,
+)
 from crawler_gym.robot.spec import RobotSpec
 
 # |n . run axis| (the sine of a contact normal's tilt to the run): a straight-run contact below the
@@ -178,19 +197,19 @@ class BeltModel:
         the first one's (constant: the links are one rigid body)."""
         fixed = [
             link for link in self._belt_links
-            if pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[2] == pybullet.JOINT_FIXED
-            and pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[16] == -1
+            if pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[JOINT_INFO_TYPE] == pybullet.JOINT_FIXED
+            and pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[JOINT_INFO_PARENT_INDEX] == -1
         ]  # fmt: skip
         if len(fixed) < 2:
             return {}
         states = pybullet.getLinkStates(robot_id, fixed, computeForwardKinematics=1, physicsClientId=cid)
-        (cx, cy, cz), q0 = states[0][0], states[0][1]
+        (cx, cy, cz), q0 = states[0][LINK_WORLD_POSITION], states[0][LINK_WORLD_ORIENTATION]
         qx, qy, qz, qw = q0
         rx, ry, rz = 1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qw * qz), 2.0 * (qx * qz - qw * qy)
         shifts = {fixed[0]: 0.0}
         for link, st in zip(fixed[1:], states[1:]):
-            if abs(sum(a * b for a, b in zip(st[1], q0))) > 1.0 - 1e-12:  # parallel frames
-                px, py, pz = st[0]
+            if abs(sum(a * b for a, b in zip(st[LINK_WORLD_ORIENTATION], q0))) > 1.0 - 1e-12:  # parallel frames
+                px, py, pz = st[LINK_WORLD_POSITION]
                 shifts[link] = (px - cx) * rx + (py - cy) * ry + (pz - cz) * rz
         return shifts if len(shifts) > 1 else {}
 
@@ -200,9 +219,10 @@ class BeltModel:
         offsets = {}
         for link in self._belt_links:
             shapes = pybullet.getCollisionShapeData(robot_id, link, physicsClientId=cid)
-            if len(shapes) != 1 or shapes[0][2] != pybullet.GEOM_CAPSULE:
+            if len(shapes) != 1 or shapes[0][SHAPE_GEOMETRY_TYPE] != pybullet.GEOM_CAPSULE:
                 raise ValueError(f"belt link {link} must collide as one capsule, got shapes {shapes!r}")
-            _, _, _, _, _, (lx, ly, lz), (qx, qy, qz, qw) = shapes[0]
+            lx = shapes[0][SHAPE_LOCAL_FRAME_POSITION][0]
+            qx, qy, qz, qw = shapes[0][SHAPE_LOCAL_FRAME_ORIENTATION]
             axis_x = 2.0 * (qx * qz + qw * qy)  # x of the capsule's axis (its local z) in the frame
             if abs(axis_x) < 0.999:
                 raise ValueError(f"belt link {link}: its capsule must lie along the link's x axis, got {shapes[0]!r}")
@@ -272,18 +292,18 @@ class BeltModel:
         mask = 0
         grip0 = grip1 = 0.0
         for c in contacts(robot, -1, -2, -2, cid):
-            link1 = c[3] + 1
+            link1 = c[CONTACT_LINK_A] + 1
             side = side_table[link1]
             if side < 0:
                 continue
-            edge = c[2] == terrain and on_edge(edges[c[4]], c[6])
+            edge = c[CONTACT_BODY_B] == terrain and on_edge(edges[c[CONTACT_LINK_B]], c[CONTACT_POSITION_ON_B])
             active.append(c)
             on_edges.append(edge)
             mask |= link_bits[link1]
             if side:
-                grip1 += (edge_static if edge else mu_s) * c[9]
+                grip1 += (edge_static if edge else mu_s) * c[CONTACT_NORMAL_FORCE]
             else:
-                grip0 += (edge_static if edge else mu_s) * c[9]
+                grip0 += (edge_static if edge else mu_s) * c[CONTACT_NORMAL_FORCE]
         previous = self._anchors
         anchors: dict[tuple[int, int, int], list[list[float]]] = {}
         self._anchors = anchors
@@ -294,10 +314,10 @@ class BeltModel:
         # per link: its side, the velocity field v(p) = a + w x p with a = v_com - w x com
         # and the run's axis r (the link's x axis) with the run centre's coordinate along it
         for link, st in zip(links, states):
-            cx, cy, cz = st[0]
-            vx, vy, vz = st[6]
-            wx, wy, wz = st[7]
-            qx, qy, qz, qw = st[1]
+            cx, cy, cz = st[LINK_WORLD_POSITION]
+            vx, vy, vz = st[LINK_WORLD_LINEAR_VELOCITY]
+            wx, wy, wz = st[LINK_WORLD_ANGULAR_VELOCITY]
+            qx, qy, qz, qw = st[LINK_WORLD_ORIENTATION]
             rx = 1.0 - 2.0 * (qy * qy + qz * qz)
             ry = 2.0 * (qx * qy + qw * qz)
             rz = 2.0 * (qx * qz - qw * qy)
@@ -311,7 +331,7 @@ class BeltModel:
         inf = math.inf
         tilt_start, tilt_end, tilt_span = _RUN_TILT_START, _RUN_TILT_END, _RUN_TILT_END - _RUN_TILT_START
         # Every link's y axis is the body's (the flipper joints turn about y).
-        qx, qy, qz, qw = states[0][1]
+        qx, qy, qz, qw = states[0][LINK_WORLD_ORIENTATION]
         yx = 2.0 * (qx * qy - qw * qz)
         yy = 1.0 - 2.0 * (qx * qx + qz * qz)
         yz = 2.0 * (qy * qz + qw * qx)
@@ -325,13 +345,13 @@ class BeltModel:
         side_abs = [0.0, 0.0]
         last_link = -2
         for c, edge in zip(active, on_edges):
-            link = c[3]
+            link = c[CONTACT_LINK_A]
             if link != last_link:  # a link's contacts mostly come in a row (a manifold per pair)
                 side, ax, ay, az, wx, wy, wz, rx, ry, rz, centre = kin[link]
                 last_link = link
-            px, py, pz = point = c[5]
-            nx, ny, nz = c[7]  # normal on the terrain, pointing into the robot
-            key = c[2:5]  # (other body, link, its link): one slice, no tuple built
+            px, py, pz = point = c[CONTACT_POSITION_ON_A]
+            nx, ny, nz = c[CONTACT_NORMAL_ON_B]  # normal on the terrain, pointing into the robot
+            key = c[CONTACT_PAIR]  # (other body, link, its link): one slice, no tuple built
             zx = zy = zz = 0.0
             stuck = True
             candidates = previous.get(key)
@@ -367,7 +387,7 @@ class BeltModel:
                 zx, zy, zz, stuck = best[3], best[4], best[5], best[6]
                 zn = zx * nx + zy * ny + zz * nz  # keep it in this substep's contact plane
                 zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
-            normal = c[9]
+            normal = c[CONTACT_NORMAL_FORCE]
             anchor = [px, py, pz, zx, zy, zz, stuck, False]  # last slot: inherited this substep
             listed = anchors.get(key)
             if listed is None:
