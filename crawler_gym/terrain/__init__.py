@@ -11,7 +11,7 @@ from crawler_gym.terrain.families import ALL as _ALL_FAMILIES
 from crawler_gym.terrain.limits import climbable_step_height_m, corner_min_width_m, max_incline_deg
 from crawler_gym.terrain.params import Param
 from crawler_gym.terrain.registry import (
-    families,
+    family_names,
     generate_terrain,
     get_family,
     parameter_table,
@@ -25,7 +25,7 @@ from crawler_gym.terrain.terrain import CourseProjection, Terrain
 for _family in _ALL_FAMILIES:
     register_family(_family)
 
-FAMILIES: tuple[str, ...] = families()
+FAMILIES: tuple[str, ...] = family_names()
 PARAMETER_TABLES: dict[str, tuple[Param, ...]] = {name: parameter_table(name) for name in FAMILIES}
 
 __all__ = [
@@ -38,6 +38,7 @@ __all__ = [
     "Terrain",
     "climbable_step_height_m",
     "corner_min_width_m",
+    "family_names",
     "generate_terrain",
     "get_family",
     "level_seed_for",

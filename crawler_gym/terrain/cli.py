@@ -6,12 +6,12 @@ import argparse
 import json
 import time
 
-from crawler_gym.terrain.registry import families, generate_terrain, parameter_tables_text
+from crawler_gym.terrain.registry import family_names, generate_terrain, parameter_tables_text
 from crawler_gym.usage import import_extra, json_object, output_file
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--family", default="step", choices=list(families()), help="terrain family")
+    parser.add_argument("--family", default="step", choices=list(family_names()), help="terrain family")
     parser.add_argument("--seed", type=int, default=0, help="level seed (train [0, 2^30), test [2^31, 2^32))")
     parser.add_argument("--difficulty", type=float, default=None, help="difficulty in [0, 1] (default: sample)")
     parser.add_argument("--terrain", type=json_object, default=None, metavar="JSON",

@@ -32,7 +32,8 @@ def get_family(name: str) -> Family:
         raise ValueError(f"unknown terrain family {name!r}; allowed: {list(_REGISTRY)}") from None
 
 
-def families() -> tuple[str, ...]:
+def family_names() -> tuple[str, ...]:
+    """The registered families' names, in registration order."""
     return tuple(_REGISTRY)
 
 
