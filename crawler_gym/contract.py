@@ -11,9 +11,19 @@ them. This module imports nothing but numpy, so it sits above all of them.
 * ``info``: the keys every reset and step returns (:data:`INFO_FIELDS`, :data:`INFO_KEYS`), the
   subset the evaluator needs from any env (:data:`REQUIRED_INFO_KEYS`) and the values of
   ``info["termination_reason"]`` (:data:`TERMINATION_REASONS`).
-* The built-in policies of :func:`crawler_gym.control.make_policy` (:data:`POLICY_NAMES`).
+* The built-in policies of :func:`crawler_gym.control.make_policy` (:data:`POLICY_NAMES`) and
+  those of them that read the level map (:data:`LEVEL_MAP_POLICIES`).
+* What a policy sees. An agent (a learned policy, anything the evaluator scores) sees the
+  observation only. The paper's controller plans on a map of the terrain around the robot with the
+  robot localised in it, so the policies of :data:`LEVEL_MAP_POLICIES` built by ``make_policy(name,
+  env)`` also read the env's level map, passed to them as the explicit argument ``level_map`` (a
+  :class:`crawler_gym.control.LevelMap`, from ``env.unwrapped.level_map()``: the level's elevation map,
+  with the observation's height noise, and the robot's body-centre position and yaw at the current
+  step). In the residual action mode the reference that ``make_policy`` gives a policy reads it
+  too, and the env's own reference reads the same map without the noise. Built with
+  ``level_map=None`` they too need only an observation and a RobotSpec.
 * The observation layout, shared by the envs that build observations and the policies that read
-  them (so that the controller needs only an observation and a RobotSpec, never the env):
+  them:
 
   * ``obs["proprio"]``: float32 vector, fields in :data:`PROPRIO_FIELDS` order (slices in :data:`PROPRIO`).
   * ``obs["heightmap"]``: float32 (64, 48) patch in the paper's base frame (eq. (1): origin below the
@@ -21,8 +31,8 @@ them. This module imports nothing but numpy, so it sits above all of them.
     the body centre's height (m). Row i is x, column j is y; see :class:`PatchGrid`.
 
   The patch is as large as the reference controller needs to compute both grid-map layers from the
-  observation alone (``GeometricController()`` without an env; bound to an env by ``make_policy`` it
-  reads the level's map instead, whose layers are computed once per level): the robot with its flippers level spans x in [-0.60, 0.60] m, the next-pose
+  observation alone (``GeometricController()`` without a level map; given one it reads the level's
+  layers instead, computed once per level): the robot with its flippers level spans x in [-0.60, 0.60] m, the next-pose
   look-ahead adds up to 0.2 m in front, and the smoothed layer's filter chain needs about 1.1 m of
   margin in x and 0.9 m in y around the points where it is evaluated. Hence x in [-1.20, 1.36) m and
   y in [-0.96, 0.96) m at the paper's resolution of 0.04 m.
@@ -121,6 +131,8 @@ REQUIRED_INFO_KEYS: tuple[str, ...] = (
 TERMINATION_REASONS: tuple[str | None, ...] = (None, "goal", "tipped_over", "stuck", "out_of_bounds", "physics_error")
 
 POLICY_NAMES: tuple[str, ...] = ("geometric", "fixed", "synced", "random", "residual-random")  # crawler_gym.control.make_policy
+# The built-in policies that read the env's level map (make_policy passes it as level_map); agents do not.
+LEVEL_MAP_POLICIES: tuple[str, ...] = ("geometric", "synced", "residual-random")
 
 PROPRIO_FIELDS: tuple[tuple[str, int, str], ...] = (
     ("roll", 1, "rad"),

@@ -80,7 +80,7 @@ def test_expansion_margin_frees_the_stairs_dead_point():
     outcomes, front_normals_z = {}, {}
     for margin in (0.0, 1.0):
         env = gym.make("CrawlerStairs-v0", split="validation", difficulty=0.3, robot_spec=smooth_belt)
-        policy = make_policy("geometric", env, expansion_margin_cells=margin, level=None)
+        policy = make_policy("geometric", env, expansion_margin_cells=margin, level_map=None)
         obs, info = env.reset(seed=0, options={"level_seed": 1073771927})
         done = False
         while not done:

@@ -53,18 +53,18 @@ def test_the_level_map_carries_the_observations_height_noise_and_the_reference_d
     try:
         env.reset(seed=3)
         unwrapped = env.unwrapped
-        observed, _, _ = unwrapped.map_view()
+        observed, _, _ = unwrapped.level_map().map_view()
         error = observed.heights_m - unwrapped.terrain.elevation.heights_m
         assert error.std() == pytest.approx(0.02, rel=0.02) and abs(error.mean()) < 1e-3
         level = {"level_seed": unwrapped.terrain.level_seed, "difficulty": unwrapped._episode_difficulty}
         env.reset(seed=11, options=level)  # another episode of the level: its map's error again
-        np.testing.assert_array_equal(unwrapped.map_view()[0].heights_m, observed.heights_m)
+        np.testing.assert_array_equal(unwrapped.level_map().map_view()[0].heights_m, observed.heights_m)
     finally:
         env.close()
     clean = gym.make("CrawlerStep-v0")
     try:
         clean.reset(seed=3)
-        assert clean.unwrapped.map_view()[0] is clean.unwrapped.terrain.elevation
+        assert clean.unwrapped.level_map().map_view()[0] is clean.unwrapped.terrain.elevation
     finally:
         clean.close()
 
@@ -123,3 +123,31 @@ def test_the_level_map_is_cheaper_than_the_patch_because_its_layers_are_computed
         assert policy.level_layers(env.unwrapped.terrain.elevation) is not first  # a new level, new layers
     finally:
         env.close()
+
+
+def test_the_controller_gets_the_level_map_as_an_argument_not_the_env():
+    """make_policy passes ``env.unwrapped.level_map()`` (a LevelMap) as ``level_map``; the env itself
+    is no level map, and a controller given the same level map explicitly plans the same."""
+    from crawler_gym.contract import LEVEL_MAP_POLICIES, POLICY_NAMES
+    from crawler_gym.control import LevelMap
+
+    env = gym.make("CrawlerStep-v0")
+    try:
+        level_map = env.unwrapped.level_map()
+        assert isinstance(level_map, LevelMap) and not isinstance(env.unwrapped, LevelMap)
+        bound, explicit = make_policy("geometric", env), GeometricController(level_map=level_map)
+        obs, _ = env.reset(seed=2, options={"terrain": {"height_m": 0.3, "start_distance_m": 0.5}})
+        for _ in range(40):
+            np.testing.assert_array_equal(bound.flipper_angles_rad(obs), explicit.flipper_angles_rad(obs))
+            obs, *_ = env.step(bound.predict(obs)[0])
+        elevation, position, yaw = level_map.map_view()
+        assert elevation is env.unwrapped.terrain.elevation  # no height noise: the level's own map
+        assert position == tuple(env.unwrapped.sim.robot_state().position_m) and isinstance(yaw, float)
+    finally:
+        env.close()
+    env = gym.make("CrawlerStep-v0")
+    try:
+        readers = tuple(name for name in POLICY_NAMES if getattr(make_policy(name, env), "reads_level_map", False))
+    finally:
+        env.close()
+    assert readers == LEVEL_MAP_POLICIES == ("geometric", "synced", "residual-random")

@@ -284,9 +284,9 @@ def test_the_controller_of_a_subprocess_vec_env_says_where_its_level_maps_are():
 
     venv = make_vec_env("CrawlerStep-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "fork"})
     try:
-        with pytest.raises(ValueError, match="SubprocVecEnv keeps in other processes.*level=None"):
+        with pytest.raises(ValueError, match="SubprocVecEnv keeps in other processes.*level_map=None"):
             make_policy("geometric", venv)
-        on_patch = make_policy("geometric", venv, level=None)  # the observation alone
+        on_patch = make_policy("geometric", venv, level_map=None)  # the observation alone
         obs = venv.reset()
         actions, _ = on_patch.predict(obs)
         assert actions.shape == (2, 4) and np.isfinite(actions).all()
@@ -295,7 +295,7 @@ def test_the_controller_of_a_subprocess_vec_env_says_where_its_level_maps_are():
         for name in ("fixed", "random"):
             actions, _ = make_policy(name, venv).predict(obs)
             assert actions.shape == (2, 4) and np.isfinite(actions).all(), name
-        with pytest.raises(ValueError, match="level=None"):
+        with pytest.raises(ValueError, match="level_map=None"):
             make_policy("synced", venv)
     finally:
         venv.close()
@@ -309,7 +309,7 @@ def test_a_controller_bound_to_an_env_needs_its_level():
         with pytest.raises(RuntimeError, match="call reset"):
             policy.predict(obs)
         with pytest.raises(ValueError, match="has no map_view"):
-            GeometricController(level=object())
+            GeometricController(level_map=object())
     finally:
         env.close()
 

@@ -44,10 +44,11 @@ def _numpy_search(controller: GeometricController, h_f: np.ndarray, frames: np.n
 def _climb_observations(env_id: str, steps: int = 120) -> tuple[gym.Env, list]:
     env = gym.make(env_id)
     policy = make_policy("geometric", env)
+    level_map = env.unwrapped.level_map()
     obs, _ = env.reset(seed=4)
     seen = []
     for _ in range(steps):
-        seen.append((obs, env.unwrapped.map_view()))
+        seen.append((obs, level_map.map_view()))
         obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
         if terminated or truncated:
             obs, _ = env.reset()

@@ -48,7 +48,7 @@ def _reference_episode(case: str, spec, drive: dict | None = None) -> str | None
         # The reference on the observation's patch, the controller these stalls were recorded with: on the
         # level's map (h_F on 2 cm cells) the smooth belt climbs the stairs level, and on the first hull
         # with the open-loop drive the grousered belt runs out of time at 50 deg (the env's defaults climb).
-        policy = make_policy("geometric", env, level=None)  # the paper's h_F, on the patch
+        policy = make_policy("geometric", env, level_map=None)  # the paper's h_F, on the patch
         obs, info = env.reset(seed=level, options={"level_seed": level, **options})
         done = False
         while not done:

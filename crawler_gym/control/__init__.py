@@ -3,19 +3,21 @@
 Every policy has the SB3 call ``predict(obs, state=None, episode_start=None, deterministic=True)
 -> (action, state)`` and accepts one observation or a batch (VecEnv). Build one for an env with
 :func:`make_policy`: the geometric controller (and ``residual-random``, which adds to it) then
-reads the env's level map at its current step (``env.unwrapped.map_view()``, the layers computed
-once per level); built without an env they need only observations and a RobotSpec (the
-controller then computes its layers on each observation's patch).
+gets the env's :class:`LevelMap` (``env.unwrapped.level_map()``: the level's elevation map and the
+robot's pose, the layers computed once per level) as its ``level_map`` argument; built with
+``level_map=None`` they need only observations and a RobotSpec (the controller then computes its
+layers on each observation's patch). Which policies read a level map: :data:`LEVEL_MAP_POLICIES`.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from crawler_gym.contract import POLICY_NAMES
+from crawler_gym.contract import LEVEL_MAP_POLICIES, POLICY_NAMES
 from crawler_gym.control.base import AngleActionPolicy
 from crawler_gym.control.baselines import FixedPolicy, RandomPolicy, ResidualRandomPolicy, SyncedPolicy
 from crawler_gym.control.geometric import GeometricController, GeometricPlan, reference_controller
+from crawler_gym.control.level_map import LevelMap
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 
 __all__ = [
@@ -23,6 +25,8 @@ __all__ = [
     "FixedPolicy",
     "GeometricController",
     "GeometricPlan",
+    "LEVEL_MAP_POLICIES",
+    "LevelMap",
     "RandomPolicy",
     "ResidualRandomPolicy",
     "SyncedPolicy",
@@ -79,12 +83,13 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
     angle_deg=30)`` or ``make_policy("random", env, seed=0)`` (``residual-random`` takes a seed too). In residual mode a policy that needs
     the env's reference gets :func:`reference_controller`'s angles, those the env adds residuals to.
 
-    The controllers read the env's level map (``env.unwrapped.map_view()``): ``predict(obs)`` then
-    plans for the env's current step, so give it the observations the env returns. A vector env in
-    this process gives one level per observation of a batch; for one whose envs live in other
-    processes (SubprocVecEnv) a policy that reads the level (the controllers, and any policy's
-    residual reference) raises, unless ``level=None``: the layers then come from each observation's
-    patch. ``fixed`` and ``random`` in absolute mode read no level and work on any vector env.
+    The policies of :data:`LEVEL_MAP_POLICIES` get the env's level map (``level_map=
+    env.unwrapped.level_map()``, a :class:`LevelMap`): ``predict(obs)`` then plans for the env's
+    current step, so give it the observations the env returns. A vector env in this process gives
+    one level map per observation of a batch; for one whose envs live in other processes
+    (SubprocVecEnv) a policy that reads the level map (those, and any policy's residual reference)
+    raises, unless ``level_map=None``: the layers then come from each observation's patch. ``fixed``
+    and ``random`` in absolute mode read no level map and work on any vector env.
     """
     if name not in POLICY_NAMES:
         raise ValueError(f"unknown policy {name!r}; allowed: {list(POLICY_NAMES)} (or an SB3 model path in the CLI)")
@@ -93,32 +98,32 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
         "residual-random": ResidualRandomPolicy,
     }[name]  # fmt: skip
     settings = {**_env_settings(env), **kwargs}
-    explicit_level = settings.pop("level", _MISSING)
+    explicit_level_map = settings.pop("level_map", _MISSING)
     needs_reference = settings["action_mode"] == "residual" and kind.uses_reference and settings.get("reference") is None
     reads_map = getattr(kind, "reads_level_map", False)
-    if needs_reference or reads_map:  # only these read the level: the others work on any vector env
-        level = _level_of(env) if explicit_level is _MISSING else explicit_level
+    if needs_reference or reads_map:  # only these read the level map: the others work on any vector env
+        level_map = _level_map_of(env) if explicit_level_map is _MISSING else explicit_level_map
         if needs_reference:
-            settings["reference"] = reference_controller(settings["spec"], level=level).flipper_angles_rad
+            settings["reference"] = reference_controller(settings["spec"], level_map=level_map).flipper_angles_rad
         if reads_map:
-            settings["level"] = level
+            settings["level_map"] = level_map
     return kind(**settings)
 
 
-def _level_of(env: Any) -> Any:
-    """What gives a controller the level map: the unwrapped env, the sub-envs of an in-process vector
-    env (one per observation of a batch), or None (an env without one: the layers come from the patch)."""
+def _level_map_of(env: Any) -> LevelMap | list[LevelMap] | None:
+    """The env's level map (``env.unwrapped.level_map()``), one per sub-env of an in-process vector env
+    (one per observation of a batch), or None (an env without one: the layers come from the patch)."""
     sub_envs = getattr(env, "envs", None)  # SB3's DummyVecEnv, Gymnasium's SyncVectorEnv
     if sub_envs is not None:
         levels = [getattr(e, "unwrapped", e) for e in sub_envs]
-        return levels if all(callable(getattr(e, "map_view", None)) for e in levels) else None
+        return [e.level_map() for e in levels] if all(callable(getattr(e, "level_map", None)) for e in levels) else None
     unwrapped = getattr(env, "unwrapped", env)
-    if callable(getattr(unwrapped, "map_view", None)):
-        return unwrapped
+    if callable(getattr(unwrapped, "level_map", None)):
+        return unwrapped.level_map()
     if callable(getattr(env, "env_method", None)) or callable(getattr(env, "call", None)):
         raise ValueError(
             f"make_policy needs each env's level map, which {type(env).__name__} keeps in other processes: "
-            "build the policy inside each worker, use DummyVecEnv, or pass level=None to compute the layers "
-            "on each observation's patch"
+            "build the policy inside each worker, use DummyVecEnv, or pass level_map=None to compute the "
+            "layers on each observation's patch"
         )
     return None

@@ -11,9 +11,9 @@ Angles to actions (the inverse of :class:`crawler_gym.envs.actions.ActionMapper`
   measured angle being ``proprio["flipper_angles"]``.
 * ``residual``: a = (angle - reference angle) / (residual_scale * half range), clipped; for the
   geometric controller itself this is exactly zero (it *is* the reference). The reference is the
-  ``reference`` argument, ``reference_controller(spec, level=env).flipper_angles_rad`` for the env's
-  own (:func:`crawler_gym.control.make_policy` passes it; the env computes its applied angles with
-  the same function, on its level's true map).
+  ``reference`` argument, ``reference_controller(spec, level_map=env.unwrapped.level_map())
+  .flipper_angles_rad`` for the env's own (:func:`crawler_gym.control.make_policy` passes it; the env
+  computes its applied angles with the same function, on its level's true map).
 * ``control="full"``: two more values, the task's command from ``proprio["command"]`` normalised by
   the belt speed limit and the no-slip yaw-rate limit, so the robot drives as the task asks.
 """

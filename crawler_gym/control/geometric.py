@@ -8,16 +8,17 @@ Based on Terrain Geometry" (section 2). Pipeline, batched over a leading dim n o
    :func:`crawler_gym.terrain.gridmap.smoothed_layer` (the TAMOLS-like smoothed terrain), from one of
    two sources:
 
-   * **the level** (``level=env``, what :func:`crawler_gym.control.make_policy` builds and what the
-     env's residual reference uses): both layers of the whole level, computed once when a level
-     first meets the controller (:meth:`GeometricController.level_layers`), and looked up at the
-     robot's pose (``env.map_view()``: the level's map, the body centre and the yaw). This is the
+   * **the level map** (``level_map=env.unwrapped.level_map()``, a
+     :class:`~crawler_gym.control.LevelMap`, what :func:`crawler_gym.control.make_policy` passes and
+     what the env's residual reference reads): both layers of the whole level, computed once when a
+     level first meets the controller (:meth:`GeometricController.level_layers`), and looked up at
+     the robot's pose (``map_view()``: the level's map, the body centre and the yaw). This is the
      paper's setting, a map of the terrain around the robot with the robot localised in it ("we
      assumed that the terrain was accurately represented as a point-cloud map"); each step then
      costs only the look-ups, about a tenth of an env step. The terrain is the same one the
      observation's patch is sampled from; only the layers' grids differ (world axes, and h_F on the
      level's own 2 cm cells).
-   * **the observation's patch** (``level=None``: ``GeometricController()`` on observations alone,
+   * **the observation's patch** (``level_map=None``: ``GeometricController()`` on observations alone,
      e.g. hand-made ones or a SubprocVecEnv's): both layers on the whole 64 x 48 patch on every call
      (the smoothed layer's filter chain reaches across all of it, which was sized for it), about half
      an env step. The two sources place edges up to a cell apart, so their plans differ by a few
@@ -155,6 +156,7 @@ from crawler_gym.control.geometry import (  # noqa: F401  (next_pose ... are par
     skeleton_distances_m,
     skeleton_joints_xy_m,
 )
+from crawler_gym.control.level_map import LevelMap
 from crawler_gym.control.skeleton_kernel import largest_touching_angles
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.terrain.elevation import ElevationMap
@@ -163,14 +165,14 @@ from crawler_gym.terrain.gridmap import GridMapParams, expansion_layer, smoothed
 MAX_LOOKAHEAD_M = 0.2  # the patch's look-ahead margin in front of the body (see crawler_gym.contract)
 
 
-def reference_controller(spec: RobotSpec = DEFAULT_SPEC, level: Any = None) -> "GeometricController":
+def reference_controller(spec: RobotSpec = DEFAULT_SPEC, level_map: Any = None) -> "GeometricController":
     """The residual action mode's reference: the paper's controller with its defaults for ``spec``,
-    reading the level map of ``level`` (the env it runs in).
+    reading ``level_map`` (a :class:`~crawler_gym.control.LevelMap` of the env it runs in, or None).
 
     The env applies residual actions on its angles and :func:`crawler_gym.control.make_policy` gives
     the policies the same reference, so both always agree on it.
     """
-    return GeometricController(spec=spec, level=level)
+    return GeometricController(spec=spec, level_map=level_map)
 
 
 @dataclass(frozen=True)
@@ -190,16 +192,16 @@ class GeometricPlan:
         return GeometricPlan(**{k: v[0] for k, v in self.__dict__.items()})
 
 
-def _level_sources(level: Any) -> tuple[Any, ...] | None:
-    """``level`` as a tuple of objects with ``map_view() -> (elevation, position_m, yaw_rad)``, or None."""
-    if level is None:
+def _level_sources(level_map: Any) -> tuple[LevelMap, ...] | None:
+    """``level_map`` as a tuple of :class:`LevelMap` (one per observation of a batch), or None."""
+    if level_map is None:
         return None
-    levels = tuple(level) if isinstance(level, (list, tuple)) else (level,)
+    levels = tuple(level_map) if isinstance(level_map, (list, tuple)) else (level_map,)
     for source in levels:
         if not callable(getattr(source, "map_view", None)):
             raise ValueError(
-                f"level={source!r} has no map_view(): give a crawler_gym env (or a list of them, one per "
-                "observation of a batch), or None to compute the layers on each observation's patch"
+                f"level_map={source!r} has no map_view(): give env.unwrapped.level_map() (or a list of them, "
+                "one per observation of a batch), or None to compute the layers on each observation's patch"
             )
     return levels
 
@@ -226,10 +228,13 @@ class GeometricController(AngleActionPolicy):
             (its residual is zero by definition), accepted for a uniform constructor.
         reference: the residual mode's reference, for subclasses whose angles are a residual on it
             (:class:`~crawler_gym.control.SyncedPolicy`); this controller needs none.
+        level_map: where the layers come from: a :class:`~crawler_gym.control.LevelMap`
+            (``env.unwrapped.level_map()``), a list of them (observation i of a batch is level i's
+            current step), or None (each observation's patch).
     """
 
     uses_reference = False  # it *is* the env's reference: its residual is zero
-    reads_level_map = True  # make_policy binds it to the env's level (see ``level``)
+    reads_level_map = True  # make_policy passes it the env's level map (see ``level_map``)
 
     def __init__(
         self,
@@ -249,10 +254,10 @@ class GeometricController(AngleActionPolicy):
         control_dt_s: float = CONTROL_DT_S,
         residual_scale: float = DEFAULT_RESIDUAL_SCALE,
         reference: Callable[[Obs], np.ndarray] | None = None,
-        level: Any = None,
+        level_map: LevelMap | list[LevelMap] | None = None,
     ) -> None:
         super().__init__(spec, action_mode, control, control_dt_s, residual_scale, reference)
-        self._levels = _level_sources(level)
+        self._levels = _level_sources(level_map)
         self.gridmap_params = GridMapParams() if gridmap_params is None else gridmap_params
         if not math.isclose(self.gridmap_params.resolution_m, PATCH_GRID.resolution_m):
             raise ValueError(

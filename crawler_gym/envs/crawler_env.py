@@ -46,7 +46,7 @@ from crawler_gym.robot.drive import YawRateLoop, heading_rate_radps
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 
 SETTLE_TIME_S = 0.25  # let the robot come to rest on its tracks before the first observation
-MAP_NOISE_STREAM = 0x6D6170  # seeds the map's noise with the level seed (see CrawlerEnv.map_view)
+MAP_NOISE_STREAM = 0x6D6170  # seeds the map's noise with the level seed (see CrawlerEnv.level_map)
 
 
 class CrawlerEnv(gym.Env, EzPickle):
@@ -142,7 +142,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._yaw_loop = YawRateLoop(robot_spec, CONTROL_DT_S) if use_loop else None
         self._stuck = StuckDetector(self.termination)
         self._sim: Any = None
-        self._reference: Any = None  # reference_controller(robot_spec, level=its true map), built on first use in residual mode
+        self._reference: Any = None  # reference_controller(robot_spec, its true level map), built on first use in residual mode
         self.terrain: Any = None
         self._costs = EpisodeCosts(self.robot_spec, CONTROL_DT_S)
         self._refused_step: str | None = BEFORE_FIRST_RESET  # why step() must wait for a reset; None in an episode
@@ -293,23 +293,28 @@ class CrawlerEnv(gym.Env, EzPickle):
             from crawler_gym.control.geometric import reference_controller
 
             # Like the clean observation it used to read, the reference reads the true map.
-            self._reference = reference_controller(self.robot_spec, level=_TrueMap(self))
+            self._reference = reference_controller(self.robot_spec, level_map=EnvLevelMap(self, observed=False))
         return np.asarray(self._reference.flipper_angles_rad(self._clean_obs), dtype=np.float64).reshape(4)
 
-    def map_view(self) -> tuple[Any, tuple[float, float, float], float]:
-        """(the level's map, body-centre position, yaw) now: what a controller reading the level's
-        grid map needs besides the observation (:class:`crawler_gym.control.GeometricController`).
+    def level_map(self) -> EnvLevelMap:
+        """The level map a controller reads besides the observation: a live
+        :class:`crawler_gym.control.LevelMap`, whose ``map_view()`` gives this env's level map, the
+        body centre's position and the yaw at the current step (what ``make_policy("geometric", env)``
+        passes to :class:`crawler_gym.control.GeometricController` as ``level_map``).
 
-        With ``heightmap_noise_m`` > 0 the map carries that noise too, on each of its cells, drawn
-        from the level seed (a mapped terrain's error, which the map keeps; the same for every
-        episode of the level): a policy reading the map sees the sensor noise the patch carries.
+        Privileged information, for the built-in controllers only
+        (:data:`crawler_gym.contract.LEVEL_MAP_POLICIES`); agents see the observation alone. With
+        ``heightmap_noise_m`` > 0 the map carries that noise too, on each of its cells, drawn from the
+        level seed (a mapped terrain's error, which the map keeps; the same for every episode of the
+        level): a policy reading the map sees the sensor noise the patch carries. The env's own
+        residual reference reads the same map without the noise.
         """
-        return self._map_view(observed=True)
+        return EnvLevelMap(self, observed=True)
 
     def _map_view(self, observed: bool) -> tuple[Any, tuple[float, float, float], float]:
-        """:meth:`map_view` with the observed map (``observed``) or the level's true one."""
+        """The level map's view with the observed map (``observed``) or the level's true one."""
         if self.terrain is None:
-            raise RuntimeError("map_view() needs a level: call reset() first")
+            raise RuntimeError("the level map needs a level: call reset() first")
         return (self._observed_map if observed else self.terrain.elevation, *self._pose())
 
     def _pose(self) -> tuple[tuple[float, float, float], float]:
@@ -434,11 +439,14 @@ class CrawlerEnv(gym.Env, EzPickle):
         }
 
 
-class _TrueMap:
-    """The env's level with its true map: the view of the env's own residual reference."""
+class EnvLevelMap:
+    """A :class:`crawler_gym.control.LevelMap` of an env (:meth:`CrawlerEnv.level_map`): its level's
+    observed map (``observed``, with the height noise) or true one, and the robot's pose, read at the
+    env's current step."""
 
-    def __init__(self, env: CrawlerEnv) -> None:
+    def __init__(self, env: CrawlerEnv, observed: bool = True) -> None:
         self._env = env
+        self._observed = bool(observed)
 
     def map_view(self) -> tuple[Any, tuple[float, float, float], float]:
-        return self._env._map_view(observed=False)
+        return self._env._map_view(self._observed)
