@@ -6,9 +6,9 @@ import gymnasium as gym
 import numpy as np
 
 import crawler_gym  # noqa: F401  (registers the ids)
+from crawler_gym.contract import PROPRIO
 from crawler_gym.control import GeometricController, make_policy
 from crawler_gym.control.base import as_batch
-from crawler_gym.contract import PROPRIO
 
 
 def _numpy_search(controller: GeometricController, h_f: np.ndarray, frames: np.ndarray, clamp: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -70,12 +70,12 @@ def test_the_kernel_gives_the_numpy_searchs_angles_on_patches_and_on_a_level():
         env, seen = _climb_observations(env_id)
         for obs, (elevation, position, yaw) in seen[::4]:
             proprio, _, _ = as_batch(obs)
-            for plan in (
-                lambda: controller.plan(obs),  # the patch
-                lambda: controller.plan_on_level(elevation, position, yaw, proprio[0, PROPRIO["command"]],
-                                                 proprio[0, PROPRIO["roll"]][0], proprio[0, PROPRIO["pitch"]][0]),
-            ):  # fmt: skip
-                plan()
+            command, roll, pitch = proprio[0, PROPRIO["command"]], proprio[0, PROPRIO["roll"]][0], proprio[0, PROPRIO["pitch"]][0]
+            for source in ("patch", "level"):
+                if source == "patch":
+                    controller.plan(obs)
+                else:
+                    controller.plan_on_level(elevation, position, yaw, command, roll, pitch)
                 h_f, frames, clamp = captured["args"]
                 angles, found = search(h_f, frames, clamp)
                 expected, expected_found = _numpy_search(controller, h_f, frames, clamp)

@@ -20,7 +20,8 @@ Angles to actions (the inverse of :class:`crawler_gym.envs.actions.ActionMapper`
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 

@@ -165,7 +165,7 @@ from crawler_gym.terrain.gridmap import GridMapParams, expansion_layer, smoothed
 MAX_LOOKAHEAD_M = 0.2  # the patch's look-ahead margin in front of the body (see crawler_gym.contract)
 
 
-def reference_controller(spec: RobotSpec = DEFAULT_SPEC, level_map: Any = None) -> "GeometricController":
+def reference_controller(spec: RobotSpec = DEFAULT_SPEC, level_map: Any = None) -> GeometricController:
     """The residual action mode's reference: the paper's controller with its defaults for ``spec``,
     reading ``level_map`` (a :class:`~crawler_gym.control.LevelMap` of the env it runs in, or None).
 
@@ -187,7 +187,7 @@ class GeometricPlan:
     flipper_angles_rad: np.ndarray  # (n, 4) FL FR RL RR, 0 level, + tip up
     contact_found: np.ndarray  # (n, 4) False where no candidate angle touched h_F (angle = range min)
 
-    def single(self) -> "GeometricPlan":
+    def single(self) -> GeometricPlan:
         """The first (only) observation's plan without the leading dim."""
         return GeometricPlan(**{k: v[0] for k, v in self.__dict__.items()})
 

@@ -30,9 +30,9 @@ from crawler_gym.envs import validation as check
 from crawler_gym.envs.actions import ActionMapper
 from crawler_gym.envs.command import PathFollower
 from crawler_gym.envs.costs import EpisodeCosts
-from crawler_gym.envs.randomization import DomainRandomization
 from crawler_gym.envs.episode_guard import BEFORE_FIRST_RESET, reset_needed
 from crawler_gym.envs.observation import PROPRIO_HIGH, base_frame_velocity, observation_space
+from crawler_gym.envs.randomization import DomainRandomization
 from crawler_gym.envs.reward import RewardWeights, reward_terms, zero_terms
 from crawler_gym.envs.termination import (
     StuckDetector,

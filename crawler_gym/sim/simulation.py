@@ -522,7 +522,7 @@ class Simulation:
         except Exception:  # already gone (e.g. GUI window closed by the user)
             pass
 
-    def __enter__(self) -> "Simulation":
+    def __enter__(self) -> Simulation:
         return self
 
     def __exit__(self, *exc: object) -> None:

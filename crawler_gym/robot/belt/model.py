@@ -133,7 +133,7 @@ class BeltModel:
         # 1 us a call, as much as the call itself (measured).
         import pybullet
 
-        cid = int(getattr(client, "_client"))
+        cid = int(client._client)
         self._cid = cid
         self._pb_contacts = pybullet.getContactPoints
         self._pb_link_states = pybullet.getLinkStates
