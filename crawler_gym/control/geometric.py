@@ -37,8 +37,8 @@ last one is kept in ``last_plan`` for plotting. ``plan_from_layers(h_f, h_r, com
 runs steps 2-4 on patch layers from elsewhere (analytic tests); ``plan_on_level(elevation, position,
 yaw, command, roll, pitch)`` runs them on a level's layers at a given pose.
 
-The measurements behind the choices below (success rates, accuracy, cost), with the commands and
-commits that made them, are in the project's ``docs/controller.md``.
+The project's controller guide gives the measurements behind the choices below (success rates,
+accuracy, cost), each with the command that makes it.
 
 Conventions (the robot's, see :mod:`crawler_gym.robot.spec`, and PyBullet's)
 ----------------------------------------------------------------------------
@@ -107,7 +107,7 @@ Where the paper is ambiguous, and what we chose
   by r - flipper_width / 2 = 5.2 cm so that its outer face is the real flipper's
   (:func:`crawler_gym.robot.urdf.flipper_collision_y_m`). ``"collision"`` (default) puts the
   skeleton on that axis, so "skeleton touches h_F" is exactly "the robot's flipper touches the
-  terrain"; ``"joint"`` (the first version) checks the joint's plane, 5.2 cm outboard of what
+  terrain"; ``"joint"`` checks the joint's plane, 5.2 cm outboard of what
   collides, and lets the flipper's inboard part jam against oblique step faces.
 * **Where h_F puts an edge** (``expansion_margin_cells``, default 0: the paper's layer). The patch is
   sampled at cell centres, so it places a riser only to within a cell, and h_F expanded from the
@@ -127,10 +127,9 @@ Where the paper is ambiguous, and what we chose
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
   guaranteed); the joints' speed limit in the simulator bounds the motion.
 
-Cost (``crawler-gym bench --sections control``; ``docs/controller.md`` has the figures): on the
-level, its layers take about 20 ms once, and a predict about 50 us, a tenth of an env step (the
-compiled angle search a few us of it, the rest plain-Python pose arithmetic and NumPy call
-overheads); on the patch, the layers' filters add about 200 us to every predict.
+Cost (``crawler-gym bench --sections control`` measures it): on the level map the layers are
+computed once a level and a predict is look-ups, pose arithmetic and the compiled angle search, a
+small share of an env step; on the patch the layers' filters run on every predict and dominate it.
 """
 
 from __future__ import annotations
@@ -364,9 +363,9 @@ class GeometricController(AngleActionPolicy):
         h_R is on the paper's grid (the patch's resolution, which its filter sizes are in cells of);
         h_F, a dilation by a disc of radius r in metres, is on the level's own finer grid (its cells
         are the terrain's exact heights, no resampling): on a grid of world axes a riser at an angle
-        to them is a staircase of cells, and at the patch's resolution that staircase moved where
-        h_F puts the riser by up to a cell (11 cm of h_F at one pose, measured ad hoc) and stalled the flagship example,
-        a 0.3 m step at 45 deg.
+        to them is a staircase of cells, and at the patch's resolution a bilinear look-up between
+        them moves where h_F puts the riser by up to a cell, enough to stall the robot on an
+        oblique step.
         """
         cached = self._level_cache
         if cached is not None and cached[0] is elevation:

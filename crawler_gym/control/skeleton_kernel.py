@@ -6,7 +6,8 @@ body's target pose and compared with bilinear h_F. The first candidate whose low
 or below the tolerance is the largest touching one, and the search stops there.
 
 Why compiled: in NumPy the same search is ~20 array calls over all 4 x S x A points (4,368 at the
-defaults) whatever the answer, about 75 us; here it is one call that stops at the answer, a few us.
+defaults) whatever the answer; here it is one call that stops at the answer (``crawler-gym bench
+--sections control`` times a predict).
 Why it gives the NumPy search's angles: each point's look-up is the same arithmetic in the same
 order (``tests/test_control_skeleton_kernel.py`` checks it against a plain NumPy version), and a
 largest touching candidate does not depend on the order the candidates are tried in.

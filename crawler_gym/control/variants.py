@@ -1,4 +1,4 @@
-"""Variants of the reference controller that ``docs/controller.md`` measures, as ``crawler-gym eval`` factories.
+"""Variants of the reference controller that the controller guide measures, as ``crawler-gym eval`` factories.
 
 ``crawler-gym eval --policy crawler_gym.control.variants:geometric_margin_1 --suite standard``
 scores the geometric controller with a one-cell expansion margin (see

@@ -3,8 +3,7 @@
 As in the paper the robot is driven and the policy controls the flippers. On straight courses the
 yaw rate only corrects drift off the course line (a straight course runs along the robot's start
 heading, so an oblique approach stays oblique); on corridors it follows the centre line's
-waypoints around each corner, cutting it by a few centimetres (the bound is measured in
-tests/test_drive_course.py and docs/controller.md). The yaw rate asked for here is what the body
+waypoints around each corner, cutting it by a few centimetres (tests/test_drive_course.py bounds it). The yaw rate asked for here is what the body
 should turn at: the drive's inner loop (:mod:`crawler_gym.robot.drive`) makes the slipping belts
 deliver it.
 """
@@ -24,7 +23,7 @@ class PathFollower:
     still give at the task's top speed of 0.4 m/s (a belt at 0.6 m/s, the other at 0.2 m/s: 1.1 rad/s
     without slip, 0.9-1.0 turning on that radius). A longer look-ahead cuts corners more (fewer
     contacts in 1.0 m corridors, 17 cm off the centre line at 0.8 m), a shorter one follows the line
-    closer and meets the outer wall (stuck at 0.8 m with 0.3 m): docs/controller.md has the figures.
+    closer and meets the outer wall (the controller guide has the figures).
     """
 
     lookahead_m: float = 0.5

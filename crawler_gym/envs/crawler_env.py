@@ -292,7 +292,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         if self._reference is None:
             from crawler_gym.control.geometric import reference_controller
 
-            # Like the clean observation it used to read, the reference reads the true map.
+            # The true map: the reference's angles depend on the terrain, not on the sensor's noise.
             self._reference = reference_controller(self.robot_spec, level_map=EnvLevelMap(self, observed=False))
         return np.asarray(self._reference.flipper_angles_rad(self._clean_obs), dtype=np.float64).reshape(4)
 

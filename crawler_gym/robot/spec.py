@@ -26,7 +26,7 @@ Frames and conventions
 
 * The hull between the two main tracks is a prism from the pulley-axis line's top (z = +r) down to
   hull_clearance_m above the tracks' lowest point, its lower front and rear edges chamfered at
-  45 deg over hull_nose_chamfer_m (see ``docs/traction.md``, "The hull"):
+  45 deg over hull_nose_chamfer_m (see the traction guide, "The hull"):
 
   - belly clearance 8 cm: the belly lies at the main tracks' pulley axes (2 mm below them), as on
     crawlers whose side plates carry the track axles (Quince, Kenaf, PackBot 510: the chassis sits
@@ -65,14 +65,14 @@ Limits (why)
   component even at 90 deg, so on slopes the limit is friction, not the motor.
 * Friction: rubber track on dry concrete or wood, kinetic mu_k = 0.8 along and across the belt,
   static mu_s = 1.0 (Serway and Beichner's table: rubber on concrete 1.0 / 0.8; kinetic 0.6-0.85
-  dry in engineering tables; see ``docs/traction.md``). A sliding robot loses grip beyond
+  dry in engineering tables; see the traction guide). A sliding robot loses grip beyond
   atan(0.8) = 38.7 deg; one that sticks holds to atan(1.0) = 45 deg: it holds and climbs 30 deg
   and cannot climb 45.
 * Grousers: rubber tread lugs 6 mm high every 60 mm (a low tread, as on the rubber tracks of
   Quince-class crawlers, that still runs on floors). Where the belt wraps a terrain edge an edge
   sits between lugs: the along-belt friction angle there grows by atan(2 h / p) = 11.3 deg
-  (mu 0.8 -> 1.19 sliding, 1.0 -> 1.5 sticking); see ``edge_grip_angle_rad`` and
-  ``docs/traction.md``. Flat faces see the rubber's friction only.
+  (mu 0.8 -> 1.19 sliding, 1.0 -> 1.5 sticking); see ``edge_grip_angle_rad`` and the traction
+  guide. Flat faces see the rubber's friction only.
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ class RobotSpec:
     grouser_pitch_m: float = 0.06
     # Belt load along the run (turning): radius of gyration of the ground pressure about the run's
     # centre over half the run's length; 1 is all load at the pulleys (Bullet's contact points),
-    # 1 / sqrt(3) uniform pressure. Calibrated to measured skid-steer turning, see docs/traction.md.
+    # 1 / sqrt(3) uniform pressure. Calibrated to measured skid-steer turning (the traction guide, "Turning").
     run_pressure_gyration_ratio: float = 0.62
 
     def __post_init__(self) -> None:
@@ -276,14 +276,14 @@ class RobotSpec:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> "RobotSpec":
+    def from_dict(cls, values: dict[str, Any]) -> RobotSpec:
         allowed = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - allowed)
         if unknown:
             raise ValueError(f"unknown RobotSpec field(s) {unknown}; allowed: {sorted(allowed)}")
         return cls(**values)
 
-    def with_changes(self, **changes: Any) -> "RobotSpec":
+    def with_changes(self, **changes: Any) -> RobotSpec:
         """A copy with some numbers changed (validated like the constructor)."""
         return replace(self.from_dict({**self.to_dict(), **changes}))
 

@@ -18,14 +18,13 @@ Links (body frame: x forward, y left, z up, origin on the pulley-axis line; see 
   two pulleys of radius r, L_F apart, flipper_width wide, the first pulley coaxial with the joint.
   The front joints turn about -y and the rear about +y so that a positive angle raises every tip.
 
-Collision shapes (chosen by measurement, see ``sim/`` and the bench)
-------------------------------------------------------------------
+Collision shapes (chosen by measurement: the physics guide, "Collision shapes")
+-------------------------------------------------------------------------------
 Each belt link collides as one capsule of radius r along x over its pulley axes: the exact stadium
-profile in the x-z plane, smooth over edges, and the cheapest shape in Bullet. Measured on flat
-ground (1/120 s, 10 iterations, this machine): capsules 6-8 contact points and ~55-60 us a
-stepSimulation; box + two cylinders per link (true width) 17-29 points and 105-125 us, with the
-belt-force loop costing as much again; convex-hull stadiums 7-12 points, ~80-95 us, and the body
-rocks in pitch (GJK hops between hull vertices).
+profile in the x-z plane, smooth over edges, and the cheapest shape in Bullet, with the fewest
+contact points (a box and two cylinders a link, the true width, give about three times as many
+and cost twice as much a substep, the belt-force loop included; convex-hull stadiums rock the body
+in pitch as GJK hops between hull vertices).
 The price is width: a capsule is 2 r = 0.164 m wide. The main tracks' capsules stay centred on the
 track (their outer face at 0.262 m lies inside the flippers' 0.295 m). The flippers' capsules are
 shifted inwards so that their outer face is the real flipper's outer face: the robot's full width,
@@ -281,7 +280,7 @@ def _contact_xml(friction: float) -> str:
     return f'    <contact><lateral_friction value="{_fmt(friction)}"/></contact>\n'
 
 
-def mesh_files(spec: RobotSpec) -> dict[str, "object"]:
+def mesh_files(spec: RobotSpec) -> dict[str, object]:
     """The visual meshes by file name (trimesh objects)."""
     r = spec.pulley_radius_m
     return {

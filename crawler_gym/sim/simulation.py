@@ -7,11 +7,12 @@ Determinism and history: ``load_terrain`` and ``reset_robot`` (after the world h
 rebuild the whole world with ``resetSimulation``. Bullet keeps contact caches, warm-start impulses
 and pair orders across steps, which a teleport does not clear; a fresh world makes an episode's
 states bit-identical whatever ran in that client before. It also frees the terrain's collision
-shapes, which PyBullet cannot remove one by one (measured: 3.8 ms with no boxes, 8.6 ms with 100,
-13 ms with 300; a ``reset_robot`` without stepping since the last rebuild only moves the robot).
+shapes, which PyBullet cannot remove one by one. A rebuild costs a few milliseconds, growing with
+the box count (the physics guide, "World rebuilds"); a ``reset_robot`` without stepping since the
+last rebuild only moves the robot.
 
-Physics time step 1/120 s (6 substeps a 20 Hz control step) and 15 solver iterations: why these,
-with the measurements, is in the project's ``docs/physics.md`` ("The time step").
+Physics time step 1/120 s (6 substeps a 20 Hz control step) and 15 solver iterations: the physics
+guide ("The time step") says why.
 """
 
 from __future__ import annotations

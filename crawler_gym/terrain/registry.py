@@ -48,7 +48,7 @@ def parameter_tables_text() -> str:
 
 
 def parameter_tables_markdown() -> str:
-    """All families' parameter tables as Markdown (docs/terrain/README.md embeds this)."""
+    """All families' parameter tables as Markdown (the terrain guide embeds this)."""
     out = []
     for fam in _REGISTRY.values():
         out.append(f"### `{fam.name}`\n\n{fam.doc}\n")

@@ -1,9 +1,9 @@
 """Belt traction: how the crawler's tracks push on the ground and hold on it.
 
-PyBullet cannot move a contact surface (see ``docs/traction.md``), so the belts are smooth
+PyBullet cannot move a contact surface (see the project's traction guide), so the belts are smooth
 collision links (capsules, see ``urdf.py``) with no Bullet friction at all: every friction force of
 a belt link, running or braked, is computed here and applied with ``applyExternalForce`` before
-every physics substep. ``docs/traction.md`` gives the reasoning, the values and their sources.
+every physics substep. The traction guide gives the reasoning, the values and their sources.
 
 Model
 -----
@@ -45,10 +45,9 @@ side's main-belt speed s, s = 0 for a braked side) with the terrain:
 Each force is applied at its contact point (one ``applyExternalForce`` per contact), so the
 couples that resist skid steering are kept. Bullet's friction is not used on belt links because
 Bullet computes a multibody's friction along world-fixed directions, which made anisotropic
-friction skew with the robot's heading (measured: lateral grip from mu to 1.4 mu), and because
+friction skew with the robot's heading (lateral grip between mu and 1.4 mu), and because
 Bullet keeps a contact's friction in its cached manifold points after ``changeDynamics``: a brake
-built from Bullet friction kept ~57 N of grip after its release (a 0.01 m/s command never moved the
-robot).
+built from Bullet friction kept grip after its release (a slow command never moved the robot).
 
 Limits
 ------
@@ -64,7 +63,7 @@ Limits
   pressure; 1 leaves the load at the pulleys, 1 / sqrt(3) is uniform). Moving a point along the
   run changes only the yaw moment of lateral forces and the lateral slip there, which is what sets
   skid steering; the value 0.62 is calibrated to turning in place at 1 / 1.5 of the no-slip yaw
-  rate (docs/traction.md). Two points a run stand for the pressure: its second moment is right,
+  rate (the traction guide, "Turning"). Two points a run stand for the pressure: its second moment is right,
   higher moments are not; edges and pulley arcs keep Bullet's points.
 * The normal forces lag one substep (the very first substep of a contact has no belt force). No
   belt or motor dynamics: the belt runs at its command up to the force limit. Grousers act only
@@ -129,8 +128,8 @@ class BeltModel:
         self._belt_links = tuple(belt_links)
         self._speeds = [0.0, 0.0]
         self._braked = [True, True]
-        # Hot-path calls take the client id positionally: PyBullet's keyword parsing costs about
-        # 1 us a call, as much as the call itself (measured).
+        # Hot-path calls take the client id positionally: PyBullet's keyword parsing costs as much
+        # as the call itself.
         import pybullet
 
         cid = int(client._client)
@@ -278,8 +277,8 @@ class BeltModel:
 
         The hot path of the simulation (every substep, every belt contact): plain floats in local
         variables, one pass over the contacts. NumPy does not pay at 4-12 contacts a substep: one
-        array operation costs about as much as the whole scalar update of a contact (measured,
-        ``docs/traction.md``).
+        array operation costs about as much as the whole scalar update of a contact (the traction
+        guide, "Cost").
         """
         (robot, cid, side_table, link_bits, links_of_mask, derived_of_mask, kin, offsets, contacts, link_states, force, frame,
          mu_l, mu_d, mu_s, edge_static, edge_kinetic, terrain, edges, k_per_n, c_per_n, dt, match2, cutoff,

@@ -1,5 +1,5 @@
 """The belt model's parameters (``BeltParams``, resolved against a ``RobotSpec``) and skid-steer
-mixing. The model itself is ``model.py``; ``docs/traction.md`` gives the values and their sources."""
+mixing. The model itself is ``model.py``; the project's traction guide gives the values and their sources."""
 
 from __future__ import annotations
 
@@ -40,7 +40,7 @@ class BeltParams:
         if not 0 < self.side_contact_cutoff <= 1:
             raise ValueError(f"BeltParams.side_contact_cutoff must be in (0, 1], got {self.side_contact_cutoff!r}")
 
-    def resolved(self, spec: RobotSpec) -> "ResolvedBelt":
+    def resolved(self, spec: RobotSpec) -> ResolvedBelt:
         friction = spec.belt_friction if self.friction is None else self.friction
         lateral = spec.lateral_friction if self.lateral_friction is None else self.lateral_friction
         static = spec.belt_static_friction if self.static_friction is None else self.static_friction
