@@ -5,8 +5,8 @@
 
 Runs CrawlerStep-v0 and CrawlerMixed-v0, level seeds 0-2, 150 steps each, under: the geometric
 controller from ``make_policy("geometric", env)`` (absolute actions), seeded random actions, the
-residual action mode with a zero residual (the env's own reference alone) and with
-``residual-random``, and the geometric controller on a noisy heightmap (the observed map). Each case
+residual action mode with a zero residual (the env's own reference alone), with
+``residual-random``, ``geometric`` and ``synced`` (whose residual is on make_policy's reference), and the geometric controller on a noisy heightmap (the observed map). Each case
 stores one SHA-256 over every step's observation bytes, reward, termination flags and info (its repr,
 keys sorted). Exit status 1 when a compared case differs.
 """
@@ -31,6 +31,8 @@ CASES = {
     "random": ({}, "random-actions"),
     "residual-zero": ({"action_mode": "residual"}, "zero"),
     "residual-random": ({"action_mode": "residual"}, "residual-random"),
+    "residual-geometric": ({"action_mode": "residual"}, "geometric"),
+    "residual-synced": ({"action_mode": "residual"}, "synced"),
     "geometric-noisy-map": ({"heightmap_noise_m": 0.02}, "geometric"),
 }
 
