@@ -17,7 +17,8 @@ what a residual of +-1 can reach: +-``residual_scale`` x half the joint range).
 from __future__ import annotations
 
 import math
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 

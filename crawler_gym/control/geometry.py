@@ -24,9 +24,9 @@ class LevelLayers:
     """A level's h_F (1, NX, NY) and h_R (MX, MY) on world axes (x, y), each with the sampler of its grid."""
 
     h_f: np.ndarray
-    f_sampler: "GridSampler"
+    f_sampler: GridSampler
     h_r: np.ndarray
-    r_sampler: "GridSampler"
+    r_sampler: GridSampler
 
 
 class GridSampler:

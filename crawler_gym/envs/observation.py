@@ -10,7 +10,6 @@ from gymnasium import spaces
 
 from crawler_gym.contract import HEIGHTMAP_CLIP_M, PROPRIO_FIELDS, PatchGrid
 
-
 # Physical bounds of each proprio field; values are clipped to them (an exploded state ends the
 # episode as a physics error long before it reaches them).
 _PROPRIO_BOUNDS = {

@@ -99,7 +99,7 @@ class DomainRandomization:
         del spec
 
     @classmethod
-    def from_config(cls, config: Any, spec: RobotSpec) -> "DomainRandomization | None":
+    def from_config(cls, config: Any, spec: RobotSpec) -> DomainRandomization | None:
         """None, a name of NAMED_RANGES or a dict {name: (low, high)}; raises ValueError on anything else."""
         if config is None:
             return None

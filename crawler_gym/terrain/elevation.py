@@ -42,7 +42,7 @@ class ElevationMap:
         ox, oy = float(self.origin_xy_m[0]), float(self.origin_xy_m[1])
         return (ox, ox + (w - 1) * self.resolution_m, oy, oy + (h - 1) * self.resolution_m)
 
-    def with_noise(self, std_m: float, rng: np.random.Generator) -> "ElevationMap":
+    def with_noise(self, std_m: float, rng: np.random.Generator) -> ElevationMap:
         """A copy with Gaussian noise of ``std_m`` added to every cell's height (a mapped terrain's error)."""
         noise = rng.normal(0.0, std_m, self.heights_m.shape).astype(np.float32)
         return ElevationMap(self.heights_m + noise, self.origin_xy_m, self.resolution_m)

@@ -401,7 +401,7 @@ class GridMap:
         spec: RobotSpec = DEFAULT_SPEC,
         x_min_m: float = PATCH_X_MIN_M,
         y_min_m: float | None = None,
-    ) -> "GridMap":
+    ) -> GridMap:
         """Layers of the robot-centred crop of a world elevation map (coordinates in the base frame)."""
         res = params.resolution_m
         if y_min_m is None:
@@ -412,7 +412,7 @@ class GridMap:
     @classmethod
     def from_world(
         cls, elevation_map: ElevationMap, params: GridMapParams = GridMapParams(), spec: RobotSpec = DEFAULT_SPEC
-    ) -> "GridMap":
+    ) -> GridMap:
         """Layers of a whole level, resampled at ``params.resolution_m`` on world axes (for pictures, checks)."""
         xmin, xmax, ymin, ymax = elevation_map.extent_xy_m
         res = params.resolution_m

@@ -104,7 +104,7 @@ class Terrain:
     def point_at(self, arc_length_m: float) -> tuple[float, float]:
         """The course point at ``arc_length_m`` from the start; beyond the goal the last segment goes on."""
         segments = self._segment_tuples
-        for ax, ay, ux, uy, length, cum in segments:
+        for ax, ay, ux, uy, length, cum in segments:  # noqa: B007  (the segment found is used after the loop)
             if arc_length_m <= cum + length:
                 break
         t = max(arc_length_m - cum, 0.0)
