@@ -32,7 +32,8 @@ def get_family(name: str) -> Family:
         raise ValueError(f"unknown terrain family {name!r}; allowed: {list(_REGISTRY)}") from None
 
 
-def families() -> tuple[str, ...]:
+def family_names() -> tuple[str, ...]:
+    """The registered families' names, in registration order."""
     return tuple(_REGISTRY)
 
 
@@ -47,7 +48,7 @@ def parameter_tables_text() -> str:
 
 
 def parameter_tables_markdown() -> str:
-    """All families' parameter tables as Markdown (docs/terrain/README.md embeds this)."""
+    """All families' parameter tables as Markdown (the terrain guide embeds this)."""
     out = []
     for fam in _REGISTRY.values():
         out.append(f"### `{fam.name}`\n\n{fam.doc}\n")

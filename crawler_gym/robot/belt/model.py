@@ -1,9 +1,9 @@
 """Belt traction: how the crawler's tracks push on the ground and hold on it.
 
-PyBullet cannot move a contact surface (see ``docs/traction.md``), so the belts are smooth
+PyBullet cannot move a contact surface (see the project's traction guide), so the belts are smooth
 collision links (capsules, see ``urdf.py``) with no Bullet friction at all: every friction force of
 a belt link, running or braked, is computed here and applied with ``applyExternalForce`` before
-every physics substep. ``docs/traction.md`` gives the reasoning, the values and their sources.
+every physics substep. The traction guide gives the reasoning, the values and their sources.
 
 Model
 -----
@@ -45,10 +45,9 @@ side's main-belt speed s, s = 0 for a braked side) with the terrain:
 Each force is applied at its contact point (one ``applyExternalForce`` per contact), so the
 couples that resist skid steering are kept. Bullet's friction is not used on belt links because
 Bullet computes a multibody's friction along world-fixed directions, which made anisotropic
-friction skew with the robot's heading (measured: lateral grip from mu to 1.4 mu), and because
+friction skew with the robot's heading (lateral grip between mu and 1.4 mu), and because
 Bullet keeps a contact's friction in its cached manifold points after ``changeDynamics``: a brake
-built from Bullet friction kept ~57 N of grip after its release (a 0.01 m/s command never moved the
-robot).
+built from Bullet friction kept grip after its release (a slow command never moved the robot).
 
 Limits
 ------
@@ -64,7 +63,7 @@ Limits
   pressure; 1 leaves the load at the pulleys, 1 / sqrt(3) is uniform). Moving a point along the
   run changes only the yaw moment of lateral forces and the lateral slip there, which is what sets
   skid steering; the value 0.62 is calibrated to turning in place at 1 / 1.5 of the no-slip yaw
-  rate (docs/traction.md). Two points a run stand for the pressure: its second moment is right,
+  rate (the traction guide, "Turning"). Two points a run stand for the pressure: its second moment is right,
   higher moments are not; edges and pulley arcs keep Bullet's points.
 * The normal forces lag one substep (the very first substep of a contact has no belt force). No
   belt or motor dynamics: the belt runs at its command up to the force limit. Grousers act only
@@ -79,6 +78,25 @@ from collections.abc import Sequence
 
 from crawler_gym.robot.belt.edges import edge_tables, on_edge
 from crawler_gym.robot.belt.params import BeltParams
+from crawler_gym.robot.bullet_fields import (
+    CONTACT_BODY_B,
+    CONTACT_LINK_A,
+    CONTACT_LINK_B,
+    CONTACT_NORMAL_FORCE,
+    CONTACT_NORMAL_ON_B,
+    CONTACT_PAIR,
+    CONTACT_POSITION_ON_A,
+    CONTACT_POSITION_ON_B,
+    JOINT_INFO_PARENT_INDEX,
+    JOINT_INFO_TYPE,
+    LINK_WORLD_ANGULAR_VELOCITY,
+    LINK_WORLD_LINEAR_VELOCITY,
+    LINK_WORLD_ORIENTATION,
+    LINK_WORLD_POSITION,
+    SHAPE_GEOMETRY_TYPE,
+    SHAPE_LOCAL_FRAME_ORIENTATION,
+    SHAPE_LOCAL_FRAME_POSITION,
+)
 from crawler_gym.robot.spec import RobotSpec
 
 # |n . run axis| (the sine of a contact normal's tilt to the run): a straight-run contact below the
@@ -110,11 +128,11 @@ class BeltModel:
         self._belt_links = tuple(belt_links)
         self._speeds = [0.0, 0.0]
         self._braked = [True, True]
-        # Hot-path calls take the client id positionally: PyBullet's keyword parsing costs about
-        # 1 us a call, as much as the call itself (measured).
+        # Hot-path calls take the client id positionally: PyBullet's keyword parsing costs as much
+        # as the call itself.
         import pybullet
 
-        cid = int(getattr(client, "_client"))
+        cid = int(client._client)
         self._cid = cid
         self._pb_contacts = pybullet.getContactPoints
         self._pb_link_states = pybullet.getLinkStates
@@ -178,19 +196,19 @@ class BeltModel:
         the first one's (constant: the links are one rigid body)."""
         fixed = [
             link for link in self._belt_links
-            if pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[2] == pybullet.JOINT_FIXED
-            and pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[16] == -1
+            if pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[JOINT_INFO_TYPE] == pybullet.JOINT_FIXED
+            and pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[JOINT_INFO_PARENT_INDEX] == -1
         ]  # fmt: skip
         if len(fixed) < 2:
             return {}
         states = pybullet.getLinkStates(robot_id, fixed, computeForwardKinematics=1, physicsClientId=cid)
-        (cx, cy, cz), q0 = states[0][0], states[0][1]
+        (cx, cy, cz), q0 = states[0][LINK_WORLD_POSITION], states[0][LINK_WORLD_ORIENTATION]
         qx, qy, qz, qw = q0
         rx, ry, rz = 1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qw * qz), 2.0 * (qx * qz - qw * qy)
         shifts = {fixed[0]: 0.0}
         for link, st in zip(fixed[1:], states[1:]):
-            if abs(sum(a * b for a, b in zip(st[1], q0))) > 1.0 - 1e-12:  # parallel frames
-                px, py, pz = st[0]
+            if abs(sum(a * b for a, b in zip(st[LINK_WORLD_ORIENTATION], q0))) > 1.0 - 1e-12:  # parallel frames
+                px, py, pz = st[LINK_WORLD_POSITION]
                 shifts[link] = (px - cx) * rx + (py - cy) * ry + (pz - cz) * rz
         return shifts if len(shifts) > 1 else {}
 
@@ -200,9 +218,10 @@ class BeltModel:
         offsets = {}
         for link in self._belt_links:
             shapes = pybullet.getCollisionShapeData(robot_id, link, physicsClientId=cid)
-            if len(shapes) != 1 or shapes[0][2] != pybullet.GEOM_CAPSULE:
+            if len(shapes) != 1 or shapes[0][SHAPE_GEOMETRY_TYPE] != pybullet.GEOM_CAPSULE:
                 raise ValueError(f"belt link {link} must collide as one capsule, got shapes {shapes!r}")
-            _, _, _, _, _, (lx, ly, lz), (qx, qy, qz, qw) = shapes[0]
+            lx = shapes[0][SHAPE_LOCAL_FRAME_POSITION][0]
+            qx, qy, qz, qw = shapes[0][SHAPE_LOCAL_FRAME_ORIENTATION]
             axis_x = 2.0 * (qx * qz + qw * qy)  # x of the capsule's axis (its local z) in the frame
             if abs(axis_x) < 0.999:
                 raise ValueError(f"belt link {link}: its capsule must lie along the link's x axis, got {shapes[0]!r}")
@@ -258,8 +277,8 @@ class BeltModel:
 
         The hot path of the simulation (every substep, every belt contact): plain floats in local
         variables, one pass over the contacts. NumPy does not pay at 4-12 contacts a substep: one
-        array operation costs about as much as the whole scalar update of a contact (measured,
-        ``docs/traction.md``).
+        array operation costs about as much as the whole scalar update of a contact (the traction
+        guide, "Cost").
         """
         (robot, cid, side_table, link_bits, links_of_mask, derived_of_mask, kin, offsets, contacts, link_states, force, frame,
          mu_l, mu_d, mu_s, edge_static, edge_kinetic, terrain, edges, k_per_n, c_per_n, dt, match2, cutoff,
@@ -272,18 +291,18 @@ class BeltModel:
         mask = 0
         grip0 = grip1 = 0.0
         for c in contacts(robot, -1, -2, -2, cid):
-            link1 = c[3] + 1
+            link1 = c[CONTACT_LINK_A] + 1
             side = side_table[link1]
             if side < 0:
                 continue
-            edge = c[2] == terrain and on_edge(edges[c[4]], c[6])
+            edge = c[CONTACT_BODY_B] == terrain and on_edge(edges[c[CONTACT_LINK_B]], c[CONTACT_POSITION_ON_B])
             active.append(c)
             on_edges.append(edge)
             mask |= link_bits[link1]
             if side:
-                grip1 += (edge_static if edge else mu_s) * c[9]
+                grip1 += (edge_static if edge else mu_s) * c[CONTACT_NORMAL_FORCE]
             else:
-                grip0 += (edge_static if edge else mu_s) * c[9]
+                grip0 += (edge_static if edge else mu_s) * c[CONTACT_NORMAL_FORCE]
         previous = self._anchors
         anchors: dict[tuple[int, int, int], list[list[float]]] = {}
         self._anchors = anchors
@@ -294,10 +313,10 @@ class BeltModel:
         # per link: its side, the velocity field v(p) = a + w x p with a = v_com - w x com
         # and the run's axis r (the link's x axis) with the run centre's coordinate along it
         for link, st in zip(links, states):
-            cx, cy, cz = st[0]
-            vx, vy, vz = st[6]
-            wx, wy, wz = st[7]
-            qx, qy, qz, qw = st[1]
+            cx, cy, cz = st[LINK_WORLD_POSITION]
+            vx, vy, vz = st[LINK_WORLD_LINEAR_VELOCITY]
+            wx, wy, wz = st[LINK_WORLD_ANGULAR_VELOCITY]
+            qx, qy, qz, qw = st[LINK_WORLD_ORIENTATION]
             rx = 1.0 - 2.0 * (qy * qy + qz * qz)
             ry = 2.0 * (qx * qy + qw * qz)
             rz = 2.0 * (qx * qz - qw * qy)
@@ -311,7 +330,7 @@ class BeltModel:
         inf = math.inf
         tilt_start, tilt_end, tilt_span = _RUN_TILT_START, _RUN_TILT_END, _RUN_TILT_END - _RUN_TILT_START
         # Every link's y axis is the body's (the flipper joints turn about y).
-        qx, qy, qz, qw = states[0][1]
+        qx, qy, qz, qw = states[0][LINK_WORLD_ORIENTATION]
         yx = 2.0 * (qx * qy - qw * qz)
         yy = 1.0 - 2.0 * (qx * qx + qz * qz)
         yz = 2.0 * (qy * qz + qw * qx)
@@ -325,13 +344,13 @@ class BeltModel:
         side_abs = [0.0, 0.0]
         last_link = -2
         for c, edge in zip(active, on_edges):
-            link = c[3]
+            link = c[CONTACT_LINK_A]
             if link != last_link:  # a link's contacts mostly come in a row (a manifold per pair)
                 side, ax, ay, az, wx, wy, wz, rx, ry, rz, centre = kin[link]
                 last_link = link
-            px, py, pz = point = c[5]
-            nx, ny, nz = c[7]  # normal on the terrain, pointing into the robot
-            key = c[2:5]  # (other body, link, its link): one slice, no tuple built
+            px, py, pz = point = c[CONTACT_POSITION_ON_A]
+            nx, ny, nz = c[CONTACT_NORMAL_ON_B]  # normal on the terrain, pointing into the robot
+            key = c[CONTACT_PAIR]  # (other body, link, its link): one slice, no tuple built
             zx = zy = zz = 0.0
             stuck = True
             candidates = previous.get(key)
@@ -367,7 +386,7 @@ class BeltModel:
                 zx, zy, zz, stuck = best[3], best[4], best[5], best[6]
                 zn = zx * nx + zy * ny + zz * nz  # keep it in this substep's contact plane
                 zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
-            normal = c[9]
+            normal = c[CONTACT_NORMAL_FORCE]
             anchor = [px, py, pz, zx, zy, zz, stuck, False]  # last slot: inherited this substep
             listed = anchors.get(key)
             if listed is None:
