@@ -104,3 +104,18 @@ def build_docstring(env_cls: type, family: str, description: str, env_id: str) -
         "## Version history\n- v0: first release.",
     ]
     return "\n\n".join(sections)
+
+
+def env_table_markdown() -> str:
+    """Every registered id as one Markdown row: its terrain family, the terrain parameters that
+    ``difficulty`` scales with their ranges, and its time limit (the README's env table embeds this)."""
+    from crawler_gym.contract import ENV_TABLE
+    from crawler_gym.terrain import parameter_table
+
+    rows = []
+    for entry in ENV_TABLE:
+        scaled = [p.table_row() for p in parameter_table(entry.family)]
+        ranges = ", ".join(f"`{r['name']}` {r['range']}" for r in scaled if "->" in r["difficulty"]) or "each drawn family's, as above"
+        seconds = entry.max_episode_steps * CONTROL_DT_S
+        rows.append((f"`{entry.env_id}`", entry.description.rstrip("."), ranges, f"{seconds:g} s"))
+    return _table(("id", "terrain", "scaled by `difficulty`", "time limit"), rows)

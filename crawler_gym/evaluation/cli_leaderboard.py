@@ -39,9 +39,11 @@ def run(args: argparse.Namespace) -> int:
     text = render_leaderboard(args.results_dir)
     out = Path(args.out)
     if args.check:
-        current = out.read_text() if out.is_file() else ""
-        if current != text:
-            print(f"{out} is out of date: run `crawler-gym leaderboard`", file=sys.stderr)
+        stale = [name for name, current, fresh in [(out, out.read_text() if out.is_file() else "", text), *_readme_check(args)]
+                 if current != fresh]  # fmt: skip
+        for name in stale:
+            print(f"{name} is out of date: run `crawler-gym leaderboard`", file=sys.stderr)
+        if stale:
             return 1
         print(f"{out} is up to date")
         return 0
@@ -61,6 +63,20 @@ def run(args: argparse.Namespace) -> int:
         for path in write_leaderboard_plots(load_results_dir(args.results_dir), args.plots_dir):
             print(f"plot: {path}")
     return 0
+
+
+def _readme_check(args: argparse.Namespace) -> list[tuple[Path, str, str]]:
+    """(README, its text, its text with a fresh leaderboard section) when --readme names a file with the markers."""
+    from crawler_gym.evaluation.leaderboard import README_END, README_START, readme_section, update_between_markers
+
+    readme = Path(args.readme)
+    if args.readme == "-" or not readme.is_file():
+        return []
+    text = readme.read_text()
+    if README_START not in text or README_END not in text:
+        return []
+    section = readme_section(args.results_dir, args.plots_dir)
+    return [(readme, text, update_between_markers(text, README_START, README_END, section))]
 
 
 def print_versus(results_dir: str | Path, versus: str) -> int:
