@@ -119,3 +119,12 @@ def env_table_markdown() -> str:
         seconds = entry.max_episode_steps * CONTROL_DT_S
         rows.append((f"`{entry.env_id}`", entry.description.rstrip("."), ranges, f"{seconds:g} s"))
     return _table(("id", "terrain", "scaled by `difficulty`", "time limit"), rows)
+
+
+def shared_spec_markdown() -> str:
+    """The sections of the spec that every registered env shares (actions to domain randomisation):
+    each env's docstring without its title, its terrain parameters and its version history."""
+    from crawler_gym.envs.crawler_env import CrawlerEnv
+
+    sections = build_docstring(CrawlerEnv, "step", "", "").split("\n\n## ")[2:]
+    return "\n\n".join("## " + s for s in sections if not s.startswith("Version history"))
