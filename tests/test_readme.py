@@ -13,7 +13,7 @@ from crawler_gym.cli import _build_parser
 
 REPO = Path(__file__).resolve().parents[1]
 README = (REPO / "README.md").read_text()
-BLOCKS = re.findall(r"```(\w+)\n(.*?)```", README, flags=re.S)
+BLOCKS = re.findall(r"```(\w+)\n(.*?)```", README, flags=re.DOTALL)
 
 
 def _commands() -> list[list[str]]:
@@ -66,3 +66,61 @@ def test_set_up_commands_are_what_ci_runs():
 def test_readme_pictures_exist():
     for path in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", README):
         assert (REPO / path).is_file(), path
+
+
+MAX_README_LINES = 150
+LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
+GUIDES = sorted((REPO / "docs").glob("*.md"))
+
+
+def _between(text: str, start: str, end: str) -> str:
+    assert text.count(start) == 1 and text.count(end) == 1, f"README.md needs one {start} and one {end}"
+    return text.split(start, 1)[1].split(end, 1)[0].strip("\n")
+
+
+def test_the_readme_is_a_short_front_door():
+    lines = README.splitlines()
+    assert len(lines) <= MAX_README_LINES, f"README.md has {len(lines)} lines; at most {MAX_README_LINES}"
+    # a typed test count goes stale with the next test: the test command says how many there are
+    assert not re.search(r"\b\d[\d,]* tests?\b", README), "README.md types a test count"
+
+
+def test_the_readme_env_table_is_generated_from_the_code():
+    from crawler_gym.envs.spec_doc import env_table_markdown
+
+    table = _between(README, "<!-- envs:start -->", "<!-- envs:end -->")
+    assert table == env_table_markdown(), "README's env table is stale: paste env_table_markdown() between its markers"
+    import crawler_gym
+
+    assert [row.split(" | ")[0].strip("| `") for row in table.splitlines()[2:]] == list(crawler_gym.ENV_IDS)
+
+
+def test_the_readme_headline_is_what_the_committed_results_give():
+    from crawler_gym.evaluation.leaderboard import README_END, README_START, readme_section, update_between_markers
+
+    _between(README, README_START, README_END)  # fails on missing or doubled markers
+    fresh = update_between_markers(README, README_START, README_END, readme_section(REPO / "evaluate" / "results"))
+    assert README == fresh, "README's leaderboard block is stale: run `crawler-gym leaderboard`"
+
+
+def test_update_between_markers_keeps_the_rest_and_refuses_missing_markers():
+    from crawler_gym.evaluation.leaderboard import update_between_markers
+
+    text = "# x\n<!-- a -->\nold\n<!-- b -->\nafter\n"
+    assert update_between_markers(text, "<!-- a -->", "<!-- b -->", "new") == "# x\n<!-- a -->\nnew\n<!-- b -->\nafter\n"
+    for broken in ("# x\nold\n<!-- b -->\n", "<!-- b -->\n<!-- a -->\n", "<!-- a -->\n<!-- a -->\n<!-- b -->\n"):
+        with pytest.raises(ValueError, match="expected one '<!-- a -->'"):
+            update_between_markers(broken, "<!-- a -->", "<!-- b -->", "new")
+
+
+@pytest.mark.parametrize("page", [REPO / "README.md", REPO / "baselines" / "README.md", *GUIDES], ids=lambda p: str(p.relative_to(REPO)))
+def test_every_relative_link_resolves(page: Path):
+    text = re.sub(r"```.*?```", "", page.read_text(), flags=re.DOTALL)  # code blocks hold commands, not links
+    broken = []
+    for target in LINK.findall(text):
+        path = target.split("#", 1)[0]
+        if not path or re.match(r"[a-z]+:", path):  # an anchor on the page, or a URL
+            continue
+        if not (page.parent / path).exists():
+            broken.append(target)
+    assert not broken, f"{page.relative_to(REPO)} links to missing files: {broken}"
