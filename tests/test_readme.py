@@ -124,3 +124,17 @@ def test_every_relative_link_resolves(page: Path):
         if not (page.parent / path).exists():
             broken.append(target)
     assert not broken, f"{page.relative_to(REPO)} links to missing files: {broken}"
+
+
+@pytest.mark.slow  # renders the whole board from the committed results (~30 s on 2 busy cores)
+def test_leaderboard_check_fails_on_a_stale_readme_block(tmp_path: Path, capsys, monkeypatch):
+    from crawler_gym.cli import main
+
+    stale = tmp_path / "README.md"
+    block = r"(<!-- leaderboard:start -->\n).*?(\n<!-- leaderboard:end -->)"
+    stale.write_text(re.sub(block, r"\1old\2", README, flags=re.DOTALL))
+    monkeypatch.chdir(REPO)  # the board's defaults: evaluate/results and evaluate/LEADERBOARD.md
+    assert main(["leaderboard", "--check", "--readme", str(stale)]) == 1
+    err = capsys.readouterr().err
+    assert f"{stale} is out of date: run `crawler-gym leaderboard`" in err
+    assert "LEADERBOARD.md is out of date" not in err  # only the README block is stale
