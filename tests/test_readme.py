@@ -16,14 +16,14 @@ README = (REPO / "README.md").read_text()
 BLOCKS = re.findall(r"```(\w+)\n(.*?)```", README, flags=re.DOTALL)
 
 
-def _commands() -> list[list[str]]:
+def _commands(blocks: list[tuple[str, str]] = BLOCKS) -> list[list[str]]:
     out = []
-    for lang, body in BLOCKS:
+    for lang, body in blocks:
         if lang != "bash":
             continue
-        for line in body.strip().splitlines():
+        for line in body.replace("\\\n", " ").strip().splitlines():
             for part in line.split("&&"):
-                out.append(shlex.split(part.strip()))
+                out.append(shlex.split(part.strip(), comments=True))
     return out
 
 
@@ -74,7 +74,7 @@ GUIDES = sorted((REPO / "docs").glob("*.md"))
 
 
 def _between(text: str, start: str, end: str) -> str:
-    assert text.count(start) == 1 and text.count(end) == 1, f"README.md needs one {start} and one {end}"
+    assert text.count(start) == 1 and text.count(end) == 1, f"one {start} and one {end} needed"
     return text.split(start, 1)[1].split(end, 1)[0].strip("\n")
 
 
@@ -93,6 +93,40 @@ def test_the_readme_env_table_is_generated_from_the_code():
     import crawler_gym
 
     assert [row.split(" | ")[0].strip("| `") for row in table.splitlines()[2:]] == list(crawler_gym.ENV_IDS)
+
+
+GUIDE_SNIPPETS = [
+    (page, body)
+    for page in GUIDES
+    for lang, body in re.findall(r"```(\w+)\n(.*?)```", page.read_text(), flags=re.DOTALL)
+    if lang == "python"
+]
+
+
+@pytest.mark.parametrize("page, body", GUIDE_SNIPPETS, ids=[f"{p.name}-{i}" for i, (p, _) in enumerate(GUIDE_SNIPPETS)])
+def test_python_snippets_in_the_guides_run(page: Path, body: str):
+    exec(compile(body, str(page.relative_to(REPO)), "exec"), {})
+
+
+@pytest.mark.parametrize("page", [*GUIDES, REPO / "baselines" / "README.md"], ids=lambda p: str(p.relative_to(REPO)))
+def test_the_guides_crawler_gym_commands_parse(page: Path):
+    parser = _build_parser()
+    for command in _commands(re.findall(r"```(\w+)\n(.*?)```", page.read_text(), flags=re.DOTALL)):
+        if command and command[0] == "crawler-gym":
+            parser.parse_args(command[1:])  # argparse exits (a test failure) on a bad command
+
+
+def test_the_envs_guide_embeds_the_generated_tables():
+    from crawler_gym.envs.spec_doc import env_table_markdown, shared_spec_markdown
+
+    guide = (REPO / "docs" / "envs.md").read_text()
+    assert _between(guide, "<!-- envs:start -->", "<!-- envs:end -->") == env_table_markdown(), (
+        "docs/envs.md's env table is stale: paste env_table_markdown() between its markers"
+    )
+    spec = _between(guide, "<!-- spec:start -->", "<!-- spec:end -->")
+    assert spec == shared_spec_markdown(), "docs/envs.md's spec is stale: paste shared_spec_markdown() between its markers"
+    for heading in ("## Action space", "## Observation space", "## Reward", "## Episode end", "## Info (reset and step)"):
+        assert heading in spec
 
 
 def test_the_readme_headline_is_what_the_committed_results_give():
