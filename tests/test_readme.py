@@ -30,7 +30,7 @@ def _commands(blocks: list[tuple[str, str]] = BLOCKS) -> list[list[str]]:
 @pytest.mark.parametrize("index", [i for i, (lang, _) in enumerate(BLOCKS) if lang == "python"])
 def test_python_snippet_runs(index, capsys):
     """Each snippet runs, and prints what its ``# prints: ...`` comments say."""
-    exec(compile(BLOCKS[index][1], f"README block {index}", "exec"), {})
+    exec(compile(BLOCKS[index][1], f"README block {index}", "exec"), {})  # noqa: S102 - running the snippet is the test
     expected = re.findall(r"# prints: (.*)", BLOCKS[index][1])
     if expected:
         assert capsys.readouterr().out.splitlines() == expected
@@ -105,7 +105,7 @@ GUIDE_SNIPPETS = [
 
 @pytest.mark.parametrize("page, body", GUIDE_SNIPPETS, ids=[f"{p.name}-{i}" for i, (p, _) in enumerate(GUIDE_SNIPPETS)])
 def test_python_snippets_in_the_guides_run(page: Path, body: str):
-    exec(compile(body, str(page.relative_to(REPO)), "exec"), {})
+    exec(compile(body, str(page.relative_to(REPO)), "exec"), {})  # noqa: S102 - running the snippet is the test
 
 
 @pytest.mark.parametrize("page", [*GUIDES, REPO / "baselines" / "README.md"], ids=lambda p: str(p.relative_to(REPO)))
@@ -124,9 +124,9 @@ def test_the_envs_guide_embeds_the_generated_tables():
         "docs/envs.md's env table is stale: paste env_table_markdown() between its markers"
     )
     spec = _between(guide, "<!-- spec:start -->", "<!-- spec:end -->")
-    assert spec == shared_spec_markdown(), "docs/envs.md's spec is stale: paste shared_spec_markdown() between its markers"
-    for heading in ("## Action space", "## Observation space", "## Reward", "## Episode end", "## Info (reset and step)"):
-        assert heading in spec
+    assert spec == shared_spec_markdown(), "docs/envs.md's spec is stale: paste shared_spec_markdown() between markers"
+    for heading in ("Action space", "Observation space", "Reward", "Episode end", "Info (reset and step)"):
+        assert f"## {heading}" in spec
 
 
 def test_the_readme_headline_is_what_the_committed_results_give():
@@ -141,13 +141,17 @@ def test_update_between_markers_keeps_the_rest_and_refuses_missing_markers():
     from crawler_gym.evaluation.leaderboard import update_between_markers
 
     text = "# x\n<!-- a -->\nold\n<!-- b -->\nafter\n"
-    assert update_between_markers(text, "<!-- a -->", "<!-- b -->", "new") == "# x\n<!-- a -->\nnew\n<!-- b -->\nafter\n"
+    updated = update_between_markers(text, "<!-- a -->", "<!-- b -->", "new")
+    assert updated == "# x\n<!-- a -->\nnew\n<!-- b -->\nafter\n"
     for broken in ("# x\nold\n<!-- b -->\n", "<!-- b -->\n<!-- a -->\n", "<!-- a -->\n<!-- a -->\n<!-- b -->\n"):
         with pytest.raises(ValueError, match="expected one '<!-- a -->'"):
             update_between_markers(broken, "<!-- a -->", "<!-- b -->", "new")
 
 
-@pytest.mark.parametrize("page", [REPO / "README.md", REPO / "baselines" / "README.md", *GUIDES], ids=lambda p: str(p.relative_to(REPO)))
+PAGES = [REPO / "README.md", REPO / "baselines" / "README.md", *GUIDES]
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(REPO)))
 def test_every_relative_link_resolves(page: Path):
     text = re.sub(r"```.*?```", "", page.read_text(), flags=re.DOTALL)  # code blocks hold commands, not links
     broken = []

@@ -115,7 +115,8 @@ def env_table_markdown() -> str:
     rows = []
     for entry in ENV_TABLE:
         scaled = [p.table_row() for p in parameter_table(entry.family)]
-        ranges = ", ".join(f"`{r['name']}` {r['range']}" for r in scaled if "->" in r["difficulty"]) or "each drawn family's, as above"
+        ranges = ", ".join(f"`{r['name']}` {r['range']}" for r in scaled if "->" in r["difficulty"])
+        ranges = ranges or "each drawn family's, as above"  # mixed: its parameters are the families' own
         seconds = entry.max_episode_steps * CONTROL_DT_S
         rows.append((f"`{entry.env_id}`", entry.description.rstrip("."), ranges, f"{seconds:g} s"))
     return _table(("id", "terrain", "scaled by `difficulty`", "time limit"), rows)

@@ -39,8 +39,8 @@ def run(args: argparse.Namespace) -> int:
     text = render_leaderboard(args.results_dir)
     out = Path(args.out)
     if args.check:
-        stale = [name for name, current, fresh in [(out, out.read_text() if out.is_file() else "", text), *_readme_check(args)]
-                 if current != fresh]  # fmt: skip
+        board = (out, out.read_text() if out.is_file() else "", text)
+        stale = [name for name, current, fresh in [board, *_readme_check(args)] if current != fresh]
         for name in stale:
             print(f"{name} is out of date: run `crawler-gym leaderboard`", file=sys.stderr)
         if stale:
