@@ -26,7 +26,7 @@ their kind; the blocks' fill fraction, for one, is drawn in [0.5, 0.9], so the g
 exception is the stairs' approach (20 and 40 deg): ``CrawlerStairs-v0`` samples head-on flights, and
 sampling oblique ones changes that env's levels and, measured, takes the reference from above
 ``fixed`` to level with it on the mixed env's 200 acceptance levels (148 each; synced 168), because
-the reference crabs along the risers of oblique flights going up (tests/test_terrain_stairs_oblique.py).
+the reference crabs along the risers of oblique flights going up (tests/terrain/test_stairs_oblique.py).
 Oblique stairs are therefore a held-out kind for now, to be sampled by a versioned env.
 
 Seed rule (fixed here, written into each file): ``level_seed = split_base + 100_000 * family_index

@@ -112,10 +112,10 @@ Where the paper is ambiguous, and what we chose
 * **Where h_F puts an edge** (``expansion_margin_cells``, default 0: the paper's layer). The patch is
   sampled at cell centres, so it places a riser only to within a cell, and h_F expanded from the
   centres reaches a riser's height up to a cell (4 cm) late; right in front of the riser that is a
-  height error of up to r (``tests/test_gridmap.py`` bounds it). On stairs this is a dead point: the
+  height error of up to r (``tests/terrain/test_gridmap.py`` bounds it). On stairs this is a dead point: the
   front flipper tips, at full reach, press the next riser just below its nosing while h_F, short of
   the riser there, says they touch nothing above the tread, and the robot stalls with its belts
-  running (``tests/test_control_env_skeleton.py`` reproduces it, and the margin freeing it). A margin
+  running (``tests/control/test_env_skeleton.py`` reproduces it, and the margin freeing it). A margin
   of m cells expands each cell's height from the square of half-width m around its centre: m = 0.5
   reads a cell as a column, m = 1 never under-expands. The trade-off: a margin climbs more stairs
   and touches walls less, but the front flippers rise earlier and the biggest single steps tip

@@ -9,7 +9,7 @@ Why compiled: in NumPy the same search is ~20 array calls over all 4 x S x A poi
 defaults) whatever the answer; here it is one call that stops at the answer (``crawler-gym bench
 --sections control`` times a predict).
 Why it gives the NumPy search's angles: each point's look-up is the same arithmetic in the same
-order (``tests/test_control_skeleton_kernel.py`` checks it against a plain NumPy version), and a
+order (``tests/control/test_skeleton_kernel.py`` checks it against a plain NumPy version), and a
 largest touching candidate does not depend on the order the candidates are tried in.
 """
 

@@ -3,7 +3,7 @@
 As in the paper the robot is driven and the policy controls the flippers. On straight courses the
 yaw rate only corrects drift off the course line (a straight course runs along the robot's start
 heading, so an oblique approach stays oblique); on corridors it follows the centre line's
-waypoints around each corner, cutting it by a few centimetres (tests/test_drive_course.py bounds it). The yaw rate asked for here is what the body
+waypoints around each corner, cutting it by a few centimetres (tests/envs/test_drive_course.py bounds it). The yaw rate asked for here is what the body
 should turn at: the drive's inner loop (:mod:`crawler_gym.robot.drive`) makes the slipping belts
 deliver it.
 """

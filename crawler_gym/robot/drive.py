@@ -54,7 +54,7 @@ TURNING_SHARE: tuple[tuple[float, float], ...] = (
 
 @dataclass(frozen=True)
 class YawLoopGains:
-    """The loop's constants, in one place (measured by tests/test_drive_yaw_loop.py; the drive guide)."""
+    """The loop's constants, in one place (measured by tests/robot/test_drive_yaw_loop.py; the drive guide)."""
 
     # With the plant gain g in [0.7, 1.4] and the measurement one period late: kp * g < 1 keeps the
     # proportional loop from ringing (kp = 1 rang at period 2 with raised flippers), and the integral
