@@ -65,9 +65,8 @@ def test_help_shows_every_default(command: str) -> None:
 
 
 def test_gif_plays_at_the_control_rate(tmp_path: Path) -> None:
-    from PIL import Image
-
     import gymnasium as gym
+    from PIL import Image
 
     import crawler_gym  # noqa: F401
 

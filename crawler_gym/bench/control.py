@@ -46,9 +46,9 @@ def section(seconds: float) -> list[Row]:
     import numpy as np
 
     import crawler_gym  # noqa: F401  (registers the ids)
+    from crawler_gym.contract import PROPRIO
     from crawler_gym.control import GeometricController, make_policy
     from crawler_gym.control.base import as_batch
-    from crawler_gym.contract import PROPRIO
 
     # Observations of the controller climbing a step: the terrain it is built for.
     env = gym.make(ENV_ID)

@@ -25,7 +25,7 @@ def _timed(method: Any, bucket: list[float]) -> Any:
     return wrapper
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def env_step_timing(env_id: str, seconds: float, seed: int = 0) -> dict[str, float]:
     """Step ``env_id`` with random actions for ``seconds``; the rate and the step's split.
 

@@ -45,7 +45,13 @@ def layers(seconds: float) -> list[Row]:
     import numpy as np
 
     from crawler_gym.robot import DEFAULT_SPEC
-    from crawler_gym.terrain.gridmap import PATCH_RESOLUTION_M, PATCH_SHAPE, GridMapParams, expansion_layer, smoothed_layer
+    from crawler_gym.terrain.gridmap import (
+        PATCH_RESOLUTION_M,
+        PATCH_SHAPE,
+        GridMapParams,
+        expansion_layer,
+        smoothed_layer,
+    )
 
     params = GridMapParams()
     rng = np.random.default_rng(0)
@@ -53,8 +59,9 @@ def layers(seconds: float) -> list[Row]:
     for patch, shape in (("observation patch 64x48", PATCH_SHAPE), ("2x2 m patch 50x50", (50, 50))):
         heights = rng.uniform(0.0, 0.3, size=shape)
         for layer, function in (
-            ("expansion", lambda: expansion_layer(heights, PATCH_RESOLUTION_M, DEFAULT_SPEC.pulley_radius_m)),
-            ("smoothed", lambda: smoothed_layer(heights, params)),
+            # heights bound as a default: each lambda is timed within its own iteration, but says so
+            ("expansion", lambda h=heights: expansion_layer(h, PATCH_RESOLUTION_M, DEFAULT_SPEC.pulley_radius_m)),
+            ("smoothed", lambda h=heights: smoothed_layer(h, params)),
         ):
             case = f"{layer} layer, {patch}"
             with progress("terrain", case):

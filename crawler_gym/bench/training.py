@@ -85,7 +85,7 @@ def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, config: 
 
     from crawler_gym.training.callbacks import CrawlerMetricsCallback
     from crawler_gym.training.config import load_config
-    from crawler_gym.training.run import make_vec_env, new_model, configure_torch
+    from crawler_gym.training.run import configure_torch, make_vec_env, new_model
 
     cfg = load_config("ppo", env_id, config)
     cfg.hyperparams.update(hyperparams)

@@ -11,7 +11,6 @@ import functools
 import hashlib
 from pathlib import Path
 
-
 # The code that decides what an episode does, relative to the package: the robot, physics, terrain,
 # envs and controllers; the top-level modules (the contract and the env registration; all of them, so
 # that a new one is never missed); the runner, its records and the policy loaders; and the

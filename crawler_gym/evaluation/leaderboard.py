@@ -44,6 +44,7 @@ import numpy as np
 from crawler_gym.contract import POLICY_NAMES
 from crawler_gym.evaluation import ranking
 from crawler_gym.evaluation.metrics import DEFAULT_BUCKET_EDGES, EpisodeRecord, difficulty_bucket
+
 # The results file's API, kept importable from here where it lived first.
 from crawler_gym.evaluation.results import (  # noqa: F401
     KINDS,

@@ -26,7 +26,6 @@ import yaml
 from crawler_gym.training.config import TrainConfig, algorithm_class, load_config, resolve_policy_kwargs
 from crawler_gym.usage import import_extra, output_dir
 
-
 VEC_ENV_KINDS = ("subproc", "dummy")
 
 

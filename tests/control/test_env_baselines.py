@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from crawler_gym.control import GeometricController, SyncedPolicy
 from crawler_gym.contract import PATCH_GRID, PROPRIO, PROPRIO_SIZE
+from crawler_gym.control import GeometricController, SyncedPolicy
 from crawler_gym.robot.spec import DEFAULT_SPEC
 
 R = DEFAULT_SPEC.pulley_radius_m

@@ -13,13 +13,13 @@ import numpy as np
 import pybullet as p
 import pytest
 
+from crawler_gym.contract import PATCH_GRID, PROPRIO_SIZE
 from crawler_gym.control.geometric import (
     GeometricController,
     next_pose,
     roll_pitch_from_gradient,
     rotation_matrix,
 )
-from crawler_gym.contract import PATCH_GRID, PROPRIO_SIZE
 from crawler_gym.robot.spec import DEFAULT_SPEC
 from tests.control.observations import patch_observation as make_obs
 

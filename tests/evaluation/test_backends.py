@@ -19,8 +19,8 @@ from crawler_gym.evaluation import protocol
 from crawler_gym.evaluation.backends import LocalPoolBackend, make_backend
 from crawler_gym.evaluation.protocol import evaluate
 from crawler_gym.evaluation.suites import parse_suite
-from tests.fakes import QUALIFIED_FAKE_ENV_ID
 from crawler_gym.usage import MissingExtraError
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
 RAISE = "tests.fakes:raise_front_policy"
 SUITE = {"name": "fake", "split": "test", "entries": [

@@ -289,9 +289,8 @@ def test_records_written_before_the_costs_still_load_with_none_costs() -> None:
 
 
 def test_every_maintained_results_file_loads() -> None:
-    from crawler_gym.evaluation.leaderboard import load_results_dir
-
     from crawler_gym.contract import POLICY_NAMES
+    from crawler_gym.evaluation.leaderboard import load_results_dir
     from crawler_gym.evaluation.suites import load_suite
 
     results = load_results_dir(REPO_ROOT / "evaluate" / "results")

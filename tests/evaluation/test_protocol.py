@@ -12,7 +12,14 @@ import numpy as np
 import pytest
 
 from crawler_gym.evaluation import protocol
-from crawler_gym.evaluation.protocol import EvaluationError, PolicyError, evaluate, load_policy, policy_kind, sb3_algorithm
+from crawler_gym.evaluation.protocol import (
+    EvaluationError,
+    PolicyError,
+    evaluate,
+    load_policy,
+    policy_kind,
+    sb3_algorithm,
+)
 from crawler_gym.evaluation.suites import parse_suite
 from tests.fakes import QUALIFIED_FAKE_ENV_ID, FakeCrawlerEnv
 

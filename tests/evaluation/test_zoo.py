@@ -20,8 +20,8 @@ from crawler_gym.evaluation import cli_eval
 from crawler_gym.evaluation.policies import load_policy, model_setup
 from crawler_gym.evaluation.protocol import evaluate
 from crawler_gym.evaluation.results import read_stored
-from tests.fakes import QUALIFIED_FAKE_ENV_ID
 from crawler_gym.training.config import DEFAULT_CONFIG_DIR
+from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
 pytestmark = pytest.mark.slow  # one rl-zoo training (~5 s) and SB3 models (torch)
 

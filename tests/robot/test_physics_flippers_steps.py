@@ -101,11 +101,10 @@ def test_level_flippers_do_not_climb_a_30_cm_step(sim: Simulation) -> None:
     ["scripted", "scripted_steep", "front_raised", "front_vertical", "level", "rear_push"],
 )
 def test_a_50_cm_step_is_never_climbed(sim: Simulation, name: str) -> None:
+    steep = StepClimbSchedule(STEP_X_M, 0.50, approach_rad=1.4, rear_push_rad=-1.2)
     policies = {
         "scripted": _scripted(0.50),
-        "scripted_steep": lambda s, sch=StepClimbSchedule(STEP_X_M, 0.50, approach_rad=1.4, rear_push_rad=-1.2): (
-            sch.initial() if s is None else sch(s.position_m, s.pitch_rad)
-        ),
+        "scripted_steep": lambda s: steep.initial() if s is None else steep(s.position_m, s.pitch_rad),
         "front_raised": _fixed((0.9, 0.9, 0.0, 0.0)),
         "front_vertical": _fixed((1.5, 1.5, -0.5, -0.5)),
         "level": _fixed((0.0, 0.0, 0.0, 0.0)),

@@ -10,9 +10,8 @@ import pytest
 from crawler_gym.robot import DEFAULT_SPEC
 from crawler_gym.robot.urdf import BODY_LINK, FLIPPER_LINKS, TRACK_LINKS
 from crawler_gym.sim import Camera, RobotState, Simulation
-
-from crawler_gym.sim.simulation import GRAVITY_MPS2
 from crawler_gym.sim.scenarios import StepClimbSchedule, step_boxes
+from crawler_gym.sim.simulation import GRAVITY_MPS2
 
 
 @pytest.fixture

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from evaluate.board import cost_score
 from crawler_gym.evaluation.metrics import EpisodeRecord
+from evaluate.board import cost_score
 
 WEIGHT_N = cost_score.ScoreConstants().weight_n
 

@@ -15,7 +15,13 @@ from crawler_gym.evaluation.metrics import EpisodeRecord
 from crawler_gym.evaluation.plots import save_figure
 from crawler_gym.evaluation.protocol import code_fingerprint, source_fingerprint
 from crawler_gym.evaluation.suites import parse_suite
-from evaluate.paper_study.figures import figure_corridor_contacts, figure_frames, figure_step_sweep, figure_time_series, frame_events
+from evaluate.paper_study.figures import (
+    figure_corridor_contacts,
+    figure_frames,
+    figure_step_sweep,
+    figure_time_series,
+    frame_events,
+)
 from evaluate.paper_study.report import render_report
 from evaluate.paper_study.suite import STEP_ANGLES_DEG, TASKS, paper_suite_data, task_of
 from evaluate.paper_study.summary import boundary_text, failure_boundary, summarize

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from crawler_gym.evaluation.suites import load_suite, parse_suite, suites_dir
+from crawler_gym.terrain.seeds import split_of
 from evaluate.paper_study.suite import (
     CORRIDOR_TURNS,
     CORRIDOR_WIDTHS_M,
@@ -17,8 +19,6 @@ from evaluate.paper_study.suite import (
     task_of,
     write_paper_suite,
 )
-from crawler_gym.evaluation.suites import load_suite, parse_suite, suites_dir
-from crawler_gym.terrain.seeds import split_of
 
 
 def test_committed_suite_is_the_generated_one():

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from crawler_gym.robot.spec import DEFAULT_SPEC
 from evaluate.paper_study.suite import STEP_HEIGHT_M
 from evaluate.paper_study.trace import PARTS, trace_step_episode
-from crawler_gym.robot.spec import DEFAULT_SPEC
 
 
 @pytest.mark.slow

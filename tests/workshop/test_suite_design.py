@@ -166,7 +166,7 @@ def test_robustness_conditions_make_valid_envs() -> None:
 
     import crawler_gym  # noqa: F401
 
-    for condition, env_kwargs, _ in ROBUSTNESS_CONDITIONS:
+    for _condition, env_kwargs, _ in ROBUSTNESS_CONDITIONS:
         env = gym.make("CrawlerStep-v0", split="test", **env_kwargs)
         env.close()
 
