@@ -17,9 +17,7 @@ for _entry in ENV_TABLE:
             entry_point=f"crawler_gym.envs.registered:{_entry.class_name}",
             max_episode_steps=_entry.max_episode_steps,
             # Outside TimeLimit, the only place a step after truncation shows (crawler_gym.envs.episode_guard).
-            additional_wrappers=(
-                WrapperSpec("TruncationGuard", "crawler_gym.envs.episode_guard:TruncationGuard", {}),
-            ),
+            additional_wrappers=(WrapperSpec("TruncationGuard", "crawler_gym.envs.episode_guard:TruncationGuard", {}),),
         )
 
 __all__ = ["ENV_IDS", "__version__"]

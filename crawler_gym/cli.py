@@ -13,7 +13,10 @@ from crawler_gym.usage import UsageError
 # imported lazily so that ``crawler-gym --help`` does not import PyBullet or torch.
 _SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "eval": ("crawler_gym.evaluation.cli_eval", "score a policy on a suite of held-out levels"),
-    "train": ("crawler_gym.training.cli", "train a PPO or SAC agent (hyperparameters: crawler_gym/data/train/<algo>.yml)"),
+    "train": (
+        "crawler_gym.training.cli",
+        "train a PPO or SAC agent (hyperparameters: crawler_gym/data/train/<algo>.yml)",
+    ),
     "config": ("crawler_gym.training.cli_config", "print a built-in training config's path, or write a copy to edit"),
     "bench": ("crawler_gym.bench", "measure the speed of the physics, terrain, envs and controller"),
     "demo": ("crawler_gym.demo", "record an episode of a policy as a GIF"),
@@ -25,8 +28,14 @@ _SUBCOMMANDS: dict[str, tuple[str, str]] = {
 # missing extra): reported in one line with exit code 2. Any other exception is a bug and keeps
 # its traceback.
 USER_ERRORS: tuple[type[Exception], ...] = (
-    UsageError, ValueError, FileNotFoundError, FileExistsError, NotADirectoryError, IsADirectoryError, PermissionError,
-)  # fmt: skip
+    UsageError,
+    ValueError,
+    FileNotFoundError,
+    FileExistsError,
+    NotADirectoryError,
+    IsADirectoryError,
+    PermissionError,
+)
 
 
 class _HelpFormatter(argparse.RawDescriptionHelpFormatter):

@@ -58,19 +58,49 @@ class EnvEntry:
 
 
 ENV_TABLE: tuple[EnvEntry, ...] = (
-    EnvEntry("CrawlerStep-v0", "CrawlerStepEnv", "step", 800,
-             "one step up or down (0.05-0.40 m) approached at 0-75 deg from its normal (the paper's tasks a, d)."),
-    EnvEntry("CrawlerRandomSteps-v0", "CrawlerRandomStepsEnv", "random_steps", 800,
-             "a field of blocks of random heights (0-0.30 m) and sizes (the paper's task a)."),
-    EnvEntry("CrawlerSlope-v0", "CrawlerSlopeEnv", "slope", 800,
-             "an incline of 0-35 deg approached from head-on to fully sideways (the paper's task c)."),
-    EnvEntry("CrawlerStairs-v0", "CrawlerStairsEnv", "stairs", 1000,
-             "a flight of 2-8 stairs, rise 0.10-0.22 m, run 0.25-0.50 m, up or down."),
-    EnvEntry("CrawlerCorridor-v0", "CrawlerCorridorEnv", "corridor", 1000,
-             "a narrow corridor with 0-3 turns of 30-90 deg, the robot turning close to its walls (task b)."),
-    EnvEntry("CrawlerMixed-v0", "CrawlerMixedEnv", "mixed", 1000,
-             "every family, sampled by `proportions`: the curriculum and leaderboard env."),
-)  # fmt: skip
+    EnvEntry(
+        "CrawlerStep-v0",
+        "CrawlerStepEnv",
+        "step",
+        800,
+        "one step up or down (0.05-0.40 m) approached at 0-75 deg from its normal (the paper's tasks a, d).",
+    ),
+    EnvEntry(
+        "CrawlerRandomSteps-v0",
+        "CrawlerRandomStepsEnv",
+        "random_steps",
+        800,
+        "a field of blocks of random heights (0-0.30 m) and sizes (the paper's task a).",
+    ),
+    EnvEntry(
+        "CrawlerSlope-v0",
+        "CrawlerSlopeEnv",
+        "slope",
+        800,
+        "an incline of 0-35 deg approached from head-on to fully sideways (the paper's task c).",
+    ),
+    EnvEntry(
+        "CrawlerStairs-v0",
+        "CrawlerStairsEnv",
+        "stairs",
+        1000,
+        "a flight of 2-8 stairs, rise 0.10-0.22 m, run 0.25-0.50 m, up or down.",
+    ),
+    EnvEntry(
+        "CrawlerCorridor-v0",
+        "CrawlerCorridorEnv",
+        "corridor",
+        1000,
+        "a narrow corridor with 0-3 turns of 30-90 deg, the robot turning close to its walls (task b).",
+    ),
+    EnvEntry(
+        "CrawlerMixed-v0",
+        "CrawlerMixedEnv",
+        "mixed",
+        1000,
+        "every family, sampled by `proportions`: the curriculum and leaderboard env.",
+    ),
+)
 ENV_IDS: tuple[str, ...] = tuple(entry.env_id for entry in ENV_TABLE)
 
 # Level seeds of each split: [low, high). A level is a pure function of its seed, so disjoint
@@ -105,32 +135,58 @@ INFO_FIELDS: tuple[tuple[str, str], ...] = (
     ("command", "the task's (v m/s, omega rad/s) at this step"),
     ("flipper_targets_rad", "the four flipper joint targets, FL FR RL RR"),
     ("time_s", "simulated seconds since reset"),
-    ("time_budget_s", "None, or the level's time budget with time_budget_factor: factor x course length / commanded speed, s"),
-    ("stall_time_s", "seconds since reset in spells of >= 2 s without 5 cm of new course progress (envs/termination.py)"),
+    (
+        "time_budget_s",
+        "None, or the level's time budget with time_budget_factor: factor x course length / commanded speed, s",
+    ),
+    (
+        "stall_time_s",
+        "seconds since reset in spells of >= 2 s without 5 cm of new course progress (envs/termination.py)",
+    ),
     ("flipper_energy_j", "mechanical energy of the four flipper drives since reset, J"),
     # The costs of the traverse since reset, sampled once a control step; definitions in envs/costs.py.
-    ("flipper_wall_contact_s", "flipper-wall contact time since reset, s: control periods ending with a flipper on a wall x dt"),
+    (
+        "flipper_wall_contact_s",
+        "flipper-wall contact time since reset, s: control periods ending with a flipper on a wall x dt",
+    ),
     ("distance_driven_m", "path length of the body centre's (x, y) since reset, m"),
     ("progress_m", "course progress, m: arc length of the robot's projection on the course, clipped to it"),
-    ("terrain_roll_rad", "roll of the terrain under the robot: least-squares plane of its heights over the body's footprint"),
+    (
+        "terrain_roll_rad",
+        "roll of the terrain under the robot: least-squares plane of its heights over the body's footprint",
+    ),
     ("terrain_pitch_rad", "pitch of that plane, + = its surface drops ahead (the body's convention)"),
     ("max_abs_roll_over_terrain_rad", "largest abs(roll_rad - terrain_roll_rad) since reset"),
     ("rms_roll_over_terrain_rad", "RMS of roll_rad - terrain_roll_rad over the control steps since reset"),
     ("max_abs_pitch_over_terrain_rad", "largest abs(pitch_rad - terrain_pitch_rad) since reset"),
     ("rms_pitch_over_terrain_rad", "RMS of pitch_rad - terrain_pitch_rad over the control steps since reset"),
-    ("rms_angular_rate_radps", "RMS of the norm of the body's angular velocity over the control steps since reset, rad/s"),
+    (
+        "rms_angular_rate_radps",
+        "RMS of the norm of the body's angular velocity over the control steps since reset, rad/s",
+    ),
     ("rms_flipper_jerk_radps3", "RMS of the measured flipper angles' third difference / dt^3 since reset, rad/s^3"),
     ("robot_dynamics", "None, or the episode's domain-randomised parameters (name -> value, envs/randomization.py)"),
 )
 INFO_KEYS: tuple[str, ...] = tuple(name for name, _ in INFO_FIELDS)
 # What the evaluator reads from any env it scores (a third-party one too); the rest is optional.
 REQUIRED_INFO_KEYS: tuple[str, ...] = (
-    "success", "termination_reason", "progress", "roll_rad", "pitch_rad", "flipper_collisions",
-)  # fmt: skip
+    "success",
+    "termination_reason",
+    "progress",
+    "roll_rad",
+    "pitch_rad",
+    "flipper_collisions",
+)
 # info["termination_reason"]: None (running, or truncated by the time limit or budget) or why it terminated.
 TERMINATION_REASONS: tuple[str | None, ...] = (None, "goal", "tipped_over", "stuck", "out_of_bounds", "physics_error")
 
-POLICY_NAMES: tuple[str, ...] = ("geometric", "fixed", "synced", "random", "residual-random")  # crawler_gym.control.make_policy
+POLICY_NAMES: tuple[str, ...] = (
+    "geometric",
+    "fixed",
+    "synced",
+    "random",
+    "residual-random",
+)  # crawler_gym.control.make_policy
 # The built-in policies that read the env's level map (make_policy passes it as level_map); agents do not.
 LEVEL_MAP_POLICIES: tuple[str, ...] = ("geometric", "synced", "residual-random")
 

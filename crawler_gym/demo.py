@@ -21,7 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--policy", default="geometric", help="policy spec (see above)")
     parser.add_argument("--seed", type=int, default=0, help="reset seed (picks the level)")
     parser.add_argument("--difficulty", type=float, default=None, help="in [0, 1] (default: the env's sampling)")
-    parser.add_argument("--terrain", type=json_object, default=None, help='JSON terrain overrides, e.g. \'{"height_m": 0.3}\'')
+    parser.add_argument(
+        "--terrain", type=json_object, default=None, help="JSON terrain overrides, e.g. '{\"height_m\": 0.3}'"
+    )
     parser.add_argument("--action-mode", default=None, help="default: the policy's own (SB3 zip) or absolute")
     parser.add_argument("--split", default="test", choices=SPLITS)
     parser.add_argument("--max-steps", type=int, default=600, help="time limit in control steps")
@@ -29,9 +31,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=_frame_size, default="400x300", help="frame WIDTHxHEIGHT")
     parser.add_argument("--out", default="runs/demo.gif", help="the GIF to write")
     parser.add_argument(
-        "--gallery", default=None, metavar="DIR",
+        "--gallery",
+        default=None,
+        metavar="DIR",
         help="instead: write one picture per env id (the README's table) into DIR",
-    )  # fmt: skip
+    )
 
 
 def _frame_size(text: str) -> tuple[int, int]:
@@ -60,9 +64,14 @@ def record_episode(args: argparse.Namespace) -> tuple[list, dict, float]:
     if args.action_mode:
         kwargs["action_mode"] = args.action_mode
     env = gym.make(
-        args.env_id, render_mode="rgb_array", render_size=(width, height), split=args.split,
-        difficulty=args.difficulty, max_episode_steps=args.max_steps, **kwargs,
-    )  # fmt: skip
+        args.env_id,
+        render_mode="rgb_array",
+        render_size=(width, height),
+        split=args.split,
+        difficulty=args.difficulty,
+        max_episode_steps=args.max_steps,
+        **kwargs,
+    )
     try:
         policy = load_policy(args.policy, env, seed=args.seed)
         options = {"terrain": args.terrain} if args.terrain else None
@@ -97,7 +106,9 @@ def write_gallery(args: argparse.Namespace) -> list[Path]:
     out_dir = output_dir(args.gallery, "--gallery")
     written = []
     for env_id, (seed, terrain, fraction) in GALLERY.items():
-        episode_args = argparse.Namespace(**{**vars(args), "env_id": env_id, "seed": seed, "every": 1, "terrain": terrain})
+        episode_args = argparse.Namespace(
+            **{**vars(args), "env_id": env_id, "seed": seed, "every": 1, "terrain": terrain}
+        )
         frames, _, _ = record_episode(episode_args)
         path = out_dir / f"{env_id}.png"
         imageio.imwrite(path, frames[int(fraction * (len(frames) - 1))])

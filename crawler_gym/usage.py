@@ -45,7 +45,9 @@ def import_extra(module: str, purpose: str) -> ModuleType:
         if error.name is None or error.name.split(".")[0] != top:
             raise  # the extra is there but broken: a real bug, keep the traceback
         extra = EXTRA_OF_MODULE[top]
-        raise MissingExtraError(f'{purpose} needs {top}, which is not installed: pip install "crawler-gym[{extra}]"') from None
+        raise MissingExtraError(
+            f'{purpose} needs {top}, which is not installed: pip install "crawler-gym[{extra}]"'
+        ) from None
 
 
 def json_object(text: str) -> dict[str, Any]:

@@ -95,27 +95,61 @@ class FamilyGrid:
 
 APPROACH_STEP = Axis("approach_deg", (0.0, 25.0, 50.0, 75.0), "a")
 GRIDS: tuple[FamilyGrid, ...] = (
-    FamilyGrid("step", "CrawlerStep-v0", (Axis("height_m", (-0.4, -0.3, -0.2, -0.1, 0.1, 0.2, 0.3, 0.4), "h"), APPROACH_STEP)),
-    FamilyGrid("stairs", "CrawlerStairs-v0", (
-        Axis("direction", ("up", "down"), ""), Axis("rise_m", (0.10, 0.16, 0.22), "r"), Axis("approach_deg", (0.0, 20.0, 40.0), "a"))),
-    FamilyGrid("slope", "CrawlerSlope-v0", (Axis("incline_deg", (10.0, 20.0, 28.0, 35.0), "i"), Axis("approach_deg", (0.0, 30.0, 60.0, 80.0), "a"))),
-    FamilyGrid("random_steps", "CrawlerRandomSteps-v0", (
-        Axis("max_height_m", (0.1, 0.2, 0.3), "h"), Axis("fill_fraction", (0.5, 0.7, 0.9), "f"))),
-    FamilyGrid("corridor_turns", "CrawlerCorridor-v0", (
-        Axis("width_m", (0.7, 0.8, 1.0, 1.2), "w"), Axis("num_turns", (1, 2), "n"), Axis("turn_deg", (45.0, 90.0), "t")),
-        fixed=(("step_height_m", 0.0),)),
-)  # fmt: skip
+    FamilyGrid(
+        "step", "CrawlerStep-v0", (Axis("height_m", (-0.4, -0.3, -0.2, -0.1, 0.1, 0.2, 0.3, 0.4), "h"), APPROACH_STEP)
+    ),
+    FamilyGrid(
+        "stairs",
+        "CrawlerStairs-v0",
+        (
+            Axis("direction", ("up", "down"), ""),
+            Axis("rise_m", (0.10, 0.16, 0.22), "r"),
+            Axis("approach_deg", (0.0, 20.0, 40.0), "a"),
+        ),
+    ),
+    FamilyGrid(
+        "slope",
+        "CrawlerSlope-v0",
+        (Axis("incline_deg", (10.0, 20.0, 28.0, 35.0), "i"), Axis("approach_deg", (0.0, 30.0, 60.0, 80.0), "a")),
+    ),
+    FamilyGrid(
+        "random_steps",
+        "CrawlerRandomSteps-v0",
+        (Axis("max_height_m", (0.1, 0.2, 0.3), "h"), Axis("fill_fraction", (0.5, 0.7, 0.9), "f")),
+    ),
+    FamilyGrid(
+        "corridor_turns",
+        "CrawlerCorridor-v0",
+        (
+            Axis("width_m", (0.7, 0.8, 1.0, 1.2), "w"),
+            Axis("num_turns", (1, 2), "n"),
+            Axis("turn_deg", (45.0, 90.0), "t"),
+        ),
+        fixed=(("step_height_m", 0.0),),
+    ),
+)
 
 # The robustness suite's conditions: env kwargs beside the nominal robot and sensors.
 ROBUSTNESS_CONDITIONS: tuple[tuple[str, dict[str, Any], str], ...] = (
     ("nominal", {}, "the standard suite's settings"),
-    ("sensor_noise", {"heightmap_noise_m": 0.02, "proprio_noise_std": 0.02},
-     "Gaussian noise on every observation: 2 cm on the height map (half a cell), 0.02 on proprioception"),
-    ("friction_0.6", {"domain_randomization": {"friction_scale": [0.75, 0.75]}}, "belt mu_k 0.6 (nominal 0.8): a dusty floor"),
-    ("friction_1.0", {"domain_randomization": {"friction_scale": [1.25, 1.25]}}, "belt mu_k 1.0: rubber on dry rough concrete"),
+    (
+        "sensor_noise",
+        {"heightmap_noise_m": 0.02, "proprio_noise_std": 0.02},
+        "Gaussian noise on every observation: 2 cm on the height map (half a cell), 0.02 on proprioception",
+    ),
+    (
+        "friction_0.6",
+        {"domain_randomization": {"friction_scale": [0.75, 0.75]}},
+        "belt mu_k 0.6 (nominal 0.8): a dusty floor",
+    ),
+    (
+        "friction_1.0",
+        {"domain_randomization": {"friction_scale": [1.25, 1.25]}},
+        "belt mu_k 1.0: rubber on dry rough concrete",
+    ),
     ("speed_0.2", {"speed_range_mps": [0.2, 0.2]}, "the commanded speed at the slow end of its range"),
     ("speed_0.4", {"speed_range_mps": [0.4, 0.4]}, "the commanded speed at the fast end of its range"),
-)  # fmt: skip
+)
 
 
 def level_seed(split: str, family_index: int, cell_index: int, k: int) -> int:
@@ -129,8 +163,15 @@ def factorial_groups(split: str, seeds_per_cell: int = SEEDS_PER_CELL) -> list[d
     for f, grid in enumerate(GRIDS):
         for c, (cell, terrain) in enumerate(grid.cells()):
             seeds = [level_seed(split, f, c, k) for k in range(seeds_per_cell)]
-            groups.append({"env_id": grid.env_id, "family": grid.family, "cell": cell, "terrain": terrain,
-                           "levels": [{"difficulty": DESIGN_DIFFICULTY, "level_seeds": seeds}]})  # fmt: skip
+            groups.append(
+                {
+                    "env_id": grid.env_id,
+                    "family": grid.family,
+                    "cell": cell,
+                    "terrain": terrain,
+                    "levels": [{"difficulty": DESIGN_DIFFICULTY, "level_seeds": seeds}],
+                }
+            )
     return groups
 
 
@@ -143,9 +184,14 @@ def robustness_groups() -> list[dict[str, Any]]:
             for c, (cell, terrain) in enumerate(grid.cells()):
                 if c % 2:
                     continue
-                group = {"env_id": grid.env_id, "family": grid.family, "cell": f"{cell}.{condition}", "terrain": terrain,
-                         "tags": [f"condition:{condition}"],
-                         "levels": [{"difficulty": DESIGN_DIFFICULTY, "level_seeds": [level_seed("test", f, c, 0)]}]}  # fmt: skip
+                group = {
+                    "env_id": grid.env_id,
+                    "family": grid.family,
+                    "cell": f"{cell}.{condition}",
+                    "terrain": terrain,
+                    "tags": [f"condition:{condition}"],
+                    "levels": [{"difficulty": DESIGN_DIFFICULTY, "level_seeds": [level_seed("test", f, c, 0)]}],
+                }
                 if env_kwargs:
                     group["env_kwargs"] = env_kwargs
                 groups.append(group)
@@ -206,7 +252,10 @@ def suite_data(name: str) -> dict[str, Any]:
     if name == "robustness":
         groups, split = robustness_groups(), "test"
     elif name in ("standard", "validation"):
-        groups, split = factorial_groups("test" if name == "standard" else "validation"), "test" if name == "standard" else "validation"
+        groups, split = (
+            factorial_groups("test" if name == "standard" else "validation"),
+            "test" if name == "standard" else "validation",
+        )
     else:
         raise ValueError(f"no generated suite {name!r}; the generated ones: {sorted(HEADERS)}")
     n = sum(len(level["level_seeds"]) for g in groups for level in g["levels"])
@@ -218,9 +267,17 @@ def suite_yaml(name: str) -> str:
     """The text of the built-in suite file: its header comment, then one flow-style line per cell."""
     data = suite_data(name)
     conditions = "\n".join(f"#   {c}: {json.dumps(kw) if kw else '-'}: {why}" for c, kw, why in ROBUSTNESS_CONDITIONS)
-    header = HEADERS[name].format(axes=_axes_text(), seeds=SEEDS_PER_CELL, last=SEEDS_PER_CELL - 1, conditions=conditions)
-    lines = [header.rstrip("\n"), f"name: {data['name']}", f"description: {json.dumps(data['description'])}",
-             f"split: {data['split']}", f"bucket_edges: {json.dumps(data['bucket_edges'])}", "groups:"]  # fmt: skip
+    header = HEADERS[name].format(
+        axes=_axes_text(), seeds=SEEDS_PER_CELL, last=SEEDS_PER_CELL - 1, conditions=conditions
+    )
+    lines = [
+        header.rstrip("\n"),
+        f"name: {data['name']}",
+        f"description: {json.dumps(data['description'])}",
+        f"split: {data['split']}",
+        f"bucket_edges: {json.dumps(data['bucket_edges'])}",
+        "groups:",
+    ]
     for g in data["groups"]:
         lines.append(f"  - {json.dumps(g, separators=(', ', ': '))}")
     return "\n".join(lines) + "\n"
@@ -247,7 +304,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     import argparse
 
     parser = argparse.ArgumentParser(prog="python -m evaluate.suite_design", description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=None, help="folder for the YAML files (default: the package's built-in suites)")
+    parser.add_argument(
+        "--out", default=None, help="folder for the YAML files (default: the package's built-in suites)"
+    )
     args = parser.parse_args(argv)
     for path in write_suites(args.out):
         print(f"wrote {path}")

@@ -117,7 +117,9 @@ class FakeCrawlerEnv(gym.Env):
             self.pitch = height
         if reason is None and self.position_m >= COURSE_M - 1e-9:
             reason = "goal"
-        reward = SPEED_MPS * CONTROL_DT_S + (10.0 if reason == "goal" else 0.0) - (10.0 if reason == "tipped_over" else 0.0)
+        reward = (
+            SPEED_MPS * CONTROL_DT_S + (10.0 if reason == "goal" else 0.0) - (10.0 if reason == "tipped_over" else 0.0)
+        )
         return self._obs(), reward, reason is not None, False, self._info(reason, power_w)
 
     def _obs(self) -> dict[str, np.ndarray]:

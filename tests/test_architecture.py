@@ -138,10 +138,13 @@ def _project_files() -> list[Path]:
         path = ROOT / entry
         candidates = [path] if path.is_file() else sorted(path.rglob("*")) if path.is_dir() else []
         files += [
-            p for p in candidates
-            if p.is_file() and p.suffix in TEXT_SUFFIXES and GENERATED not in p.relative_to(ROOT).parts
+            p
+            for p in candidates
+            if p.is_file()
+            and p.suffix in TEXT_SUFFIXES
+            and GENERATED not in p.relative_to(ROOT).parts
             and p != Path(__file__).resolve()
-        ]  # fmt: skip
+        ]
     return files
 
 
@@ -179,14 +182,17 @@ def _code_strings(tree: ast.AST) -> list[tuple[int, str]]:
             if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
                 docstrings.add(id(first.value))
     return [
-        (node.lineno, node.value) for node in ast.walk(tree)
+        (node.lineno, node.value)
+        for node in ast.walk(tree)
         if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings
-    ]  # fmt: skip
+    ]
 
 
 def test_the_scan_finds_repository_paths_in_code_not_in_docstrings() -> None:
-    tree = ast.parse('"""See docs/x.md."""\nA = "evaluate/results"\ndef f(n):\n    """In baselines/."""\n'
-                     '    return f"{n} docs/benchmark.md"\nB = ("runs/eval", "/home/me/docs/x", "my_evaluate/y")\n')
+    tree = ast.parse(
+        '"""See docs/x.md."""\nA = "evaluate/results"\ndef f(n):\n    """In baselines/."""\n'
+        '    return f"{n} docs/benchmark.md"\nB = ("runs/eval", "/home/me/docs/x", "my_evaluate/y")\n'
+    )
     found = [(line, text) for line, text in _code_strings(tree) if REPOSITORY_PATH.search(text)]
     assert found == [(2, "evaluate/results"), (5, " docs/benchmark.md")]
 
@@ -204,7 +210,12 @@ def test_nothing_in_the_package_imports_the_workshop_or_the_tests() -> None:
     found = []
     for path in sorted(PACKAGE.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""] if (
-                isinstance(node, ast.ImportFrom) and not node.level) else []  # fmt: skip
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if (isinstance(node, ast.ImportFrom) and not node.level)
+                else []
+            )
             found += [f"{path.relative_to(ROOT)}:{node.lineno}: {n}" for n in names if n.split(".")[0] in WORKSHOP]
     assert not found, "the package imports the workshop:\n" + "\n".join(found)

@@ -90,16 +90,33 @@ def test_factory_module_in_the_current_folder(tmp_path: Path, monkeypatch: pytes
     # As a console script sees it: neither '' nor the current folder on the path.
     monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path), os.getcwd())])
     monkeypatch.delitem(sys.modules, "my_agent", raising=False)
-    argv = ["eval", "--policy", "my_agent:make", "--suite", "fake.yaml", "--workers", "1", "--no-cache", "--no-plots", "--no-progress"]
+    argv = [
+        "eval",
+        "--policy",
+        "my_agent:make",
+        "--suite",
+        "fake.yaml",
+        "--workers",
+        "1",
+        "--no-cache",
+        "--no-plots",
+        "--no-progress",
+    ]
     assert main(argv) == 0
     assert (tmp_path / "runs" / "eval" / "results" / "make__fakefront.json").is_file()
 
 
 def _tree_digest(folder: Path) -> dict[str, str]:
-    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
 
 
-def test_the_main_job_on_defaults_leaves_the_leaderboard_checked(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_main_job_on_defaults_leaves_the_leaderboard_checked(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     shutil.copytree(REPO / "evaluate", tmp_path / "evaluate", ignore=shutil.ignore_patterns("cache"))
     (tmp_path / "fake.yaml").write_text(FAKE_SUITE)
     monkeypatch.chdir(tmp_path)

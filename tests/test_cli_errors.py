@@ -72,7 +72,9 @@ def test_eval_checks_its_outputs_before_any_episode(
     _fails(capsys, ["eval", "--no-progress", "--out", str(tmp_path / "ok"), "--cache-dir", str(a_file)], "--cache-dir")
 
 
-def test_demo_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], corrupt_zips: list[Path], a_file: Path) -> None:
+def test_demo_mistakes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], corrupt_zips: list[Path], a_file: Path
+) -> None:
     out = ["--out", str(tmp_path / "d.gif"), "--max-steps", "2", "--size", "32x24"]
     _fails(capsys, ["demo", "--policy", "geometrik", *out], "geometrik")
     _fails(capsys, ["demo", "--env", "CrawlerNope-v0", *out], "CrawlerNope-v0")
@@ -98,7 +100,9 @@ def test_terrain_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], a_
     assert not (tmp_path / "t.png").exists()
 
 
-def test_train_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], corrupt_zips: list[Path], a_file: Path) -> None:
+def test_train_mistakes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], corrupt_zips: list[Path], a_file: Path
+) -> None:
     base = ["--env", "CrawlerStep-v0", "--run-dir", str(tmp_path / "run")]
     _fails(capsys, ["train", "--algo", "dqn", *base], "--algo", "dqn")
     _fails(capsys, ["train", "--algo", "ppo", "--env", "CrawlerLava-v0"], "CrawlerLava-v0")
@@ -106,7 +110,12 @@ def test_train_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], corr
     _fails(capsys, ["train", "--algo", "ppo", "--eval-envs", "0", *base], "--eval-envs")
     _fails(capsys, ["train", "--algo", "ppo", "--update-threads", "0", *base], "--update-threads")
     _fails(capsys, ["train", "--algo", "ppo", "--resume", str(corrupt_zips[0]), *base], corrupt_zips[0].name)
-    _fails(capsys, ["train", "--algo", "ppo", "--env", "CrawlerStep-v0", "--run-dir", str(a_file)], "--run-dir", str(a_file))
+    _fails(
+        capsys,
+        ["train", "--algo", "ppo", "--env", "CrawlerStep-v0", "--run-dir", str(a_file)],
+        "--run-dir",
+        str(a_file),
+    )
     pytest.importorskip("stable_baselines3")  # the config is read with the algorithm's arguments
     _fails(capsys, ["train", "--algo", "ppo", "--config", str(tmp_path / "none.yml"), *base], "none.yml")
     (tmp_path / "broken.yml").write_text("default: [unclosed\n")
@@ -133,7 +142,12 @@ def test_a_missing_extra_names_what_to_install(
         monkeypatch.setitem(sys.modules, name, None)  # importing it now fails as if it were not installed
     _fails(capsys, ["terrain", "--out", str(tmp_path / "t.png")], "matplotlib", 'pip install "crawler-gym[plot]"')
     _fails(capsys, ["demo", "--out", str(tmp_path / "d.gif")], "imageio", 'pip install "crawler-gym[plot]"')
-    _fails(capsys, ["eval", "--out", str(tmp_path / "r"), "--plots-dir", str(tmp_path / "p")], "--no-plots", "crawler-gym[plot]")
+    _fails(
+        capsys,
+        ["eval", "--out", str(tmp_path / "r"), "--plots-dir", str(tmp_path / "p")],
+        "--no-plots",
+        "crawler-gym[plot]",
+    )
 
 
 def test_a_bug_keeps_its_traceback(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -45,7 +45,9 @@ def test_import_extra_tells_a_missing_extra_from_a_broken_one(tmp_path: Path, mo
     monkeypatch.syspath_prepend(str(tmp_path))
     for name in ("missing_extra", "broken_extra"):
         monkeypatch.setitem(EXTRA_OF_MODULE, name, "plot")
-    with pytest.raises(MissingExtraError, match=r'^a figure needs missing_extra, .*: pip install "crawler-gym\[plot\]"$'):
+    with pytest.raises(
+        MissingExtraError, match=r'^a figure needs missing_extra, .*: pip install "crawler-gym\[plot\]"$'
+    ):
         import_extra("missing_extra", "a figure")
     # Installed but failing on an import of its own: a bug to see in full, not a missing extra.
     with pytest.raises(ImportError) as caught:
@@ -63,9 +65,22 @@ def _build_wheel(tmp_path: Path) -> Path:
     # Offline, build with the setuptools already installed; otherwise pip fetches it as for `pip install -e`.
     isolation = ["--no-build-isolation"] if importlib.util.find_spec("setuptools") else []
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", *isolation, "-q", "-w", str(tmp_path / "dist"), str(source)],
-        check=True, capture_output=True, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            *isolation,
+            "-q",
+            "-w",
+            str(tmp_path / "dist"),
+            str(source),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return next((tmp_path / "dist").glob("crawler_gym-*.whl"))
 
 
@@ -82,14 +97,18 @@ def _code_strings(source: str) -> list[str]:
     """The string constants of a module's code, docstrings left out (they may point to the guides)."""
     tree = ast.parse(source)
     docstrings = {
-        id(node.body[0].value) for node in ast.walk(tree)
-        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body
-        and isinstance(node.body[0], ast.Expr) and isinstance(node.body[0].value, ast.Constant)
-    }  # fmt: skip
+        id(node.body[0].value)
+        for node in ast.walk(tree)
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+        and node.body
+        and isinstance(node.body[0], ast.Expr)
+        and isinstance(node.body[0].value, ast.Constant)
+    }
     return [
-        n.value for n in ast.walk(tree)
+        n.value
+        for n in ast.walk(tree)
         if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docstrings
-    ]  # fmt: skip
+    ]
 
 
 def test_the_wheel_holds_the_library_and_none_of_the_workshop(wheel: Path) -> None:
@@ -98,9 +117,17 @@ def test_the_wheel_holds_the_library_and_none_of_the_workshop(wheel: Path) -> No
     assert top == {"crawler_gym", wheel.name.split("-")[0] + "-" + wheel.name.split("-")[1] + ".dist-info"}
     files = [name for name in names if name.startswith("crawler_gym/")]
     # what a user runs: the envs, the protocol, its suites, the training entry and its default configs
-    shipped = ["envs/crawler_env.py", "evaluation/protocol.py", "evaluation/cli_leaderboard.py",
-               "data/suites/standard.yaml", "data/train/ppo.yml", "data/train/sac.yml", "training/run.py",
-               "training/ledger.py", "bench/__init__.py"]
+    shipped = [
+        "envs/crawler_env.py",
+        "evaluation/protocol.py",
+        "evaluation/cli_leaderboard.py",
+        "data/suites/standard.yaml",
+        "data/train/ppo.yml",
+        "data/train/sac.yml",
+        "training/run.py",
+        "training/ledger.py",
+        "bench/__init__.py",
+    ]
     assert [f"crawler_gym/{name}" for name in shipped if f"crawler_gym/{name}" not in files] == []
     # no test fixture, experiment config, board writer, paper study or card writer
     workshop_file = re.compile(
@@ -110,8 +137,9 @@ def test_the_wheel_holds_the_library_and_none_of_the_workshop(wheel: Path) -> No
     assert not workshop, workshop
     sources = {name: zipfile.ZipFile(wheel).read(name).decode() for name in files if name.endswith(".py")}
     assert len(sources) == len(list((REPO / "crawler_gym").rglob("*.py")))
-    named = [f"{name}: {t!r}" for name, code in sources.items() for t in _code_strings(code)
-             if REPOSITORY_PATH.search(t)]  # fmt: skip
+    named = [
+        f"{name}: {t!r}" for name, code in sources.items() for t in _code_strings(code) if REPOSITORY_PATH.search(t)
+    ]
     assert not named, named
     workshop_import = re.compile(r"^\s*(from|import) (train|evaluate|tests)\b", re.M)
     imports = [name for name, source in sources.items() if workshop_import.search(source)]
@@ -124,8 +152,10 @@ def test_a_wheel_installed_elsewhere_runs_eval_train_and_leaderboard(tmp_path: P
     site = tmp_path / "site"
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
-        check=True, capture_output=True, text=True,
-    )  # fmt: skip
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     work = tmp_path / "work"
     work.mkdir()
     suite = tmp_path / "tiny.yaml"  # outside the working directory, which starts empty
@@ -139,16 +169,32 @@ def test_a_wheel_installed_elsewhere_runs_eval_train_and_leaderboard(tmp_path: P
         assert result.returncode == 0, (argv, result.stderr[-3000:])
         return result.stdout
 
-    where = run("-c", "import crawler_gym; from crawler_gym.evaluation.suites import load_suite; "
-                      "print(crawler_gym.__file__); print(len(load_suite('smoke')))")  # fmt: skip
+    where = run(
+        "-c",
+        "import crawler_gym; from crawler_gym.evaluation.suites import load_suite; "
+        "print(crawler_gym.__file__); print(len(load_suite('smoke')))",
+    )
     assert where.splitlines() == [str(site / "crawler_gym" / "__init__.py"), "24"]
     # the main job on its defaults but the suite (one episode) and the cache
     main_job = ["eval", "--policy", "geometric", "--suite", str(suite), "--workers", "1", "--no-progress", "--no-cache"]
     assert "1 episodes" in run(script, *main_job)
     assert (work / "runs" / "eval" / "results" / "geometric__tiny.json").is_file()
     assert sorted(p.name for p in work.iterdir()) == ["runs"]  # nothing else written where it ran
-    run(script, "train", "--algo", "ppo", "--env", "CrawlerStep-v0", "--timesteps", "512", "--n-envs", "1",
-        "--no-progress-bar", "--run-dir", "runs/ppo")  # fmt: skip
+    run(
+        script,
+        "train",
+        "--algo",
+        "ppo",
+        "--env",
+        "CrawlerStep-v0",
+        "--timesteps",
+        "512",
+        "--n-envs",
+        "1",
+        "--no-progress-bar",
+        "--run-dir",
+        "runs/ppo",
+    )
     assert (work / "runs" / "ppo" / "model.zip").is_file()
     assert "crawler_gym/data/train/ppo.yml" in (work / "runs" / "ppo" / "config.yml").read_text()
     out = run(script, "leaderboard", "runs/eval/results", "--out", "LEADERBOARD.md")

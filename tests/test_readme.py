@@ -42,7 +42,7 @@ def test_the_demo_command_climbs_its_step(tmp_path, capsys):
 
     demo = next(c for c in _commands() if c[:2] == ["crawler-gym", "demo"])
     out = demo.index("--out")
-    assert main([*demo[1 : out], "--out", str(tmp_path / "step.gif"), "--size", "64x48", "--every", "10"]) == 0
+    assert main([*demo[1:out], "--out", str(tmp_path / "step.gif"), "--size", "64x48", "--every", "10"]) == 0
     assert "goal" in capsys.readouterr().out
 
 

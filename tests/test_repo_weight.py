@@ -44,5 +44,9 @@ def test_no_tensorboard_log_or_format_1_results_file_is_committed() -> None:
     # the two kinds of file that made the tree 108 MB: TensorBoard events and one-JSON-file results
     sizes = _tracked_sizes()
     assert [name for name in sizes if "tfevents" in name] == []
-    plain = [name for name in sizes if name.endswith(".json") and b'"crawler_gym.results/1"' in (REPO / name).read_bytes()[:100]]
+    plain = [
+        name
+        for name in sizes
+        if name.endswith(".json") and b'"crawler_gym.results/1"' in (REPO / name).read_bytes()[:100]
+    ]
     assert plain == []

@@ -40,7 +40,9 @@ def convert(path: Path) -> int:
     assert read_before == read_after, f"{path}: the records as read changed"
     header, episodes = path.read_bytes(), episodes_path(path).read_bytes()
     rewrite_results(path)
-    assert (path.read_bytes(), episodes_path(path).read_bytes()) == (header, episodes), f"{path}: a second write gave other bytes"
+    assert (path.read_bytes(), episodes_path(path).read_bytes()) == (header, episodes), (
+        f"{path}: a second write gave other bytes"
+    )
     return len(read_after)
 
 
@@ -54,7 +56,9 @@ def main(argv: list[str] | None = None) -> int:
             count = convert(path)
             converted, kept, records = converted + (count >= 0), kept + (count < 0), records + abs(count)
             print(f"{path}: {abs(count)} records, {'converted, identical' if count >= 0 else 'already current'}")
-    print(f"{converted} files converted, metadata and records identical; {kept} already current and read; {records} records")
+    print(
+        f"{converted} files converted, metadata and records identical; {kept} already current and read; {records} records"
+    )
     return 0
 
 

@@ -28,7 +28,15 @@ VARIANTS = {
     "nointerp": {"interpolate": False},
     "levelroll": {"level_roll": True},
 }
-FIELDS = ("next_xy_m", "next_yaw_rad", "target_z_m", "target_roll_rad", "target_pitch_rad", "flipper_angles_rad", "contact_found")
+FIELDS = (
+    "next_xy_m",
+    "next_yaw_rad",
+    "target_z_m",
+    "target_roll_rad",
+    "target_pitch_rad",
+    "flipper_angles_rad",
+    "contact_found",
+)
 
 
 def record() -> list[dict]:
@@ -70,7 +78,9 @@ def main(path: str = "tests/data/geometric_reference.npz") -> None:
         synthetic(rng.uniform(-0.4, 0.2, (64, 48)), 0.3, 0.2, 0.05, -0.1),  # noise
         synthetic(np.full((64, 48), -1.5), 0.2, 0.0),  # ground far below
         synthetic(np.where(rows > 40, 0.5, -0.08), 0.4, -0.5),  # a wall ahead
-        synthetic(rng.uniform(-0.1, 0.0, (64, 48)).cumsum(axis=1) * 0.1, -0.3, 0.7, -0.2, 0.15),  # side slope, reversing
+        synthetic(
+            rng.uniform(-0.1, 0.0, (64, 48)).cumsum(axis=1) * 0.1, -0.3, 0.7, -0.2, 0.15
+        ),  # side slope, reversing
     ]
     noise = len(picked) - 4
     heightmap = np.stack([o["heightmap"] for o in picked])

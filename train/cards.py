@@ -57,7 +57,9 @@ def export_model(run_dir: Path, out_dir: Path) -> Path:
         optimizer = getattr(module, "optimizer", None)
         if optimizer is not None:
             optimizer.state.clear()
-    if out_dir.exists():  # another training's export: none of its files (TensorBoard events included) may stay beside this one's
+    if (
+        out_dir.exists()
+    ):  # another training's export: none of its files (TensorBoard events included) may stay beside this one's
         shutil.rmtree(out_dir)
     out_dir.mkdir(parents=True)
     model.save(out_dir / "model.zip")
@@ -70,7 +72,9 @@ def export_model(run_dir: Path, out_dir: Path) -> Path:
 
 def read_scalars(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """TensorBoard scalars of a run: tag -> (steps, values)."""
-    event_processing = import_extra("tensorboard.backend.event_processing.event_accumulator", "reading TensorBoard logs")
+    event_processing = import_extra(
+        "tensorboard.backend.event_processing.event_accumulator", "reading TensorBoard logs"
+    )
     EventAccumulator = event_processing.EventAccumulator
 
     out: dict[str, tuple[list, list]] = {}
@@ -155,8 +159,14 @@ def plot_curves(runs: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]], title
     return path
 
 
-def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, results: dict[str, Any] | None,
-          comparisons: list[str] | None = None) -> str:
+def _card(
+    name: str,
+    runs: list[Path],
+    exported: list[Path],
+    curve: Path,
+    results: dict[str, Any] | None,
+    comparisons: list[str] | None = None,
+) -> str:
     """The card's text; ``runs`` are folders holding each seed's ``args.yml`` and ``summary.json``."""
     args = [yaml.safe_load((r / "args.yml").read_text()) for r in runs]
     summaries = [json.loads((r / "summary.json").read_text()) for r in runs]
@@ -168,7 +178,8 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         "## How it was made",
         "```bash",
         *(command for run, a in zip(runs, args) for command in train_commands(run, a)),
-        f"python -m train.cards --name {name} --runs " + " ".join(shown_path(a.get("run_dir") or f"runs/{run_name(a)}") for a in args),
+        f"python -m train.cards --name {name} --runs "
+        + " ".join(shown_path(a.get("run_dir") or f"runs/{run_name(a)}") for a in args),
         "```",
         f"Hyperparameters: `seed*/config.yml` (from `{config_file}`); the files beside each model "
         "are what `crawler-gym eval` needs to load it (normalisation, action mode).",
@@ -195,7 +206,9 @@ def _card(name: str, runs: list[Path], exported: list[Path], curve: Path, result
         "## Evaluation",
     ]
     if results is None:
-        lines.append("Not evaluated yet: `crawler-gym eval --policy <each model.zip> --name " + name + " --suite standard`.")
+        lines.append(
+            "Not evaluated yet: `crawler-gym eval --policy <each model.zip> --name " + name + " --suite standard`."
+        )
     else:
         lines += results["lines"]
     if comparisons:
@@ -212,7 +225,9 @@ def _comparisons(out: Path) -> list[str] | None:
     return [line for title, variants in sections.items() for line in comparison_lines(title, variants)]
 
 
-VALIDATION_DIR = Path("evaluate/validation")  # committed validation results (`crawler-gym eval --suite validation --out evaluate/validation`); the leaderboard never reads them
+VALIDATION_DIR = Path(
+    "evaluate/validation"
+)  # committed validation results (`crawler-gym eval --suite validation --out evaluate/validation`); the leaderboard never reads them
 COMPARISONS_FILE = "comparisons.yml"  # baselines/<name>/: the design choices its card compares on validation
 
 
@@ -234,22 +249,35 @@ def comparison_lines(title: str, variants: dict[str, str], validation_dir: Path 
     for name in variants:
         path = validation_dir / f"{name}__validation.json"
         if not path.exists():
-            raise FileNotFoundError(f"{path} is missing: crawler-gym eval --policy <its model> --name {name} --suite validation --out {validation_dir}")
+            raise FileNotFoundError(
+                f"{path} is missing: crawler-gym eval --policy <its model> --name {name} --suite validation --out {validation_dir}"
+            )
         results[name] = read_results(path)
     codes = {name: str(r.metadata.get("code_fingerprint", "unknown")) for name, r in results.items()}
     if len(set(codes.values())) != 1:
-        raise ValueError(f"section {title!r}: its variants ran under different code fingerprints {codes}; compare variants of one code")
+        raise ValueError(
+            f"section {title!r}: its variants ran under different code fingerprints {codes}; compare variants of one code"
+        )
     code = next(iter(codes.values()))
-    records = {REFERENCE_POLICY: reference_validation(code, validation_dir).records, **{n: r.records for n, r in results.items()}}
+    records = {
+        REFERENCE_POLICY: reference_validation(code, validation_dir).records,
+        **{n: r.records for n, r in results.items()},
+    }
     rows = {r.policy: r for r in ranking.ranking_rows(records, REFERENCE_POLICY)}
     headings = ["variant", "policy", "success, all episodes [CI]", *ranking.readme_headings(REFERENCE_POLICY)]
     lines = [f"## {title}", "", "| " + " | ".join(headings) + " |", "|" + "|".join("---" for _ in headings) + "|"]
     for name, what in {REFERENCE_POLICY: "the reference controller", **variants}.items():
-        share = ranking.format_share(wilson_interval(sum(r.success for r in records[name]), len(records[name])), unit=" %")
+        share = ranking.format_share(
+            wilson_interval(sum(r.success for r in records[name]), len(records[name])), unit=" %"
+        )
         lines.append(f"| {what} | `{name}` | {share} | " + " | ".join(ranking.readme_cells(rows[name])) + " |")
     cells = next(iter(rows.values())).headline
-    return lines + ["", f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row, "
-                    f"every row under code fingerprint `{code}`; the headline counts its {cells.cells} cells; costs over the successes.", ""]  # fmt: skip
+    return lines + [
+        "",
+        f"Validation suite (validation split, `{validation_dir}`), {len(records[REFERENCE_POLICY])} episodes a row, "
+        f"every row under code fingerprint `{code}`; the headline counts its {cells.cells} cells; costs over the successes.",
+        "",
+    ]
 
 
 def reference_validation(code: str, validation_dir: Path = VALIDATION_DIR) -> Any:
@@ -258,7 +286,10 @@ def reference_validation(code: str, validation_dir: Path = VALIDATION_DIR) -> An
     from crawler_gym.evaluation.leaderboard import REFERENCE_POLICY
     from crawler_gym.evaluation.results import read_results
 
-    candidates = [validation_dir / f"{REFERENCE_POLICY}__validation.json", validation_dir / f"{REFERENCE_POLICY}-code-{code}__validation.json"]
+    candidates = [
+        validation_dir / f"{REFERENCE_POLICY}__validation.json",
+        validation_dir / f"{REFERENCE_POLICY}-code-{code}__validation.json",
+    ]
     for path in candidates:
         if path.exists():
             found = read_results(path)
@@ -271,7 +302,9 @@ def reference_validation(code: str, validation_dir: Path = VALIDATION_DIR) -> An
     )
 
 
-def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), validation_dir: Path = VALIDATION_DIR) -> dict[str, Any] | None:
+def evaluation_lines(
+    name: str, results_dir: Path = Path("evaluate/results"), validation_dir: Path = VALIDATION_DIR
+) -> dict[str, Any] | None:
     """The card's evaluation section on the benchmark's protocol: this baseline's leaderboard rows
     (standard: the headline over every cell, its difference to the reference and the
     costs; robustness when run) beside the reference's, and its validation results when present."""
@@ -292,15 +325,27 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), va
     standard = [r for r in ranked if r.suite == "standard"]
     rows, _ = compute_rows(standard)
     shown = [r for r in rows if r.policy == name] + [r for r in rows if r.kind == "reference"]
-    lines = [f"Standard suite (test split), from `{path}`, with the reference controller's row:", "", *render_rows(shown), ""]
+    lines = [
+        f"Standard suite (test split), from `{path}`, with the reference controller's row:",
+        "",
+        *render_rows(shown),
+        "",
+    ]
     by_policy = {r.policy: r.records for r in standard if r.records}
     reference = REFERENCE_POLICY if REFERENCE_POLICY in by_policy else None
     headline = {r.policy: r for r in ranking.ranking_rows(by_policy, reference)}
-    lines += ["| policy | " + " | ".join(ranking.readme_headings(reference)) + " |",
-              "|---|" + "|".join("---" for _ in ranking.readme_headings(reference)) + "|"]  # fmt: skip
-    lines += [f"| {p} | " + " | ".join(ranking.readme_cells(headline[p])) + " |" for p in (name, reference) if p in headline]
-    lines += ["", "Headline: family-weighted success over every cell of the suite (docs/benchmark.md); "
-              "costs: means over the successful episodes."]  # fmt: skip
+    lines += [
+        "| policy | " + " | ".join(ranking.readme_headings(reference)) + " |",
+        "|---|" + "|".join("---" for _ in ranking.readme_headings(reference)) + "|",
+    ]
+    lines += [
+        f"| {p} | " + " | ".join(ranking.readme_cells(headline[p])) + " |" for p in (name, reference) if p in headline
+    ]
+    lines += [
+        "",
+        "Headline: family-weighted success over every cell of the suite (docs/benchmark.md); "
+        "costs: means over the successful episodes.",
+    ]
     if shown and shown[0].improvement is not None and reference:
         lines += ["", f"Probability of improvement over `{reference}` per cell (rliable): {shown[0].improvement:.2f}."]
     robust = {r.policy: r.records for r in ranked if r.suite == "robustness" and r.policy in (name, reference)}
@@ -313,11 +358,18 @@ def evaluation_lines(name: str, results_dir: Path = Path("evaluate/results"), va
 
         records = read_results(validation).records
         families = list(dict.fromkeys(r.family for r in records))
-        cells = [f"{sum(r.success for r in records if r.family == f)}/{sum(r.family == f for r in records)}" for f in families]
+        cells = [
+            f"{sum(r.success for r in records if r.family == f)}/{sum(r.family == f for r in records)}"
+            for f in families
+        ]
         total = wilson_interval(sum(r.success for r in records), len(records))
-        lines += ["", f"Validation suite (validation split, `{validation}`): {100 * total.estimate:.1f} % "
-                  f"[{100 * total.low:.1f}, {100 * total.high:.1f}] of {len(records)} episodes; "
-                  + ", ".join(f"{f} {c}" for f, c in zip(families, cells)) + "."]  # fmt: skip
+        lines += [
+            "",
+            f"Validation suite (validation split, `{validation}`): {100 * total.estimate:.1f} % "
+            f"[{100 * total.low:.1f}, {100 * total.high:.1f}] of {len(records)} episodes; "
+            + ", ".join(f"{f} {c}" for f, c in zip(families, cells))
+            + ".",
+        ]
     return {"lines": lines}
 
 
@@ -335,9 +387,14 @@ def training_code_lines(runs: list[Path]) -> list[str]:
         listed = commits.setdefault(segment["code_fingerprint"], [])
         if (commit := segment.get("git_commit", "unknown")) not in listed:
             listed.append(commit)
-    codes = [f"`{code}` ({'commit' if len(c) == 1 else 'commits'} {', '.join(c)})" for code, c in sorted(commits.items())]
-    return [f"Trained on code fingerprint {', '.join(codes)} (the hash of the episode code: "
-            "`crawler_gym.evaluation.fingerprint.code_fingerprint`).", ""]  # fmt: skip
+    codes = [
+        f"`{code}` ({'commit' if len(c) == 1 else 'commits'} {', '.join(c)})" for code, c in sorted(commits.items())
+    ]
+    return [
+        f"Trained on code fingerprint {', '.join(codes)} (the hash of the episode code: "
+        "`crawler_gym.evaluation.fingerprint.code_fingerprint`).",
+        "",
+    ]
 
 
 def train_commands(run_dir: Path, args: dict[str, Any]) -> list[str]:
@@ -405,13 +462,19 @@ def refresh_card(name: str, out_root: Path = Path("baselines")) -> Path:
     if any((s / CURVES_FILE).exists() or (s / "tb").is_dir() for s in seeds):
         plot_curves({s.name: seed_curves(s) for s in seeds}, name, out / "curves.png")
     card = out / "MODEL_CARD.md"
-    card.write_text(_card(name, seeds, [s / "model.zip" for s in seeds], out / "curves.png", evaluation_lines(name), _comparisons(out)))
+    card.write_text(
+        _card(
+            name, seeds, [s / "model.zip" for s in seeds], out / "curves.png", evaluation_lines(name), _comparisons(out)
+        )
+    )
     return card
 
 
 def build(name: str, runs: list[Path], out_root: Path = Path("baselines")) -> Path:
     out = out_root / name
-    exported = [export_model(run, out / f"seed{yaml.safe_load((run / 'args.yml').read_text())['seed']}") for run in runs]
+    exported = [
+        export_model(run, out / f"seed{yaml.safe_load((run / 'args.yml').read_text())['seed']}") for run in runs
+    ]
     curve = plot_curves({run.name.rsplit("-", 1)[-1]: read_scalars(run) for run in runs}, name, out / "curves.png")
     card = out / "MODEL_CARD.md"
     card.write_text(_card(name, runs, exported, curve, evaluation_lines(name), _comparisons(out)))

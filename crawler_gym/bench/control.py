@@ -66,7 +66,11 @@ def section(seconds: float) -> list[Row]:
     on_patch = GeometricController()
     proprio, heightmap, _ = as_batch(observations[0])
     h_f, h_r = on_patch.layers(heightmap)
-    command, roll, pitch = proprio[:, PROPRIO["command"]], proprio[:, PROPRIO["roll"]][:, 0], proprio[:, PROPRIO["pitch"]][:, 0]
+    command, roll, pitch = (
+        proprio[:, PROPRIO["command"]],
+        proprio[:, PROPRIO["roll"]][:, 0],
+        proprio[:, PROPRIO["pitch"]][:, 0],
+    )
 
     def each(controller):
         def predict_each() -> None:  # the level map's look-ups at the env's last pose: they cost the same anywhere
@@ -77,7 +81,12 @@ def section(seconds: float) -> list[Row]:
 
     cases = (
         ("geometric: predict on the level map, 1 obs", "calls/s", each(policy), len(observations)),
-        ("geometric: geometry after the layers, 1 obs", "calls/s", lambda: on_patch.plan_from_layers(h_f, h_r, command, roll, pitch), 1),
+        (
+            "geometric: geometry after the layers, 1 obs",
+            "calls/s",
+            lambda: on_patch.plan_from_layers(h_f, h_r, command, roll, pitch),
+            1,
+        ),
         ("geometric: predict on the patch, 1 obs", "calls/s", each(on_patch), len(observations)),
         (f"geometric: predict on the patch, batch of {BATCH}", "obs/s", lambda: on_patch.predict(batch), BATCH),
     )
@@ -85,7 +94,14 @@ def section(seconds: float) -> list[Row]:
     for case, unit, function, per_call in cases:
         with progress("control", case):
             us_per_obs = seconds_per_call(function, seconds) / per_call * 1e6
-        rows.append(Row(section="control", case=case, rate=1e6 / us_per_obs, unit=unit,
-                        details={"us_per_obs": us_per_obs, "fraction_of_env_step": us_per_obs / step_us}))  # fmt: skip
+        rows.append(
+            Row(
+                section="control",
+                case=case,
+                rate=1e6 / us_per_obs,
+                unit=unit,
+                details={"us_per_obs": us_per_obs, "fraction_of_env_step": us_per_obs / step_us},
+            )
+        )
     env.close()
     return rows

@@ -108,5 +108,11 @@ def scaling_section(seconds: float, env_id: str = "CrawlerStep-v0") -> list[Row]
         with ctx.Pool(2) as pool:
             two = sum(pool.map(_steps_per_s, [(env_id, seconds, 0), (env_id, seconds, 1)]))
     return [
-        Row(section="scaling", case=case, rate=two, unit="env steps/s", details={"one_process": one, "speedup": two / one})
+        Row(
+            section="scaling",
+            case=case,
+            rate=two,
+            unit="env steps/s",
+            details={"one_process": one, "speedup": two / one},
+        )
     ]

@@ -32,10 +32,22 @@ def build_and_load(seconds: float) -> list[Row]:
                     load_ms.append((t2 - t1) * 1e3)
                     boxes.append(len(terrain.boxes))
                 total = float(np.median(np.add(build_ms, load_ms)))
-                rows.append(Row(section="terrain", case=family, rate=1e3 / total, unit="levels/s",
-                                details={"build_ms": float(np.median(build_ms)), "build_max_ms": float(max(build_ms)),
-                                         "load_ms": float(np.median(load_ms)), "build_and_load_ms": total,
-                                         "boxes": float(np.median(boxes)), "levels": float(len(build_ms))}))  # fmt: skip
+                rows.append(
+                    Row(
+                        section="terrain",
+                        case=family,
+                        rate=1e3 / total,
+                        unit="levels/s",
+                        details={
+                            "build_ms": float(np.median(build_ms)),
+                            "build_max_ms": float(max(build_ms)),
+                            "load_ms": float(np.median(load_ms)),
+                            "build_and_load_ms": total,
+                            "boxes": float(np.median(boxes)),
+                            "levels": float(len(build_ms)),
+                        },
+                    )
+                )
     return rows
 
 
@@ -66,8 +78,15 @@ def layers(seconds: float) -> list[Row]:
             case = f"{layer} layer, {patch}"
             with progress("terrain", case):
                 per_call_s = seconds_per_call(function, seconds)
-            rows.append(Row(section="terrain", case=case, rate=1.0 / per_call_s, unit="calls/s",
-                            details={"us_per_call": per_call_s * 1e6}))  # fmt: skip
+            rows.append(
+                Row(
+                    section="terrain",
+                    case=case,
+                    rate=1.0 / per_call_s,
+                    unit="calls/s",
+                    details={"us_per_call": per_call_s * 1e6},
+                )
+            )
     return rows
 
 

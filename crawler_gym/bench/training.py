@@ -76,8 +76,9 @@ def env_rate(env_id: str, n_envs: int, action_mode: str, seconds: float, seed: i
         env.close()
 
 
-def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, config: str | Path | None = None,
-             **hyperparams: Any) -> dict[str, float]:  # fmt: skip
+def ppo_rate(
+    env_id: str, n_envs: int, action_mode: str, seed: int = 0, config: str | Path | None = None, **hyperparams: Any
+) -> dict[str, float]:
     """PPO's env steps/s over ``ROLLOUTS`` rollouts and their updates, after a warm-up rollout, with
     the model, normalisation and env kwargs of ``config`` (default ``ppo.yml``); ``hyperparams``
     replace the config's (a test's short rollouts)."""
@@ -100,8 +101,12 @@ def ppo_rate(env_id: str, n_envs: int, action_mode: str, seed: int = 0, config: 
         start, cpu = time.perf_counter(), _cpu_s(env)
         model.learn(ROLLOUTS * rollout, callback=CrawlerMetricsCallback(), reset_num_timesteps=False)
         wall_s, steps = time.perf_counter() - start, ROLLOUTS * rollout
-        return {"steps_per_s": steps / wall_s, "cpu_ms_per_step": (_cpu_s(env) - cpu) / steps * 1e3,
-                "timed_steps": float(steps), "wall_s": wall_s}  # fmt: skip
+        return {
+            "steps_per_s": steps / wall_s,
+            "cpu_ms_per_step": (_cpu_s(env) - cpu) / steps * 1e3,
+            "timed_steps": float(steps),
+            "wall_s": wall_s,
+        }
     finally:
         env.close()
 
@@ -126,8 +131,12 @@ def sac_rate(env_id: str, n_envs: int, seed: int = 0, steps: int = SAC_STEPS, **
         start, cpu = time.perf_counter(), _cpu_s(env)
         model.learn(steps, reset_num_timesteps=False)
         wall_s = time.perf_counter() - start
-        return {"steps_per_s": steps / wall_s, "cpu_ms_per_step": (_cpu_s(env) - cpu) / steps * 1e3,
-                "timed_steps": float(steps), "wall_s": wall_s}  # fmt: skip
+        return {
+            "steps_per_s": steps / wall_s,
+            "cpu_ms_per_step": (_cpu_s(env) - cpu) / steps * 1e3,
+            "timed_steps": float(steps),
+            "wall_s": wall_s,
+        }
     finally:
         env.close()
 
@@ -142,8 +151,13 @@ def predict_share(env_id: str, seconds: float) -> dict[str, float]:
     return {"us_per_predict": us, "us_per_env_step": step_us, "fraction_of_env_step": us / step_us}
 
 
-def section(seconds: float, env_id: str | None = None, n_envs: int | None = None, sac: dict[str, Any] | None = None,
-            **hyperparams: Any) -> list[Row]:
+def section(
+    seconds: float,
+    env_id: str | None = None,
+    n_envs: int | None = None,
+    sac: dict[str, Any] | None = None,
+    **hyperparams: Any,
+) -> list[Row]:
     """The rows; ``env_id``, ``n_envs`` (every layout's), PPO ``hyperparams`` and ``sac`` (SAC's, and
     ``steps``) default to each config's."""
     from crawler_gym.training.config import load_config
@@ -158,8 +172,15 @@ def section(seconds: float, env_id: str | None = None, n_envs: int | None = None
             case = f"{env_id} x{workers} workers, {mode}: env alone"
             with progress("training", case):
                 env_rates[workers, mode] = env_rate(env_id, workers, mode, seconds)
-            rows.append(Row("training", case, env_rates[workers, mode]["steps_per_s"], "env steps/s",
-                            {"n_envs": float(workers), "cpu_ms_per_step": env_rates[workers, mode]["cpu_ms_per_step"]}))  # fmt: skip
+            rows.append(
+                Row(
+                    "training",
+                    case,
+                    env_rates[workers, mode]["steps_per_s"],
+                    "env steps/s",
+                    {"n_envs": float(workers), "cpu_ms_per_step": env_rates[workers, mode]["cpu_ms_per_step"]},
+                )
+            )
         return env_rates[workers, mode]
 
     for label, relative in LAYOUTS:
@@ -171,8 +192,12 @@ def section(seconds: float, env_id: str | None = None, n_envs: int | None = None
             with progress("training", case):
                 measured = ppo_rate(env_id, workers, mode, config=config, **hyperparams)
             rate = measured.pop("steps_per_s")
-            details = {"n_envs": float(workers), **measured, "over_env": rate / alone["steps_per_s"],
-                       "over_env_cpu": alone["cpu_ms_per_step"] / measured["cpu_ms_per_step"]}  # fmt: skip
+            details = {
+                "n_envs": float(workers),
+                **measured,
+                "over_env": rate / alone["steps_per_s"],
+                "over_env_cpu": alone["cpu_ms_per_step"] / measured["cpu_ms_per_step"],
+            }
             if mode != "absolute":
                 absolute = env_alone(workers, "absolute")
                 details["over_absolute_env"] = rate / absolute["steps_per_s"]
@@ -184,9 +209,20 @@ def section(seconds: float, env_id: str | None = None, n_envs: int | None = None
     with progress("training", case):
         measured = sac_rate(env_id, sac_workers, **(sac or {}))
     rate = measured.pop("steps_per_s")
-    rows.append(Row("training", case, rate, "env steps/s", {"n_envs": float(sac_workers), **measured,
-                    "over_env": rate / absolute["steps_per_s"],
-                    "over_env_cpu": absolute["cpu_ms_per_step"] / measured["cpu_ms_per_step"]}))  # fmt: skip
+    rows.append(
+        Row(
+            "training",
+            case,
+            rate,
+            "env steps/s",
+            {
+                "n_envs": float(sac_workers),
+                **measured,
+                "over_env": rate / absolute["steps_per_s"],
+                "over_env_cpu": absolute["cpu_ms_per_step"] / measured["cpu_ms_per_step"],
+            },
+        )
+    )
     case = f"{env_id}: reference predict, share of an env step"
     with progress("training", case):
         share = predict_share(env_id, seconds)

@@ -94,12 +94,17 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> AngleActionPolicy:
     if name not in POLICY_NAMES:
         raise ValueError(f"unknown policy {name!r}; allowed: {list(POLICY_NAMES)} (or an SB3 model path in the CLI)")
     kind: type[AngleActionPolicy] = {
-        "geometric": GeometricController, "fixed": FixedPolicy, "synced": SyncedPolicy, "random": RandomPolicy,
+        "geometric": GeometricController,
+        "fixed": FixedPolicy,
+        "synced": SyncedPolicy,
+        "random": RandomPolicy,
         "residual-random": ResidualRandomPolicy,
-    }[name]  # fmt: skip
+    }[name]
     settings = {**_env_settings(env), **kwargs}
     explicit_level_map = settings.pop("level_map", _MISSING)
-    needs_reference = settings["action_mode"] == "residual" and kind.uses_reference and settings.get("reference") is None
+    needs_reference = (
+        settings["action_mode"] == "residual" and kind.uses_reference and settings.get("reference") is None
+    )
     reads_map = getattr(kind, "reads_level_map", False)
     if needs_reference or reads_map:  # only these read the level map: the others work on any vector env
         level_map = _level_map_of(env) if explicit_level_map is _MISSING else explicit_level_map

@@ -78,9 +78,14 @@ class SyncedPolicy(GeometricController):
         **geometric_kwargs: Any,
     ) -> None:
         super().__init__(
-            spec=spec, action_mode=action_mode, control=control, control_dt_s=control_dt_s,
-            residual_scale=residual_scale, reference=reference, **geometric_kwargs,
-        )  # fmt: skip
+            spec=spec,
+            action_mode=action_mode,
+            control=control,
+            control_dt_s=control_dt_s,
+            residual_scale=residual_scale,
+            reference=reference,
+            **geometric_kwargs,
+        )
         ys = PATCH_GRID.y_min_m + (np.arange(PATCH_GRID.shape[1]) + 0.5) * PATCH_GRID.resolution_m
         self._centre_columns = np.sort(np.argsort(np.abs(ys))[:2])
 
@@ -92,9 +97,12 @@ class SyncedPolicy(GeometricController):
         command = proprio[:, PROPRIO["command"]].copy()
         command[:, 1] = 0.0  # yaw rate: look straight ahead
         return self.plan_from_layers(
-            np.broadcast_to(h_f, heightmap.shape), np.broadcast_to(h_r, heightmap.shape), command,
-            proprio[:, PROPRIO["roll"]][:, 0], proprio[:, PROPRIO["pitch"]][:, 0],
-        )  # fmt: skip
+            np.broadcast_to(h_f, heightmap.shape),
+            np.broadcast_to(h_r, heightmap.shape),
+            command,
+            proprio[:, PROPRIO["roll"]][:, 0],
+            proprio[:, PROPRIO["pitch"]][:, 0],
+        )
 
     def _flipper_actions(self, proprio: np.ndarray, heightmap: np.ndarray, obs: Obs) -> np.ndarray:
         # not the env's reference: in residual mode, express the angles as a residual on it
@@ -161,9 +169,13 @@ class ResidualRandomPolicy(GeometricController):
         **geometric_kwargs: Any,
     ) -> None:
         super().__init__(
-            spec=spec, action_mode=action_mode, control=control, control_dt_s=control_dt_s,
-            residual_scale=residual_scale, **geometric_kwargs,
-        )  # fmt: skip
+            spec=spec,
+            action_mode=action_mode,
+            control=control,
+            control_dt_s=control_dt_s,
+            residual_scale=residual_scale,
+            **geometric_kwargs,
+        )
         self.rng = np.random.default_rng(seed)
 
     def _residual(self, n: int) -> np.ndarray:

@@ -273,7 +273,11 @@ class GeometricController(AngleActionPolicy):
             ("skeleton_step_m", skeleton_step_m),
             ("gradient_step_m", gradient_step_m),
         ):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not (math.isfinite(value) and value > 0)
+            ):
                 raise ValueError(f"{name}={value!r} must be a finite number > 0")
         if not (math.isfinite(contact_tol_m) and contact_tol_m >= 0):
             raise ValueError(f"contact_tol_m={contact_tol_m!r} must be a finite number >= 0")
@@ -313,7 +317,9 @@ class GeometricController(AngleActionPolicy):
     def layers(self, heightmap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(h_F, h_R) of a (n, H, W) or (H, W) heightmap, same shape, from :mod:`crawler_gym.terrain.gridmap`."""
         h = np.asarray(heightmap, dtype=np.float64)
-        h_f = expansion_layer(h, self.gridmap_params.resolution_m, self.spec.pulley_radius_m, self.expansion_margin_cells)
+        h_f = expansion_layer(
+            h, self.gridmap_params.resolution_m, self.spec.pulley_radius_m, self.expansion_margin_cells
+        )
         h_r = smoothed_layer(h, self.gridmap_params)
         return np.asarray(h_f, dtype=np.float64), np.asarray(h_r, dtype=np.float64)
 
@@ -345,7 +351,8 @@ class GeometricController(AngleActionPolicy):
         # Per observation the pose is a few dozen scalars: plain Python is ~10x cheaper than NumPy calls here.
         value, sample = self._sample.value, self._sample
         poses = [
-            self._target_pose(functools.partial(value, h_r[i]), *command[i].tolist(), *tilt[i].tolist()) for i in range(n)
+            self._target_pose(functools.partial(value, h_r[i]), *command[i].tolist(), *tilt[i].tolist())
+            for i in range(n)
         ]
         pose = np.array(poses).reshape(n, 6)
         frames = np.array([self._skeleton_frame(sample, *p) for p in poses]).reshape(n, 3, 4, 3)
@@ -408,10 +415,14 @@ class GeometricController(AngleActionPolicy):
 
         v, omega = (float(u) for u in command)
         x, y, yaw, z, roll, pitch = self._target_pose(height, v, omega, float(roll_rad), float(pitch_rad))
-        frame = self._skeleton_frame(level.f_sampler, px + c * x - s * y, py + s * x + c * y, yaw_rad + yaw, z + pz, roll, pitch)
+        frame = self._skeleton_frame(
+            level.f_sampler, px + c * x - s * y, py + s * x + c * y, yaw_rad + yaw, z + pz, roll, pitch
+        )
         angles, found = self._flipper_angles(level.h_f, np.array(frame).reshape(1, 3, 4, 3), clamp=True)
         angles = self._on_action_grid(angles)
-        plan = GeometricPlan(np.array([[x, y]]), np.array([yaw]), np.array([z]), np.array([roll]), np.array([pitch]), angles, found)
+        plan = GeometricPlan(
+            np.array([[x, y]]), np.array([yaw]), np.array([z]), np.array([roll]), np.array([pitch]), angles, found
+        )
         self.last_plan = plan
         return plan.single()
 
@@ -433,14 +444,20 @@ class GeometricController(AngleActionPolicy):
             return self._plan_on_levels(proprio)
         h_f, h_r = self.layers(heightmap)
         return self.plan_from_layers(
-            h_f, h_r, proprio[:, PROPRIO["command"]], proprio[:, PROPRIO["roll"]][:, 0], proprio[:, PROPRIO["pitch"]][:, 0]
+            h_f,
+            h_r,
+            proprio[:, PROPRIO["command"]],
+            proprio[:, PROPRIO["roll"]][:, 0],
+            proprio[:, PROPRIO["pitch"]][:, 0],
         )
 
     def _plan_on_levels(self, proprio: np.ndarray) -> GeometricPlan:
         """Plans of a batch whose observation i is the current step of ``self._levels[i]``."""
         n, levels = proprio.shape[0], self._levels
         if n != len(levels):
-            raise ValueError(f"this controller reads the level maps of {len(levels)} env(s), got a batch of {n} observations")
+            raise ValueError(
+                f"this controller reads the level maps of {len(levels)} env(s), got a batch of {n} observations"
+            )
         command = proprio[:, PROPRIO["command"]].tolist()
         roll, pitch = proprio[:, PROPRIO["roll"]][:, 0].tolist(), proprio[:, PROPRIO["pitch"]][:, 0].tolist()
         plans = [self.plan_on_level(*levels[i].map_view(), command[i], roll[i], pitch[i]) for i in range(n)]
@@ -466,12 +483,19 @@ class GeometricController(AngleActionPolicy):
         x, y = self._joints_xy[0]
         reach = math.hypot(abs(x) + self.spec.flipper_length_m, abs(y)) + MAX_LOOKAHEAD_M + PATCH_GRID.resolution_m
         g = PATCH_GRID
-        room = min(-g.x_min_m, g.x_min_m + g.shape[0] * g.resolution_m, -g.y_min_m, g.y_min_m + g.shape[1] * g.resolution_m)
+        room = min(
+            -g.x_min_m, g.x_min_m + g.shape[0] * g.resolution_m, -g.y_min_m, g.y_min_m + g.shape[1] * g.resolution_m
+        )
         if reach > room:
             raise ValueError(f"the flippers reach {reach:.2f} m from the body centre, beyond the patch ({room:.2f} m)")
 
     def _target_pose(
-        self, height: Callable[[float, float], float], v_mps: float, omega_radps: float, roll_rad: float, pitch_rad: float
+        self,
+        height: Callable[[float, float], float],
+        v_mps: float,
+        omega_radps: float,
+        roll_rad: float,
+        pitch_rad: float,
     ) -> tuple[float, float, float, float, float, float]:
         """(x, y, yaw, z, roll, pitch) of the target pose (base frame); ``height(x, y)``: h_R at a base-frame point."""
         cos_pitch = math.cos(pitch_rad)
@@ -504,13 +528,24 @@ class GeometricController(AngleActionPolicy):
             out += (z + r20 * jx + r21 * jy, d * r20, r22)
         return out
 
-    def _flipper_angles(self, h_f: np.ndarray, frames: np.ndarray, clamp: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def _flipper_angles(
+        self, h_f: np.ndarray, frames: np.ndarray, clamp: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(n, 4) largest touching angle per flipper and (n, 4) whether any candidate touched
         (:func:`crawler_gym.control.skeleton_kernel.largest_touching_angles`)."""
         n = frames.shape[0]
         angles, found = np.empty((n, 4)), np.empty((n, 4), dtype=np.bool_)
         largest_touching_angles(
-            np.ascontiguousarray(h_f, dtype=np.float64), np.ascontiguousarray(frames, dtype=np.float64), self._s_cos,
-            self._s_sin, self.angles_rad, self.contact_tol_m, clamp, self.interpolate, self.spec.flipper_min_rad, angles, found,
-        )  # fmt: skip
+            np.ascontiguousarray(h_f, dtype=np.float64),
+            np.ascontiguousarray(frames, dtype=np.float64),
+            self._s_cos,
+            self._s_sin,
+            self.angles_rad,
+            self.contact_tol_m,
+            clamp,
+            self.interpolate,
+            self.spec.flipper_min_rad,
+            angles,
+            found,
+        )
         return angles, found

@@ -94,16 +94,35 @@ class CrawlerEnv(gym.Env, EzPickle):
             allowed = [n for n in inspect.signature(CrawlerEnv.__init__).parameters if n not in ("self", "unknown")]
             raise TypeError(f"unknown argument(s) {sorted(unknown)} for {type(self).__name__}; allowed: {allowed}")
         EzPickle.__init__(
-            self, difficulty, split, terrain, action_mode, control, render_mode,
-            speed_range_mps=speed_range_mps, yaw_rate_loop=yaw_rate_loop, residual_scale=residual_scale,
-            heightmap_noise_m=heightmap_noise_m, proprio_noise_std=proprio_noise_std,
-            progress_weight=progress_weight, tilt_weight=tilt_weight,
-            roll_threshold_deg=roll_threshold_deg, pitch_threshold_deg=pitch_threshold_deg,
-            angular_speed_weight=angular_speed_weight, effort_weight=effort_weight,
-            jerk_weight=jerk_weight, collision_weight=collision_weight, goal_bonus=goal_bonus,
-            tip_over_penalty=tip_over_penalty, tip_over_deg=tip_over_deg, stuck_time_s=stuck_time_s,
-            time_budget_factor=time_budget_factor, robot_spec=robot_spec, domain_randomization=domain_randomization, render_size=render_size,
-        )  # fmt: skip
+            self,
+            difficulty,
+            split,
+            terrain,
+            action_mode,
+            control,
+            render_mode,
+            speed_range_mps=speed_range_mps,
+            yaw_rate_loop=yaw_rate_loop,
+            residual_scale=residual_scale,
+            heightmap_noise_m=heightmap_noise_m,
+            proprio_noise_std=proprio_noise_std,
+            progress_weight=progress_weight,
+            tilt_weight=tilt_weight,
+            roll_threshold_deg=roll_threshold_deg,
+            pitch_threshold_deg=pitch_threshold_deg,
+            angular_speed_weight=angular_speed_weight,
+            effort_weight=effort_weight,
+            jerk_weight=jerk_weight,
+            collision_weight=collision_weight,
+            goal_bonus=goal_bonus,
+            tip_over_penalty=tip_over_penalty,
+            tip_over_deg=tip_over_deg,
+            stuck_time_s=stuck_time_s,
+            time_budget_factor=time_budget_factor,
+            robot_spec=robot_spec,
+            domain_randomization=domain_randomization,
+            render_size=render_size,
+        )
         self.robot_spec = check.robot_spec(robot_spec)
         self.randomization = DomainRandomization.from_config(domain_randomization, self.robot_spec)
         self._robot_dynamics: dict[str, float] | None = None
@@ -119,7 +138,10 @@ class CrawlerEnv(gym.Env, EzPickle):
         # The class lists every mode (gym.make reads it); an env lists the modes it can render here,
         # as Gymnasium's check_env makes each listed one: without a display, "human" cannot open a window.
         if not gui_display_available():
-            self.metadata = {**self.metadata, "render_modes": [m for m in self.metadata["render_modes"] if m != "human"]}
+            self.metadata = {
+                **self.metadata,
+                "render_modes": [m for m in self.metadata["render_modes"] if m != "human"],
+            }
         self.speed_range_mps = check.speed_range(speed_range_mps, robot_spec)
         self.heightmap_noise_m = check.real("heightmap_noise_m", heightmap_noise_m, 0.0)
         self.proprio_noise_std = check.real("proprio_noise_std", proprio_noise_std, 0.0)
@@ -147,7 +169,9 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._yaw_loop = YawRateLoop(robot_spec, CONTROL_DT_S) if use_loop else None
         self._stuck = StuckDetector(self.termination)
         self._sim: Any = None
-        self._reference: Any = None  # reference_controller(robot_spec, its true level map), built on first use in residual mode
+        self._reference: Any = (
+            None  # reference_controller(robot_spec, its true level map), built on first use in residual mode
+        )
         self.terrain: Any = None
         self._costs = EpisodeCosts(self.robot_spec, CONTROL_DT_S)
         self._refused_step: str | None = BEFORE_FIRST_RESET  # why step() must wait for a reset; None in an episode
@@ -203,9 +227,10 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._speed_mps = float(self.np_random.uniform(*self.speed_range_mps))
         self._command = (self._speed_mps, 0.0)
         self._time_budget_s = (
-            None if self.time_budget_factor is None
+            None
+            if self.time_budget_factor is None
             else time_budget_s(self._course_length_m, self._speed_mps, self.time_budget_factor)
-        )  # fmt: skip
+        )
         if self._yaw_loop is not None:
             self._yaw_loop.reset()
         self._measured_yaw_rate = 0.0
@@ -240,7 +265,10 @@ class CrawlerEnv(gym.Env, EzPickle):
         if self._yaw_loop is not None:
             s = self._state
             omega = self._yaw_loop.belt_yaw_rate(
-                omega, self._measured_yaw_rate, float(np.mean(s.flipper_angles_rad)), tilt_rad(s.roll_rad, s.pitch_rad),
+                omega,
+                self._measured_yaw_rate,
+                float(np.mean(s.flipper_angles_rad)),
+                tilt_rad(s.roll_rad, s.pitch_rad),
                 self._on_obstacle,
             )
         sim.set_drive(v, omega)
@@ -278,7 +306,11 @@ class CrawlerEnv(gym.Env, EzPickle):
         self._update_command()
         obs = self._observe()
         self._costs.add_attitude(state, self._clean_obs["heightmap"])
-        out_of_time = reason is None and self._time_budget_s is not None and self._steps * CONTROL_DT_S >= self._time_budget_s - 1e-9
+        out_of_time = (
+            reason is None
+            and self._time_budget_s is not None
+            and self._steps * CONTROL_DT_S >= self._time_budget_s - 1e-9
+        )
         if reason is not None:
             self._refused_step = f"step() was called after the episode terminated ({reason})"
         elif out_of_time:
@@ -362,7 +394,11 @@ class CrawlerEnv(gym.Env, EzPickle):
         from crawler_gym.terrain import generate_terrain
 
         generate_terrain(
-            self.family, np.random.default_rng(0), difficulty=0.5, overrides=self.terrain_overrides, spec=self.robot_spec
+            self.family,
+            np.random.default_rng(0),
+            difficulty=0.5,
+            overrides=self.terrain_overrides,
+            spec=self.robot_spec,
         )
 
     def _course_progress_m(self, position_m) -> float:
@@ -417,7 +453,9 @@ class CrawlerEnv(gym.Env, EzPickle):
                     proprio + rng.normal(0.0, self.proprio_noise_std, proprio.shape), -PROPRIO_HIGH, PROPRIO_HIGH
                 ).astype(np.float32),
                 "heightmap": np.clip(
-                    heights + rng.normal(0.0, self.heightmap_noise_m, heights.shape), -HEIGHTMAP_CLIP_M, HEIGHTMAP_CLIP_M
+                    heights + rng.normal(0.0, self.heightmap_noise_m, heights.shape),
+                    -HEIGHTMAP_CLIP_M,
+                    HEIGHTMAP_CLIP_M,
                 ).astype(np.float32),
             }
         self._last_obs = obs

@@ -52,7 +52,6 @@ class TruncationGuard(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return result
 
 
-
 def _passive_checkers(env: gym.Env) -> list[PassiveEnvChecker]:
     """The PassiveEnvChecker wrappers inside ``env`` (gym.make adds one).
 

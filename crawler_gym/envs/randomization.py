@@ -38,21 +38,32 @@ class Parameter:
 
 
 PARAMETERS: dict[str, Parameter] = {
-    "friction_scale": Parameter(1.0, 0.25, 1.5, "belt mu_k (along, across) and mu_s scaled together; nominal "
-                                "0.8 / 1.0. 0.25: wet or dusty floors; above 1.5 the explicit stick element nears "
-                                "its stability bound"),
+    "friction_scale": Parameter(
+        1.0,
+        0.25,
+        1.5,
+        "belt mu_k (along, across) and mu_s scaled together; nominal "
+        "0.8 / 1.0. 0.25: wet or dusty floors; above 1.5 the explicit stick element nears "
+        "its stability bound",
+    ),
     "body_mass_scale": Parameter(1.0, 0.5, 2.0, "body mass (hull with battery packs, tracks; nominal 22 kg) scaled"),
     "flipper_mass_scale": Parameter(1.0, 0.5, 2.0, "each flipper's mass (nominal 1.5 kg) scaled"),
-    "com_offset_x_m": Parameter(0.0, -0.03, 0.03, "body centre of mass moved forward (m; the URDF's base inertial "
-                                "origin moves, the flippers' 6 kg stay), drawn to 1 mm"),
+    "com_offset_x_m": Parameter(
+        0.0,
+        -0.03,
+        0.03,
+        "body centre of mass moved forward (m; the URDF's base inertial "
+        "origin moves, the flippers' 6 kg stay), drawn to 1 mm",
+    ),
     "com_offset_y_m": Parameter(0.0, -0.03, 0.03, "body centre of mass moved left (m)"),
     "com_offset_z_m": Parameter(0.0, -0.02, 0.02, "body centre of mass moved up (m)"),
     "flipper_torque_scale": Parameter(1.0, 0.25, 2.0, "flipper joint torque limit (nominal 60 N m) scaled"),
     "flipper_speed_scale": Parameter(1.0, 0.25, 2.0, "flipper joint speed limit (nominal 1 rad/s) scaled"),
     "belt_force_scale": Parameter(1.0, 0.25, 2.0, "belt motor force limit a side (nominal 180 N) scaled"),
-    "belt_speed_scale": Parameter(1.0, 0.25, 2.0, "belt top speed (nominal 0.6 m/s) scaled; binds only on "
-                                  "commands above it"),
-}  # fmt: skip
+    "belt_speed_scale": Parameter(
+        1.0, 0.25, 2.0, "belt top speed (nominal 0.6 m/s) scaled; binds only on commands above it"
+    ),
+}
 
 # Why these ranges: rubber on dry concrete has mu_k 0.6-0.85 (friction_scale 0.75-1.1 gives mu_k
 # 0.60-0.88, mu_s 0.75-1.1); payloads add up to 15 % and a lighter build weighs 10 % less; a payload
@@ -92,8 +103,10 @@ class DomainRandomization:
             if name in self.ranges:
                 lo, hi = _quantum_steps(*self.ranges[name])
                 if lo > hi:
-                    raise ValueError(f"domain_randomization[{name!r}] = {self.ranges[name]!r} holds no multiple of "
-                                     f"{COM_OFFSET_QUANTUM_M} m: centre-of-mass offsets are drawn to 1 mm")  # fmt: skip
+                    raise ValueError(
+                        f"domain_randomization[{name!r}] = {self.ranges[name]!r} holds no multiple of "
+                        f"{COM_OFFSET_QUANTUM_M} m: centre-of-mass offsets are drawn to 1 mm"
+                    )
         # ``spec``: the robot the ranges apply to; no range depends on it since offsets move the URDF's
         # inertial origin (any offset in PARAMETERS' bounds is exact), kept for the callers.
         del spec
@@ -105,12 +118,16 @@ class DomainRandomization:
             return None
         if isinstance(config, str):
             if config not in NAMED_RANGES:
-                raise ValueError(f"domain_randomization={config!r} is no named range set; allowed: {sorted(NAMED_RANGES)}, "
-                                 "a dict {name: (low, high)} or None")  # fmt: skip
+                raise ValueError(
+                    f"domain_randomization={config!r} is no named range set; allowed: {sorted(NAMED_RANGES)}, "
+                    "a dict {name: (low, high)} or None"
+                )
             return cls(NAMED_RANGES[config], spec)
         if not isinstance(config, dict):
-            raise ValueError(f"domain_randomization must be None, a name in {sorted(NAMED_RANGES)} or a dict "
-                             f"{{name: (low, high)}}, got {config!r}")  # fmt: skip
+            raise ValueError(
+                f"domain_randomization must be None, a name in {sorted(NAMED_RANGES)} or a dict "
+                f"{{name: (low, high)}}, got {config!r}"
+            )
         unknown = sorted(set(config) - set(PARAMETERS))
         if unknown:
             raise ValueError(f"unknown domain_randomization parameter(s) {unknown}; allowed: {list(PARAMETERS)}")
@@ -137,7 +154,9 @@ class DomainRandomization:
             values[name] = p.nominal if low_high is None else float(rng.uniform(*low_high))
             if low_high is not None and name in _COM_NAMES:
                 lo, hi = _quantum_steps(*low_high)
-                values[name] = round(min(max(round(values[name] / COM_OFFSET_QUANTUM_M), lo), hi) * COM_OFFSET_QUANTUM_M, 9)
+                values[name] = round(
+                    min(max(round(values[name] / COM_OFFSET_QUANTUM_M), lo), hi) * COM_OFFSET_QUANTUM_M, 9
+                )
         scales = {k: v for k, v in values.items() if k not in _COM_NAMES}
         dynamics = RobotDynamics(com_offset_m=tuple(values[n] for n in _COM_NAMES), **scales)
         return dynamics, values

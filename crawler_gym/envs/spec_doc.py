@@ -44,12 +44,17 @@ def _action_table() -> str:
     return _table(
         ("index", "meaning", "absolute", "delta", "residual"),
         [
-            ("0..3", "flippers FL, FR, RL, RR", "target = a * 90 deg (0 level)",
-             f"target += a * max speed * {CONTROL_DT_S} s", "target = controller + a * residual_scale * 90 deg"),
+            (
+                "0..3",
+                "flippers FL, FR, RL, RR",
+                "target = a * 90 deg (0 level)",
+                f"target += a * max speed * {CONTROL_DT_S} s",
+                "target = controller + a * residual_scale * 90 deg",
+            ),
             ("4", "forward speed (control='full')", "v = a * belt_max_speed", "same", "same"),
             ("5", "yaw rate (control='full')", "omega = a * max_yaw_rate", "same", "same"),
         ],
-    )  # fmt: skip
+    )
 
 
 def _argument_table(env_cls: type) -> str:
@@ -65,7 +70,10 @@ def _argument_table(env_cls: type) -> str:
 def _terrain_table(family: str) -> str:
     from crawler_gym.terrain import parameter_table
 
-    rows = [(f"`{r['name']}`", r["range"], r["unit"], r["difficulty"], r["doc"]) for r in (p.table_row() for p in parameter_table(family))]
+    rows = [
+        (f"`{r['name']}`", r["range"], r["unit"], r["difficulty"], r["doc"])
+        for r in (p.table_row() for p in parameter_table(family))
+    ]
     return _table(("parameter", "range", "unit", "difficulty scaling", "meaning"), rows)
 
 
@@ -100,7 +108,7 @@ def build_docstring(env_cls: type, family: str, description: str, env_id: str) -
         "## Domain randomisation (`domain_randomization=`)\n"
         + inspect.cleandoc(RANDOMIZATION_DOC.split("\n", 2)[2])
         + "\n\n"
-        + _table(("parameter", "allowed", "`\"default\"`", "meaning"), randomization_table()),
+        + _table(("parameter", "allowed", '`"default"`', "meaning"), randomization_table()),
         "## Version history\n- v0: first release.",
     ]
     return "\n\n".join(sections)

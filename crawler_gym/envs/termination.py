@@ -84,7 +84,9 @@ def physics_broken(position_m: np.ndarray, linear_velocity: np.ndarray, params: 
     return not (math.isfinite(x + y + z) and math.isfinite(speed)) or speed > params.max_speed_mps
 
 
-def out_of_bounds(position_m: np.ndarray, bounds_xy_m: tuple[float, float, float, float], params: TerminationParams) -> bool:
+def out_of_bounds(
+    position_m: np.ndarray, bounds_xy_m: tuple[float, float, float, float], params: TerminationParams
+) -> bool:
     x, y, z = (float(c) for c in position_m)
     xmin, xmax, ymin, ymax = bounds_xy_m
     return bool(not (xmin <= x <= xmax and ymin <= y <= ymax) or z < -params.fall_depth_m)

@@ -46,7 +46,9 @@ class EpisodeBackend(Protocol):
     parallel: bool  # jobs run beside one another: each keeps to one BLAS / torch thread
     remote: bool  # jobs may run on other machines, with their own copy of the code and files
 
-    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Generator[tuple[Job, Any], None, None]:
+    def run(
+        self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr
+    ) -> Generator[tuple[Job, Any], None, None]:
         """``(job, function(job))`` for every job, in the order they finish; ``describe`` names a job in errors.
 
         An exception raised by ``function`` reaches the caller as it was raised; closing the
@@ -66,7 +68,9 @@ class LocalPoolBackend:
         self.n_workers = n_workers
         self.parallel = n_workers > 1
 
-    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Generator[tuple[Job, Any], None, None]:
+    def run(
+        self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr
+    ) -> Generator[tuple[Job, Any], None, None]:
         del describe  # a local worker's error carries the job in its own message
         if self.n_workers == 1 or len(jobs) <= 1:
             for job in jobs:  # in this process: no worker start-up, and a debugger sees the episode
@@ -74,7 +78,9 @@ class LocalPoolBackend:
             return
         context = multiprocessing.get_context("spawn")
         # The workers ignore Ctrl-C (a terminal sends it to them too): this process stops them instead.
-        pool = cf.ProcessPoolExecutor(max_workers=min(self.n_workers, len(jobs)), mp_context=context, initializer=_ignore_interrupts)
+        pool = cf.ProcessPoolExecutor(
+            max_workers=min(self.n_workers, len(jobs)), mp_context=context, initializer=_ignore_interrupts
+        )
         futures = {pool.submit(function, job): job for job in jobs}
         try:
             for future in cf.as_completed(futures):
@@ -128,7 +134,12 @@ class RayBackend:
     parallel = True
     remote = True
 
-    def __init__(self, address: str | None = None, max_in_flight: int | None = None, announce: Callable[[str], None] | None = None) -> None:
+    def __init__(
+        self,
+        address: str | None = None,
+        max_in_flight: int | None = None,
+        announce: Callable[[str], None] | None = None,
+    ) -> None:
         if max_in_flight is not None and max_in_flight < 1:
             raise ValueError(f"max_in_flight must be >= 1 (or None for no cap), got {max_in_flight!r}")
         self._ray = import_extra("ray", "the ray backend (--backend ray)")
@@ -143,7 +154,9 @@ class RayBackend:
             return from_env, "RAY_ADDRESS"
         return self.address, "address"
 
-    def run(self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr) -> Generator[tuple[Job, Any], None, None]:
+    def run(
+        self, function: Callable[[Job], Any], jobs: Sequence[Job], describe: Callable[[Job], str] = repr
+    ) -> Generator[tuple[Job, Any], None, None]:
         if not jobs:
             return
         ray = self._ray

@@ -32,37 +32,77 @@ from crawler_gym.usage import UsageError, import_extra, json_object, writable_di
 
 def add_episode_run_arguments(parser: argparse.ArgumentParser) -> None:
     """How episodes run (workers, cache, progress): shared by ``crawler-gym eval`` and ``paper``."""
-    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores; 1 = in process)")
-    parser.add_argument("--cache-dir", default=str(episode_cache_dir()),
-                        help=f"per-episode cache keyed by the code, so a re-run resumes (default: %(default)s; "
-                             f"${CACHE_ENV_VAR} moves it to ${CACHE_ENV_VAR}/episodes)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="worker processes (default: all cores; 1 = in process)"
+    )
+    parser.add_argument(
+        "--cache-dir",
+        default=str(episode_cache_dir()),
+        help=f"per-episode cache keyed by the code, so a re-run resumes (default: %(default)s; "
+        f"${CACHE_ENV_VAR} moves it to ${CACHE_ENV_VAR}/episodes)",
+    )
     parser.add_argument("--no-cache", action="store_true", help="run every episode again, keep no cache")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``crawler-gym eval`` options (outputs default to the untracked ``runs/eval/``)."""
-    parser.add_argument("--policy", action="append", default=None, metavar="P",
-                        help="policy spec (default geometric); repeat for several runs (training seeds) of one policy")
-    parser.add_argument("--suite", default="smoke", help="smoke | standard | validation | robustness | paper | path to a suite .yaml")
-    parser.add_argument("--out", default="runs/eval/results",
-                        help="folder for <policy>__<suite>.json (`crawler-gym leaderboard` ranks such files)")
+    parser.add_argument(
+        "--policy",
+        action="append",
+        default=None,
+        metavar="P",
+        help="policy spec (default geometric); repeat for several runs (training seeds) of one policy",
+    )
+    parser.add_argument(
+        "--suite", default="smoke", help="smoke | standard | validation | robustness | paper | path to a suite .yaml"
+    )
+    parser.add_argument(
+        "--out",
+        default="runs/eval/results",
+        help="folder for <policy>__<suite>.json (`crawler-gym leaderboard` ranks such files)",
+    )
     parser.add_argument("--plots-dir", default="runs/eval/plots", help="folder for the PNG plots")
     parser.add_argument("--no-plots", action="store_true", help="do not draw plots")
-    parser.add_argument("--name", default=None,
-                        help="the policy's name in results and leaderboard (default: a model's run folder, e.g. "
-                             "ppo-residual-CrawlerMixed-v0-s0 for its model.zip; with several --policy their common part)")
-    parser.add_argument("--kind", choices=["reference", "baseline", "agent"], default=None,
-                        help="leaderboard kind (default: reference for geometric, baseline for fixed/synced/random, else agent)")
-    parser.add_argument("--runs", type=int, nargs="+", default=None, help="run ids (training seeds) of the --policy flags, default 0 1 ...")
+    parser.add_argument(
+        "--name",
+        default=None,
+        help="the policy's name in results and leaderboard (default: a model's run folder, e.g. "
+        "ppo-residual-CrawlerMixed-v0-s0 for its model.zip; with several --policy their common part)",
+    )
+    parser.add_argument(
+        "--kind",
+        choices=["reference", "baseline", "agent"],
+        default=None,
+        help="leaderboard kind (default: reference for geometric, baseline for fixed/synced/random, else agent)",
+    )
+    parser.add_argument(
+        "--runs",
+        type=int,
+        nargs="+",
+        default=None,
+        help="run ids (training seeds) of the --policy flags, default 0 1 ...",
+    )
     parser.add_argument("--env", dest="env_id", default=None, help="evaluate only the suite's entries of this env id")
-    parser.add_argument("--env-label", default=None, help="the leaderboard's env column (default: the agent's training env or the suite's envs)")
-    parser.add_argument("--env-kwargs", type=json_object, default=None,
-                        help='JSON of extra gym.make kwargs, e.g. \'{"action_mode": "residual"}\'')
-    parser.add_argument("--backend", choices=BACKEND_NAMES, default="local",
-                        help="where episodes run: local worker processes, or a Ray cluster (RAY_ADDRESS; unset: a local "
-                             "Ray instance; --workers then caps the episodes in flight)")
-    add_episode_run_arguments(parser)  # fmt: skip
+    parser.add_argument(
+        "--env-label",
+        default=None,
+        help="the leaderboard's env column (default: the agent's training env or the suite's envs)",
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        type=json_object,
+        default=None,
+        help='JSON of extra gym.make kwargs, e.g. \'{"action_mode": "residual"}\'',
+    )
+    parser.add_argument(
+        "--backend",
+        choices=BACKEND_NAMES,
+        default="local",
+        help="where episodes run: local worker processes, or a Ray cluster (RAY_ADDRESS; unset: a local "
+        "Ray instance; --workers then caps the episodes in flight)",
+    )
+    add_episode_run_arguments(parser)
 
 
 def _command_line(args: argparse.Namespace, specs: list[str]) -> str:
@@ -102,7 +142,9 @@ def _refuse_to_replace_another_policy(path: Path, specs: list[str]) -> None:
         previous = json.loads(path.read_text()).get("metadata", {}).get("policy_specs")
     except (OSError, ValueError, AttributeError):
         return  # no file, or a broken one: nothing to keep
-    if isinstance(previous, list) and [os.path.normpath(str(s)) for s in previous] != [os.path.normpath(s) for s in specs]:
+    if isinstance(previous, list) and [os.path.normpath(str(s)) for s in previous] != [
+        os.path.normpath(s) for s in specs
+    ]:
         raise UsageError(
             f"{path} holds the results of {previous}, not of {specs}: give --name to keep both, "
             "or delete the file to replace it"
@@ -115,11 +157,18 @@ def format_table(summaries: list[Any]) -> str:
     rows = [header]
     for s in summaries:
         ends = ", ".join(f"{k} {v}" for k, v in s.termination_counts.items())
-        rows.append((
-            str(s.key.get("family", "all")), str(s.key.get("bucket", "all")), str(s.episodes),
-            f"{100 * s.success.estimate:5.1f} % [{100 * s.success.low:4.1f}, {100 * s.success.high:5.1f}]",
-            f"{s.mean_progress:.2f}", f"{100 * s.tip_over_rate:.0f} %", f"{s.mean_flipper_collisions:.2f}", ends,
-        ))  # fmt: skip
+        rows.append(
+            (
+                str(s.key.get("family", "all")),
+                str(s.key.get("bucket", "all")),
+                str(s.episodes),
+                f"{100 * s.success.estimate:5.1f} % [{100 * s.success.low:4.1f}, {100 * s.success.high:5.1f}]",
+                f"{s.mean_progress:.2f}",
+                f"{100 * s.tip_over_rate:.0f} %",
+                f"{s.mean_flipper_collisions:.2f}",
+                ends,
+            )
+        )
     return _aligned(rows)
 
 
@@ -136,18 +185,36 @@ def _cost_mean(costs: dict[str, Any], name: str, digits: int, interval: bool = F
 def format_cost_table(summaries: list[Any]) -> str:
     """Plain-text table of what success cost: means over each group's successful episodes
     (``GroupSummary.costs_of_success``), the per-metre ones with their 95 % bootstrap interval."""
-    header = ("family", "successes", "energy J/m", "power W", "wall contact s/m", "collisions/m",
-              "max roll / pitch over terrain deg", "rate RMS rad/s", "jerk RMS rad/s^3")  # fmt: skip
+    header = (
+        "family",
+        "successes",
+        "energy J/m",
+        "power W",
+        "wall contact s/m",
+        "collisions/m",
+        "max roll / pitch over terrain deg",
+        "rate RMS rad/s",
+        "jerk RMS rad/s^3",
+    )
     rows = [header]
     for s in summaries:
         c = s.costs_of_success
-        attitude = " / ".join(_cost_mean(c, f"max_abs_{axis}_over_terrain_rad", 1, scale=180.0 / math.pi) for axis in ("roll", "pitch"))
-        rows.append((
-            str(s.key.get("family", "all")), str(s.successes), _cost_mean(c, "energy_j_per_m", 1, interval=True),
-            _cost_mean(c, "mean_flipper_power_w", 1), _cost_mean(c, "flipper_wall_contact_s_per_m", 3, interval=True),
-            _cost_mean(c, "flipper_collisions_per_m", 3), attitude, _cost_mean(c, "rms_angular_rate_radps", 3),
-            _cost_mean(c, "rms_flipper_jerk_radps3", 0),
-        ))  # fmt: skip
+        attitude = " / ".join(
+            _cost_mean(c, f"max_abs_{axis}_over_terrain_rad", 1, scale=180.0 / math.pi) for axis in ("roll", "pitch")
+        )
+        rows.append(
+            (
+                str(s.key.get("family", "all")),
+                str(s.successes),
+                _cost_mean(c, "energy_j_per_m", 1, interval=True),
+                _cost_mean(c, "mean_flipper_power_w", 1),
+                _cost_mean(c, "flipper_wall_contact_s_per_m", 3, interval=True),
+                _cost_mean(c, "flipper_collisions_per_m", 3),
+                attitude,
+                _cost_mean(c, "rms_angular_rate_radps", 3),
+                _cost_mean(c, "rms_flipper_jerk_radps3", 0),
+            )
+        )
     return _aligned(rows)
 
 
@@ -181,10 +248,17 @@ def run(args: argparse.Namespace) -> int:
     _refuse_to_replace_another_policy(results_path(args.out, name, suite.name), specs)
     try:
         records = evaluate(
-            specs, suite, n_workers=args.workers, cache_dir=None if args.no_cache else args.cache_dir,
-            progress=not args.no_progress, name=name, runs=args.runs, env_kwargs=args.env_kwargs, env_id=args.env_id,
+            specs,
+            suite,
+            n_workers=args.workers,
+            cache_dir=None if args.no_cache else args.cache_dir,
+            progress=not args.no_progress,
+            name=name,
+            runs=args.runs,
+            env_kwargs=args.env_kwargs,
+            env_id=args.env_id,
             backend=args.backend,
-        )  # fmt: skip
+        )
     except (EvaluationError, BackendError) as error:  # an env the suite cannot make, a failing user policy, no cluster
         raise UsageError(str(error)) from error
     except EvaluationInterrupted as interrupted:  # Ctrl-C: one line and the shell's status for SIGINT, not a traceback
@@ -193,17 +267,27 @@ def run(args: argparse.Namespace) -> int:
 
     by_bucket = aggregate(records, by=("family", "bucket"), bucket_edges=suite.bucket_edges)
     total = aggregate(records, by=())
-    print(f"\n{name} ({kind}) on suite {suite.name!r}: {len(records)} episodes, runs {sorted({r.run for r in records})}")
+    print(
+        f"\n{name} ({kind}) on suite {suite.name!r}: {len(records)} episodes, runs {sorted({r.run for r in records})}"
+    )
     print(format_table(by_bucket + total))
     print("\nwhat success cost (means over the successful episodes, 95 % bootstrap interval in brackets):")
     print(format_cost_table(aggregate(records, by=("family",)) + total))
 
     runs = sorted({r.run for r in records})
     meta = make_metadata(
-        name, kind, suite.name, runs, _command_line(args, specs), policy_specs=specs,
-        env=_env_label(args, specs, records), split=suite.split, suite_source=suite.source, bucket_edges=suite.bucket_edges,
+        name,
+        kind,
+        suite.name,
+        runs,
+        _command_line(args, specs),
+        policy_specs=specs,
+        env=_env_label(args, specs, records),
+        split=suite.split,
+        suite_source=suite.source,
+        bucket_edges=suite.bucket_edges,
         suite_entries=[e.entry_id for e in suite.entries],
-    )  # fmt: skip
+    )
     path = write_results(results_path(args.out, name, suite.name), records, meta)
     print(f"\nresults: {path}")
     if not args.no_plots:
@@ -221,5 +305,7 @@ def write_policy_plots(records: list[Any], name: str, suite: str, plots_dir: str
     stem = f"{safe_name(name)}__{safe_name(suite)}"
     written = [plots.save_figure(plots.success_by_family({name: records}), folder / f"{stem}_success_by_family.png")]
     if plots.step_points(records)[0].size:
-        written.append(plots.save_figure(plots.traversability_maps({name: records}), folder / f"{stem}_traversability.png"))
+        written.append(
+            plots.save_figure(plots.traversability_maps({name: records}), folder / f"{stem}_traversability.png")
+        )
     return written

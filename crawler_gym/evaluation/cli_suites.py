@@ -19,5 +19,9 @@ def run(args: argparse.Namespace) -> int:
     for path in sorted(suites_dir().glob("*.yaml")):
         suite = load_suite(path)
         cells = Counter(e.family for e in {(e.family, e.cell): e for e in suite.entries}.values())
-        print(json.dumps({"suite": suite.name, "split": suite.split, "episodes": len(suite), "cells_by_family": dict(cells)}))
+        print(
+            json.dumps(
+                {"suite": suite.name, "split": suite.split, "episodes": len(suite), "cells_by_family": dict(cells)}
+            )
+        )
     return 0

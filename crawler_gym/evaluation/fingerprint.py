@@ -19,10 +19,19 @@ from pathlib import Path
 # files (:func:`crawler_gym.evaluation.policies.policy_cache_id`). Reports, figures, the leaderboard
 # and the command lines are left out: rewording a report reuses cached episodes.
 EPISODE_CODE: tuple[str, ...] = (
-    "robot", "sim", "terrain", "envs", "control", "*.py",
-    "evaluation/protocol.py", "evaluation/policies.py", "evaluation/models.py", "evaluation/metrics.py",
-    "evaluation/suites.py", "evaluation/fingerprint.py",
-)  # fmt: skip
+    "robot",
+    "sim",
+    "terrain",
+    "envs",
+    "control",
+    "*.py",
+    "evaluation/protocol.py",
+    "evaluation/policies.py",
+    "evaluation/models.py",
+    "evaluation/metrics.py",
+    "evaluation/suites.py",
+    "evaluation/fingerprint.py",
+)
 
 
 @functools.cache
@@ -45,7 +54,9 @@ def source_fingerprint(package_root: str | Path) -> str:
         folder = root / pattern
         matched = list(folder.rglob("*.py")) if folder.is_dir() else list(root.glob(pattern))
         if not matched:
-            raise RuntimeError(f"EPISODE_CODE entry {pattern!r} matches no source under {root}: update the list in {__name__}")
+            raise RuntimeError(
+                f"EPISODE_CODE entry {pattern!r} matches no source under {root}: update the list in {__name__}"
+            )
         files.update(matched)
     digest = hashlib.sha256()
     for path in sorted(files):

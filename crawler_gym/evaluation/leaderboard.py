@@ -103,7 +103,9 @@ def _task_outcomes(records: Iterable[EpisodeRecord], edges: Sequence[float]) -> 
     return {run: {t: np.asarray(v) for t, v in tasks.items()} for run, tasks in cells.items()}
 
 
-def task_success_rates(records: Iterable[EpisodeRecord], edges: Sequence[float] = DEFAULT_BUCKET_EDGES) -> dict[Task, float]:
+def task_success_rates(
+    records: Iterable[EpisodeRecord], edges: Sequence[float] = DEFAULT_BUCKET_EDGES
+) -> dict[Task, float]:
     """Success rate per task, averaged over runs (each run weighs the same)."""
     per_run = _task_outcomes(records, edges)
     tasks = sorted({t for cells in per_run.values() for t in cells})
@@ -249,7 +251,9 @@ def compute_rows(
     return rows, used
 
 
-def _improvement_over(records: Sequence[EpisodeRecord], reference: Sequence[EpisodeRecord], edges: Sequence[float]) -> float | None:
+def _improvement_over(
+    records: Sequence[EpisodeRecord], reference: Sequence[EpisodeRecord], edges: Sequence[float]
+) -> float | None:
     """rliable's average P(X > Y) over the tasks both have, on per-run success rates."""
     x_cells, y_cells = _task_outcomes(records, edges), _task_outcomes(reference, edges)
     tasks = sorted(set.intersection(*(set(c) for c in x_cells.values()), *(set(c) for c in y_cells.values())))
@@ -268,9 +272,20 @@ def _env_label(records: Sequence[EpisodeRecord]) -> str:
 # --- rendering -------------------------------------------------------------------------------------
 
 COLUMNS: tuple[str, ...] = (
-    "policy", "kind", "env", "success [CI]", "normalised score [CI]", "progress", "tip-overs",
-    "flipper collisions", "seeds", "episodes", "commit", "code", "command",
-)  # fmt: skip
+    "policy",
+    "kind",
+    "env",
+    "success [CI]",
+    "normalised score [CI]",
+    "progress",
+    "tip-overs",
+    "flipper collisions",
+    "seeds",
+    "episodes",
+    "commit",
+    "code",
+    "command",
+)
 
 
 def percent_text(interval: Interval) -> str:
@@ -293,9 +308,20 @@ def render_rows(rows: Sequence[Row]) -> list[str]:
     lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "|".join("---" for _ in COLUMNS) + "|"]
     for r in rows:
         cells = [
-            r.policy, r.kind, r.env, percent_text(r.success), score_text(r), f"{r.progress:.2f}", f"{100 * r.tip_over_rate:.1f} %",
-            f"{r.flipper_collisions:.2f}", str(r.seeds), str(r.episodes), f"`{r.commit}`", f"`{r.code}`", f"`{r.command}`",
-        ]  # fmt: skip
+            r.policy,
+            r.kind,
+            r.env,
+            percent_text(r.success),
+            score_text(r),
+            f"{r.progress:.2f}",
+            f"{100 * r.tip_over_rate:.1f} %",
+            f"{r.flipper_collisions:.2f}",
+            str(r.seeds),
+            str(r.episodes),
+            f"`{r.commit}`",
+            f"`{r.code}`",
+            f"`{r.command}`",
+        ]
         lines.append("| " + " | ".join(markdown_cell(c) for c in cells) + " |")
     return lines
 
@@ -319,7 +345,9 @@ def suite_edges(suite: str, results: Sequence[Results]) -> tuple[float, ...]:
     """Difficulty-bucket edges stored with the results (all files of a suite must agree)."""
     found = {tuple(r.metadata.get("bucket_edges") or DEFAULT_BUCKET_EDGES) for r in results}
     if len(found) > 1:
-        raise ResultsError(f"results of suite {suite!r} disagree on bucket_edges: {sorted(found)}; re-run them with one suite file")
+        raise ResultsError(
+            f"results of suite {suite!r} disagree on bucket_edges: {sorted(found)}; re-run them with one suite file"
+        )
     return tuple(float(e) for e in found.pop())
 
 
@@ -339,12 +367,18 @@ def provenance(rows: Sequence[Row]) -> list[str]:
     if not rows:
         return []
     if len(codes) == 1 and codes[0] != "unknown":
-        return [f"Every row ran under one code fingerprint, `{codes[0]}` (the hash of the episode code, "
-                "`crawler_gym.evaluation.fingerprint.code_fingerprint`).", ""]  # fmt: skip
+        return [
+            f"Every row ran under one code fingerprint, `{codes[0]}` (the hash of the episode code, "
+            "`crawler_gym.evaluation.fingerprint.code_fingerprint`).",
+            "",
+        ]
     by_code = {c: [r.policy for r in rows if r.code == c] for c in codes}
     listed = "; ".join(f"`{c}`: " + ", ".join(f"`{p}`" for p in ps) for c, ps in by_code.items())
-    return [f"**Rows ran under {len(codes)} code fingerprints** ({listed}): episodes from different code are not "
-            "comparable; re-run the stale rows.", ""]  # fmt: skip
+    return [
+        f"**Rows ran under {len(codes)} code fingerprints** ({listed}): episodes from different code are not "
+        "comparable; re-run the stale rows.",
+        "",
+    ]
 
 
 def render_partial(results: Sequence[Results], suite: str, shown: int = 5) -> list[str]:
@@ -352,15 +386,24 @@ def render_partial(results: Sequence[Results], suite: str, shown: int = 5) -> li
     partial = [r for r in results if r.coverage.partial]
     if not partial:
         return []
-    lines = [f"### Partial results, not ranked (`{suite}`)", "",
-             "A results file must hold every entry of its suite for each of its seeds; these do not.", "",
-             "| policy | file | coverage | missing |", "|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"### Partial results, not ranked (`{suite}`)",
+        "",
+        "A results file must hold every entry of its suite for each of its seeds; these do not.",
+        "",
+        "| policy | file | coverage | missing |",
+        "|---|---|---|---|",
+    ]
     for result in partial:
         coverage = result.coverage
         total = coverage.expected or 0
         seeds = result.metadata["seeds"]
         counts = [(run, total - len(coverage.missing.get(run, ()))) for run in seeds]
-        text = f"{counts[0][1]} of {total} entries" if len(seeds) == 1 else "; ".join(f"run {run}: {n} of {total} entries" for run, n in counts)
+        text = (
+            f"{counts[0][1]} of {total} entries"
+            if len(seeds) == 1
+            else "; ".join(f"run {run}: {n} of {total} entries" for run, n in counts)
+        )
         lacking = [e for run in seeds for e in coverage.missing.get(run, ())]
         lacking = list(dict.fromkeys(lacking))
         listed = ", ".join(lacking[:shown]) + (f" and {len(lacking) - shown} more" if len(lacking) > shown else "")
@@ -389,17 +432,22 @@ def render_comparison(
         # one level a cell (the robustness suite): the level bootstrap has nothing to resample
         single = {r.policy for r in ranked if r.records and _one_level_a_cell(r.records, edges)}
         rows = [
-            dataclasses.replace(r, score=None, score_method="") if r.score_method == "levels" and r.policy in single
-            else r for r in rows
-        ]  # fmt: skip
+            dataclasses.replace(r, score=None, score_method="")
+            if r.score_method == "levels" and r.policy in single
+            else r
+            for r in rows
+        ]
         rows.sort(key=lambda r: (-(r.score.estimate if r.score else -math.inf), -r.success.estimate, r.policy))
         used = used if any(r.score is not None for r in rows) else ()
         lines += [f"## Suite `{suite}`", ""]
         none = ["No complete results on this suite: the files below are partial."]
         lines += (render_rows(rows) if rows else none) + [""]
         if used:
-            lines += [f"Score over {len(used)} cells, normalised by `{reference_policy}`."
-                      + (" n/a: one run and one level a cell, nothing to resample." if single else ""), ""]  # fmt: skip
+            lines += [
+                f"Score over {len(used)} cells, normalised by `{reference_policy}`."
+                + (" n/a: one run and one level a cell, nothing to resample." if single else ""),
+                "",
+            ]
         elif rows and single:
             lines += ["No normalised score: one level a cell leaves the level bootstrap nothing to resample.", ""]
         elif rows:

@@ -80,25 +80,47 @@ DEFAULT_BUCKET_EDGES: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 
 # The cost keys of info a record copies (from the episode's last info; None where the env has none).
 INFO_COST_KEYS: tuple[str, ...] = (
-    "flipper_wall_contact_s", "distance_driven_m", "progress_m",
-    "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
-    "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad",
-    "rms_angular_rate_radps", "rms_flipper_jerk_radps3", "stall_time_s",
-)  # fmt: skip
+    "flipper_wall_contact_s",
+    "distance_driven_m",
+    "progress_m",
+    "max_abs_roll_over_terrain_rad",
+    "rms_roll_over_terrain_rad",
+    "max_abs_pitch_over_terrain_rad",
+    "rms_pitch_over_terrain_rad",
+    "rms_angular_rate_radps",
+    "rms_flipper_jerk_radps3",
+    "stall_time_s",
+)
 # The info keys of the episode's outcome a record copies likewise: the level's time budget (None
 # when the episode had only the registered time limit).
 INFO_OUTCOME_KEYS: tuple[str, ...] = ("time_budget_s",)
 # Below this path length an episode has no per-metre costs (None): see the module docstring.
 MIN_DISTANCE_FOR_RATES_M = 0.1
 # The record fields computed from the others (EpisodeRecord.__post_init__).
-DERIVED_FIELDS: tuple[str, ...] = ("flipper_collisions_per_m", "flipper_wall_contact_s_per_m", "energy_j_per_m", "mean_flipper_power_w")
+DERIVED_FIELDS: tuple[str, ...] = (
+    "flipper_collisions_per_m",
+    "flipper_wall_contact_s_per_m",
+    "energy_j_per_m",
+    "mean_flipper_power_w",
+)
 # The record fields summarised as means with intervals (GroupSummary.costs and .costs_of_success).
 COST_FIELDS: tuple[str, ...] = (
-    "energy_j", "mean_flipper_power_w", "energy_j_per_m",
-    "flipper_collisions", "flipper_collisions_per_m", "flipper_wall_contact_s", "flipper_wall_contact_s_per_m",
-    "distance_driven_m", "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad",
-    "max_abs_pitch_over_terrain_rad", "rms_pitch_over_terrain_rad", "rms_angular_rate_radps", "rms_flipper_jerk_radps3", "stall_time_s",
-)  # fmt: skip
+    "energy_j",
+    "mean_flipper_power_w",
+    "energy_j_per_m",
+    "flipper_collisions",
+    "flipper_collisions_per_m",
+    "flipper_wall_contact_s",
+    "flipper_wall_contact_s_per_m",
+    "distance_driven_m",
+    "max_abs_roll_over_terrain_rad",
+    "rms_roll_over_terrain_rad",
+    "max_abs_pitch_over_terrain_rad",
+    "rms_pitch_over_terrain_rad",
+    "rms_angular_rate_radps",
+    "rms_flipper_jerk_radps3",
+    "stall_time_s",
+)
 # The cost intervals' bootstrap replicates; the generator is seeded (stats.bootstrap_rng) so that a summary
 # is a pure function of its records.
 COST_BOOTSTRAP_REPS = 2000
@@ -352,9 +374,13 @@ class EpisodeRecorder:
         for key in (*INFO_COST_KEYS, *INFO_OUTCOME_KEYS):
             value = info.get(key)
             if value is not None:
-                ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+                ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+                    value, (bool, np.bool_)
+                )
                 if not (ok and math.isfinite(value) and value >= 0):
-                    raise ValueError(f"info[{key!r}] = {value!r} (env {self.env_id!r}) must be a finite number >= 0 or absent")
+                    raise ValueError(
+                        f"info[{key!r}] = {value!r} (env {self.env_id!r}) must be a finite number >= 0 or absent"
+                    )
                 value = float(value)
             out[key] = value
         return out
@@ -362,7 +388,9 @@ class EpisodeRecorder:
     def _check_info(self, info: Mapping[str, Any]) -> None:
         missing = [key for key in REQUIRED_INFO_KEYS if key not in info]
         if missing:
-            raise KeyError(f"info lacks the contract keys {missing} (env {self.env_id!r}); every info needs {list(REQUIRED_INFO_KEYS)}")
+            raise KeyError(
+                f"info lacks the contract keys {missing} (env {self.env_id!r}); every info needs {list(REQUIRED_INFO_KEYS)}"
+            )
         reason = info["termination_reason"]
         if reason not in TERMINATION_REASONS:
             raise ValueError(f"info['termination_reason'] = {reason!r} is not one of {list(TERMINATION_REASONS)}")
@@ -385,7 +413,9 @@ class EpisodeRecorder:
             torque = np.asarray(info["flipper_torques_nm"], dtype=np.float64)
             speed = np.asarray(info["flipper_speeds_radps"], dtype=np.float64)
             if torque.shape != speed.shape:
-                raise ValueError(f"flipper_torques_nm {torque.shape} and flipper_speeds_radps {speed.shape} differ in shape")
+                raise ValueError(
+                    f"flipper_torques_nm {torque.shape} and flipper_speeds_radps {speed.shape} differ in shape"
+                )
             self._energy_j += float(np.sum(np.abs(torque * speed))) * self.dt_s
             self._energy_source = "torque_speed"
 

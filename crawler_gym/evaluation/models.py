@@ -98,7 +98,11 @@ def sb3_algorithm(path: str | Path) -> tuple[str, str]:
     module = policy_class.get("__module__") if isinstance(policy_class, dict) else None
     if module in _POLICY_MODULE_ALGOS:
         return _POLICY_MODULE_ALGOS[module]
-    if module in ("stable_baselines3.common.policies", "stable_baselines3.ppo.policies", "stable_baselines3.a2c.policies"):
+    if module in (
+        "stable_baselines3.common.policies",
+        "stable_baselines3.ppo.policies",
+        "stable_baselines3.a2c.policies",
+    ):
         # PPO and A2C share ActorCriticPolicy; only PPO stores a clip range.
         return ("stable_baselines3", "PPO" if "clip_range" in data else "A2C")
     raise PolicyError(
@@ -141,7 +145,9 @@ def model_setup(spec: str | Path) -> ModelSetup:
     zoo_dir = zoo_settings_dir(path)
     if zoo_dir is not None or _is_zoo_hub_folder(path.parent):
         return _zoo_setup(path, zoo_dir or path.parent)
-    run_dir = next((d for d in _run_dir_candidates(path) if (d / "args.yml").is_file() or (d / "config.yml").is_file()), None)
+    run_dir = next(
+        (d for d in _run_dir_candidates(path) if (d / "args.yml").is_file() or (d / "config.yml").is_file()), None
+    )
     if run_dir is not None:
         return _train_setup(path, run_dir)
     return ModelSetup(path, "zip", normalizer=_first_file(_normalizer_candidates(path, [path.parent])))
@@ -161,7 +167,9 @@ def _first_file(candidates: Sequence[Path]) -> Path | None:
     return next((c for c in candidates if c.is_file()), None)
 
 
-def _normalizer_candidates(path: Path, folders: Sequence[Path], names: Sequence[str] = ("vecnormalize.pkl",)) -> list[Path]:
+def _normalizer_candidates(
+    path: Path, folders: Sequence[Path], names: Sequence[str] = ("vecnormalize.pkl",)
+) -> list[Path]:
     """A checkpoint's own statistics first (SB3's ``<prefix>_vecnormalize_<N>_steps.pkl``), then the run's."""
     candidates = [path.with_name(f"{path.stem}_vecnormalize.pkl")]
     checkpoint = CHECKPOINT_RE.match(path.stem)
@@ -179,7 +187,9 @@ def _train_setup(path: Path, run_dir: Path) -> ModelSetup:
     env_id = args.get("env_id") or config.get("env_id")
     normalizer = _first_file(_normalizer_candidates(path, _run_dir_candidates(path)))
     if config.get("normalize") and normalizer is None:
-        raise PolicyError(f"{config_file} says the model was trained on normalised observations, but no vecnormalize.pkl is beside {path}")
+        raise PolicyError(
+            f"{config_file} says the model was trained on normalised observations, but no vecnormalize.pkl is beside {path}"
+        )
     settings = tuple(f for f in (config_file, args_file) if f.is_file())
     kwargs = _interface_kwargs(env_kwargs, str(env_id) if env_id else None, (), settings[0])
     return ModelSetup(path, "crawler-gym train", normalizer, settings, kwargs, str(env_id) if env_id else None)
@@ -189,13 +199,16 @@ def zoo_settings_dir(path: Path) -> Path | None:
     """rl-zoo's log layout: the one sub-folder beside the zip holding rl-zoo's ``args.yml`` (or, named
     as the zip, its ``config.yml``); a ``crawler-gym train`` run folder beside a zip is not one."""
     folders = [
-        d for d in sorted(path.parent.iterdir())
+        d
+        for d in sorted(path.parent.iterdir())
         if d.is_dir() and (_is_zoo_args(d / "args.yml") or (d.name == path.stem and (d / "config.yml").is_file()))
-    ]  # fmt: skip
+    ]
     named = [d for d in folders if d.name == path.stem]
     if named or len(folders) <= 1:
         return (named or folders or [None])[0]
-    raise PolicyError(f"{path} has several rl-zoo settings folders beside it ({[d.name for d in folders]}); keep the model's only")
+    raise PolicyError(
+        f"{path} has several rl-zoo settings folders beside it ({[d.name for d in folders]}); keep the model's only"
+    )
 
 
 def _is_zoo_hub_folder(folder: Path) -> bool:
@@ -261,7 +274,9 @@ def _mapping(value: Any, source: Path, key: str) -> dict[str, Any]:
     return dict(value)
 
 
-def _interface_kwargs(env_kwargs: dict[str, Any], env_id: str | None, packages: Sequence[str], source: Path) -> tuple[tuple[str, Any], ...]:
+def _interface_kwargs(
+    env_kwargs: dict[str, Any], env_id: str | None, packages: Sequence[str], source: Path
+) -> tuple[tuple[str, Any], ...]:
     """The env kwargs a model is scored with: its interface; every kwarg must exist on the trained env."""
     if env_id is not None:
         allowed = _trained_env_parameters(env_id, tuple(packages), source)
@@ -333,14 +348,24 @@ def _settings_loader() -> type:
         return {**dict((fields.get("args") or [[]])[0]), **(fields.get("dictitems") or {})}
 
     def env_name(loader: yaml.SafeLoader, node: yaml.Node) -> str:
-        fields = loader.construct_mapping(node, deep=True) if isinstance(node, yaml.MappingNode) else {"args": loader.construct_sequence(node)}
+        fields = (
+            loader.construct_mapping(node, deep=True)
+            if isinstance(node, yaml.MappingNode)
+            else {"args": loader.construct_sequence(node)}
+        )
         return str((fields.get("state") or {}).get("_gym_id") or (fields.get("args") or [""])[0])
 
     def refuse(loader: yaml.SafeLoader, suffix: str, node: yaml.Node) -> Any:
-        raise yaml.constructor.ConstructorError(None, None, f"tag {node.tag!r} would build a Python object; refused", node.start_mark)
+        raise yaml.constructor.ConstructorError(
+            None, None, f"tag {node.tag!r} would build a Python object; refused", node.start_mark
+        )
 
     SettingsLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
-    SettingsLoader.add_constructor("tag:yaml.org,2002:python/tuple", lambda loader, node: loader.construct_sequence(node, deep=True))
-    SettingsLoader.add_constructor("tag:yaml.org,2002:python/object/new:huggingface_sb3.naming_schemes.EnvironmentName", env_name)
+    SettingsLoader.add_constructor(
+        "tag:yaml.org,2002:python/tuple", lambda loader, node: loader.construct_sequence(node, deep=True)
+    )
+    SettingsLoader.add_constructor(
+        "tag:yaml.org,2002:python/object/new:huggingface_sb3.naming_schemes.EnvironmentName", env_name
+    )
     SettingsLoader.add_multi_constructor("tag:yaml.org,2002:python/", refuse)
     return SettingsLoader

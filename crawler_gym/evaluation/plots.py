@@ -60,7 +60,11 @@ def _cell_edges(values: np.ndarray, bin_width: float) -> np.ndarray:
     step = float(np.min(np.diff(distinct)))
     multiples = (distinct - distinct[0]) / step
     cells = int(round(multiples[-1])) + 1
-    if distinct.size <= _MAX_DISCRETE and cells <= 2 * _MAX_DISCRETE and np.allclose(multiples, np.round(multiples), atol=1e-6):
+    if (
+        distinct.size <= _MAX_DISCRETE
+        and cells <= 2 * _MAX_DISCRETE
+        and np.allclose(multiples, np.round(multiples), atol=1e-6)
+    ):
         return distinct[0] + step * (np.arange(cells + 1) - 0.5)
     lo = math.floor(values.min() / bin_width) * bin_width
     hi = math.ceil(values.max() / bin_width + 1e-9) * bin_width
@@ -68,7 +72,11 @@ def _cell_edges(values: np.ndarray, bin_width: float) -> np.ndarray:
 
 
 def success_grid(
-    height_m: np.ndarray, approach_deg: np.ndarray, success: np.ndarray, height_edges: np.ndarray, approach_edges: np.ndarray
+    height_m: np.ndarray,
+    approach_deg: np.ndarray,
+    success: np.ndarray,
+    height_edges: np.ndarray,
+    approach_edges: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(successes, episodes) per cell, shape (len(height_edges) - 1, len(approach_edges) - 1)."""
     shape = (len(height_edges) - 1, len(approach_edges) - 1)
@@ -95,14 +103,30 @@ def draw_traversability(
     ax.set_xlabel("approach angle (deg, 0 = head-on)")
     ax.set_ylabel("step height (m, < 0 = down)")
     if height.size == 0:
-        ax.text(0.5, 0.5, "no step episodes with\nheight_m and approach_deg", ha="center", va="center", transform=ax.transAxes)
+        ax.text(
+            0.5,
+            0.5,
+            "no step episodes with\nheight_m and approach_deg",
+            ha="center",
+            va="center",
+            transform=ax.transAxes,
+        )
         return None
     h_edges = height_edges if height_edges is not None else _cell_edges(height, height_bin_m)
     a_edges = approach_edges if approach_edges is not None else _cell_edges(approach, approach_bin_deg)
     wins, total = success_grid(height, approach, success, h_edges, a_edges)
     with np.errstate(invalid="ignore", divide="ignore"):
         rate = np.where(total > 0, wins / total, np.nan)
-    image = ax.pcolormesh(a_edges, h_edges, np.ma.masked_invalid(rate), cmap="RdYlGn", vmin=0.0, vmax=1.0, edgecolors="white", linewidth=0.5)
+    image = ax.pcolormesh(
+        a_edges,
+        h_edges,
+        np.ma.masked_invalid(rate),
+        cmap="RdYlGn",
+        vmin=0.0,
+        vmax=1.0,
+        edgecolors="white",
+        linewidth=0.5,
+    )
     ax.set_facecolor("#dddddd")  # cells without episodes
     for i in range(total.shape[0]):
         for j in range(total.shape[1]):

@@ -156,7 +156,9 @@ def factory_source_files(spec: str) -> tuple[Path, ...]:
     except (ImportError, ValueError) as error:
         raise PolicyError(f"cannot import module {module_name!r} of policy {spec!r}: {error}") from None
     if found is None:
-        raise PolicyError(f"cannot import module {module_name!r} of policy {spec!r}: no module of that name on sys.path (nor in {os.getcwd()})")
+        raise PolicyError(
+            f"cannot import module {module_name!r} of policy {spec!r}: no module of that name on sys.path (nor in {os.getcwd()})"
+        )
     if not found.has_location or not found.origin:
         return ()
     module_file = Path(found.origin).resolve()
@@ -166,7 +168,12 @@ def factory_source_files(spec: str) -> tuple[Path, ...]:
     top_spec = found if top == module_name else importlib.util.find_spec(top)
     locations = list(top_spec.submodule_search_locations or []) if top_spec is not None else []
     if locations:
-        files = {p.resolve() for root in locations for p in Path(root).rglob("*") if p.is_file() and _is_source(p.relative_to(root))}
+        files = {
+            p.resolve()
+            for root in locations
+            for p in Path(root).rglob("*")
+            if p.is_file() and _is_source(p.relative_to(root))
+        }
         return tuple(sorted(files | {module_file}))
     folder = module_file.parent
     if folder.name in ("site-packages", "dist-packages"):
@@ -190,7 +197,9 @@ def policy_env_kwargs(spec: str) -> dict[str, Any]:
 
 
 @functools.lru_cache(maxsize=4)
-def _load_sb3_cached(path: str, normalizer_path: str | None, stamp: tuple[tuple[str, int, int], ...]) -> tuple[Any, Any]:
+def _load_sb3_cached(
+    path: str, normalizer_path: str | None, stamp: tuple[tuple[str, int, int], ...]
+) -> tuple[Any, Any]:
     """(model, VecNormalize or None); cached per worker so a model loads once, not per episode."""
     del stamp  # part of the cache key only: a replaced zip or statistics file is loaded again
     package, class_name = sb3_algorithm(path)
@@ -206,7 +215,9 @@ def _load_sb3_cached(path: str, normalizer_path: str | None, stamp: tuple[tuple[
         if os.environ.get("OMP_NUM_THREADS") == "1":
             sys.modules["torch"].set_num_threads(1)
     except Exception as error:  # noqa: BLE001 - SB3 raises many kinds on a damaged file
-        raise PolicyError(f"cannot load {path!r} with {class_name}.load (corrupt or incompatible file): {error}") from None
+        raise PolicyError(
+            f"cannot load {path!r} with {class_name}.load (corrupt or incompatible file): {error}"
+        ) from None
     normalizer = None
     if normalizer_path is not None:
         import pickle
@@ -269,9 +280,13 @@ def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
     try:
         policy = factory(env)
     except Exception as error:  # noqa: BLE001 - user code
-        raise PolicyError(f"policy factory {spec!r} failed when called with the env: {type(error).__name__}: {error}") from error
+        raise PolicyError(
+            f"policy factory {spec!r} failed when called with the env: {type(error).__name__}: {error}"
+        ) from error
     if not callable(getattr(policy, "predict", None)):
-        raise PolicyError(f"{spec!r} returned {type(policy).__name__}, which has no predict(obs, state, episode_start, deterministic)")
+        raise PolicyError(
+            f"{spec!r} returned {type(policy).__name__}, which has no predict(obs, state, episode_start, deterministic)"
+        )
     return policy
 
 

@@ -106,7 +106,9 @@ def control_dt_s(env: Any) -> float:
             return float(value)
     fps = (getattr(env, "metadata", None) or {}).get("render_fps")
     if not fps:
-        raise EvaluationError(f"cannot tell the control period of {env}: set metadata['render_fps'] or a control_dt_s attribute")
+        raise EvaluationError(
+            f"cannot tell the control period of {env}: set metadata['render_fps'] or a control_dt_s attribute"
+        )
     return 1.0 / float(fps)
 
 
@@ -128,7 +130,12 @@ def episode_env_kwargs(task: EpisodeTask) -> dict[str, Any]:
     a third-party env gets none of it), the suite entry's, then the caller's and the policy's."""
     entry = task.entry
     own_env = entry.env_id.split(":", 1)[-1] in ENV_IDS
-    kwargs: dict[str, Any] = {**(EVALUATION_ENV_KWARGS if own_env else {}), **entry.env_kwargs, **task.env_kwargs, "split": task.split}
+    kwargs: dict[str, Any] = {
+        **(EVALUATION_ENV_KWARGS if own_env else {}),
+        **entry.env_kwargs,
+        **task.env_kwargs,
+        "split": task.split,
+    }
     if entry.max_episode_steps is not None:
         kwargs["max_episode_steps"] = entry.max_episode_steps
     elif own_env and kwargs.get("time_budget_factor") is not None:
@@ -164,10 +171,17 @@ def run_episode(task: EpisodeTask) -> EpisodeRecord:
         if family == "mixed":  # CrawlerMixed draws a family per level and reports it
             family = family_of(entry.env_id, info.get("terrain")) if isinstance(info.get("terrain"), dict) else family
         recorder = EpisodeRecorder(
-            policy=task.policy_name, env_id=entry.env_id, family=family, dt_s=control_dt_s(env),
-            difficulty=entry.difficulty, level_seed=entry.level_seed, suite=task.suite, entry_id=entry.entry_id, run=task.run,
+            policy=task.policy_name,
+            env_id=entry.env_id,
+            family=family,
+            dt_s=control_dt_s(env),
+            difficulty=entry.difficulty,
+            level_seed=entry.level_seed,
+            suite=task.suite,
+            entry_id=entry.entry_id,
+            run=task.run,
             cell=entry.cell,
-        )  # fmt: skip
+        )
         recorder.reset(obs, info)
         state: Any = None
         episode_start = np.ones((1,), dtype=bool)
@@ -180,7 +194,9 @@ def run_episode(task: EpisodeTask) -> EpisodeRecord:
     except (PolicyError, EvaluationError):
         raise
     except Exception as error:
-        raise EvaluationError(f"suite {task.suite!r} entry {entry.entry_id!r} with policy {task.policy_spec!r}: {type(error).__name__}: {error}") from error
+        raise EvaluationError(
+            f"suite {task.suite!r} entry {entry.entry_id!r} with policy {task.policy_spec!r}: {type(error).__name__}: {error}"
+        ) from error
     finally:
         env.close()
 
@@ -207,14 +223,20 @@ def _run_episode_elsewhere(task: EpisodeTask, driver_code: str, driver_policy_id
     driver's: the driver caches the record under its own code fingerprint and policy id."""
     here, host = code_fingerprint(), socket.gethostname()
     if here != driver_code:
-        raise EvaluationError(f"crawler_gym on {host} (code {here}) is not the driver's (code {driver_code}): install the same version on every node")
+        raise EvaluationError(
+            f"crawler_gym on {host} (code {here}) is not the driver's (code {driver_code}): install the same version on every node"
+        )
     try:
         policy_id = policy_cache_id(task.policy_spec)
     except PolicyError as error:
-        raise PolicyError(f"on {host}: {error}; every node must see the driver's model files at the same path") from None
+        raise PolicyError(
+            f"on {host}: {error}; every node must see the driver's model files at the same path"
+        ) from None
     if policy_id != driver_policy_ids[task.policy_spec]:
-        raise PolicyError(f"policy {task.policy_spec!r} on {host} ({policy_id}) is not the driver's ({driver_policy_ids[task.policy_spec]}): "
-                          "every node must see the same model files at the same path")  # fmt: skip
+        raise PolicyError(
+            f"policy {task.policy_spec!r} on {host} ({policy_id}) is not the driver's ({driver_policy_ids[task.policy_spec]}): "
+            "every node must see the same model files at the same path"
+        )
     return _run_episode_dict(task)
 
 
@@ -238,7 +260,9 @@ def _read_cache(path: Path) -> EpisodeRecord | None:
 
 def _write_cache(path: Path, record: EpisodeRecord, task: EpisodeTask) -> None:
     # atomic, under a temporary name of its own: two evaluations may share a cache folder
-    atomic_write_text(path, json.dumps({"policy_spec": task.policy_spec, "entry": task.entry.entry_id, "record": record.to_dict()}))
+    atomic_write_text(
+        path, json.dumps({"policy_spec": task.policy_spec, "entry": task.entry.entry_id, "record": record.to_dict()})
+    )
 
 
 def evaluate(
@@ -288,9 +312,13 @@ def evaluate(
     if n_workers is not None and int(n_workers) < 1:
         raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
     runner = make_backend(backend, None if n_workers is None else int(n_workers), announce=progress)
-    selected = [e for e in the_suite.entries if (entries is None or entries(e)) and (env_id is None or e.env_id == env_id)]
+    selected = [
+        e for e in the_suite.entries if (entries is None or entries(e)) and (env_id is None or e.env_id == env_id)
+    ]
     if not selected:
-        raise ValueError(f"no entries of suite {the_suite.name!r} selected (env_id={env_id!r}); its env ids: {the_suite.env_ids}")
+        raise ValueError(
+            f"no entries of suite {the_suite.name!r} selected (env_id={env_id!r}); its env ids: {the_suite.env_ids}"
+        )
 
     tasks: list[EpisodeTask] = []
     cache_ids: list[str] = []
@@ -302,7 +330,17 @@ def evaluate(
         cache_id = policy_cache_id(spec)
         for entry in selected:
             tasks.append(
-                EpisodeTask(spec, label, the_suite.name, the_suite.split, entry, merged, run, len(tasks), single_thread=runner.parallel)
+                EpisodeTask(
+                    spec,
+                    label,
+                    the_suite.name,
+                    the_suite.split,
+                    entry,
+                    merged,
+                    run,
+                    len(tasks),
+                    single_thread=runner.parallel,
+                )
             )
             cache_ids.append(cache_id)
 
@@ -321,7 +359,9 @@ def evaluate(
     episode: Callable[[EpisodeTask], dict[str, Any]] = _run_episode_dict
     if runner.remote:
         policy_ids = {task.policy_spec: cache_id for task, cache_id in zip(tasks, cache_ids)}
-        episode = functools.partial(_run_episode_elsewhere, driver_code=code_fingerprint(), driver_policy_ids=policy_ids)
+        episode = functools.partial(
+            _run_episode_elsewhere, driver_code=code_fingerprint(), driver_policy_ids=policy_ids
+        )
     bar = _progress_bar(len(tasks), len(results), f"{label} on {the_suite.name}", progress)
     finished = runner.run(episode, [task for task, _ in todo], describe=_describe_task)
     try:
@@ -348,7 +388,9 @@ def _relabel(record: EpisodeRecord, name: str) -> EpisodeRecord:
     return EpisodeRecord.from_dict(data)
 
 
-def _finish(results: dict[int, EpisodeRecord], task: EpisodeTask, path: Path | None, record: EpisodeRecord, bar: Any) -> None:
+def _finish(
+    results: dict[int, EpisodeRecord], task: EpisodeTask, path: Path | None, record: EpisodeRecord, bar: Any
+) -> None:
     results[task.index] = record
     if path is not None:
         _write_cache(path, record, task)

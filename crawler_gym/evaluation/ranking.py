@@ -212,8 +212,15 @@ def paired_headlines(
             gap = estimates[i] - estimates[ref_index]
             difference = percentile_interval(gap, replicates[i] - replicates[ref_index], confidence)
         success = percentile_interval(estimates[i], replicates[i], confidence)
-        out[policy] = Headline(policy, success, difference, len(shared),
-                               len({cell_of[level] for level in shared}), len(shown), tuple(families))  # fmt: skip
+        out[policy] = Headline(
+            policy,
+            success,
+            difference,
+            len(shared),
+            len({cell_of[level] for level in shared}),
+            len(shown),
+            tuple(families),
+        )
     return out
 
 
@@ -231,7 +238,9 @@ def format_cost(interval: Interval | None, column: CostColumn) -> str:
 def format_share(interval: Interval, signed: bool = False, unit: str = "") -> str:
     """A share in percent (points for a difference) with its interval: ``87.7 % [85.1, 90.1]``."""
     sign = "+" if signed else ""
-    return f"{100 * interval.estimate:{sign}.1f}{unit} [{100 * interval.low:{sign}.1f}, {100 * interval.high:{sign}.1f}]"
+    return (
+        f"{100 * interval.estimate:{sign}.1f}{unit} [{100 * interval.low:{sign}.1f}, {100 * interval.high:{sign}.1f}]"
+    )
 
 
 def headline_text(headline: Headline) -> tuple[str, str]:
@@ -301,17 +310,31 @@ def render_ranking(
     if not rows:
         return []
     versus = f"difference to `{reference}` (points) [CI]" if reference else "difference to the reference"
-    energy, roll, pitch = _column("energy_j_per_m"), _column("max_abs_roll_over_terrain_rad"), _column("max_abs_pitch_over_terrain_rad")
+    energy, roll, pitch = (
+        _column("energy_j_per_m"),
+        _column("max_abs_roll_over_terrain_rad"),
+        _column("max_abs_pitch_over_terrain_rad"),
+    )
     headline_body = [
-        [r.policy, *headline_text(r.headline), format_cost(r.costs[energy.field], energy),
-         format_cost(r.costs[roll.field], roll), format_cost(r.costs[pitch.field], pitch)]
+        [
+            r.policy,
+            *headline_text(r.headline),
+            format_cost(r.costs[energy.field], energy),
+            format_cost(r.costs[roll.field], roll),
+            format_cost(r.costs[pitch.field], pitch),
+        ]
         for r in rows
-    ]  # fmt: skip
+    ]
     lines = [f"### Headline: success with each family weighted once (`{suite}`)", ""]
-    lines += _table(["policy", "family-weighted success [CI]", versus, energy.heading, roll.heading, pitch.heading], headline_body)
+    lines += _table(
+        ["policy", "family-weighted success [CI]", versus, energy.heading, roll.heading, pitch.heading], headline_body
+    )
     h = rows[0].headline
-    counted = f" Counted: {h.levels} levels in the {h.cells} cells every row ran" + (
-        f" (families: {', '.join(h.families)})" if h.families else "") + "; costs as below, over every cell."
+    counted = (
+        f" Counted: {h.levels} levels in the {h.cells} cells every row ran"
+        + (f" (families: {', '.join(h.families)})" if h.families else "")
+        + "; costs as below, over every cell."
+    )
     note = HEADLINE_NOTE.format(protocol=f" ({protocol_doc})" if protocol_doc else "")
     lines += ["", note + counted, ""]
     lines += [f"### What the success cost (`{suite}`)", ""]
@@ -320,7 +343,12 @@ def render_ranking(
     return lines + ["", COST_NOTE, ""]
 
 
-README_COSTS: tuple[str, ...] = ("energy_j_per_m", "flipper_wall_contact_s_per_m", "max_abs_roll_over_terrain_rad", "max_abs_pitch_over_terrain_rad")
+README_COSTS: tuple[str, ...] = (
+    "energy_j_per_m",
+    "flipper_wall_contact_s_per_m",
+    "max_abs_roll_over_terrain_rad",
+    "max_abs_pitch_over_terrain_rad",
+)
 
 
 def readme_cells(row: RankingRow) -> list[str]:
@@ -334,14 +362,17 @@ def readme_headings(reference: str | None) -> list[str]:
     return ["family-weighted success [CI]", versus] + [_column(f).heading for f in README_COSTS]
 
 
-def reading_guide(rows: Sequence[RankingRow], reference: str | None,
-                  records_by_policy: Mapping[str, Sequence[EpisodeRecord]]) -> list[str]:
-    """"How to read it": what this board's numbers show, written from them (Markdown lines)."""
+def reading_guide(
+    rows: Sequence[RankingRow], reference: str | None, records_by_policy: Mapping[str, Sequence[EpisodeRecord]]
+) -> list[str]:
+    """ "How to read it": what this board's numbers show, written from them (Markdown lines)."""
     if not rows:
         return []
     out = ["### How to read it", ""]
     best = rows[0]
-    out.append(f"- **Success.** `{best.policy}` has the highest headline, {format_share(best.headline.success, unit=' %')}.")
+    out.append(
+        f"- **Success.** `{best.policy}` has the highest headline, {format_share(best.headline.success, unit=' %')}."
+    )
     if reference is not None:
         above = [r.policy for r in rows if r.headline.difference is not None and r.headline.difference.low > 0]
         below = [r.policy for r in rows if r.headline.difference is not None and r.headline.difference.high < 0]
@@ -360,8 +391,10 @@ def reading_guide(rows: Sequence[RankingRow], reference: str | None,
     if versus is None and len(rows) > 1:
         versus = rows[1]
     if versus is not None:
-        out.append("- **Cost.** " + _cost_comparison(best, versus) + "; read the cost columns beside the success "
-                   "column, and the leaderboard's cost-aware score for one number.")
+        out.append(
+            "- **Cost.** " + _cost_comparison(best, versus) + "; read the cost columns beside the success "
+            "column, and the leaderboard's cost-aware score for one number."
+        )
     cells = discriminating_cells(records_by_policy)
     outcomes: dict[tuple[str, str], set[bool]] = {}
     for records in records_by_policy.values():
@@ -369,8 +402,10 @@ def reading_guide(rows: Sequence[RankingRow], reference: str | None,
             outcomes.setdefault(cell_key(r), set()).add(bool(r.success))
     always = sum(1 for seen in outcomes.values() if seen == {True})
     never = sum(1 for seen in outcomes.values() if seen == {False})
-    out.append(f"- **Cells.** {len(cells)} of the {len(outcomes)} cells discriminate between these rows; every row "
-               f"always succeeds in {always} and never in {never}: those add nothing to any difference (pale in the per-cell figure).")
+    out.append(
+        f"- **Cells.** {len(cells)} of the {len(outcomes)} cells discriminate between these rows; every row "
+        f"always succeeds in {always} and never in {never}: those add nothing to any difference (pale in the per-cell figure)."
+    )
     return out + [""]
 
 
@@ -383,7 +418,9 @@ def _cost_comparison(first: RankingRow, other: RankingRow) -> str:
         ratio = f" ({energy.estimate / energy_o.estimate:.1f} x)" if energy_o.estimate > 0 else ""
         parts.append(f"{energy.estimate:.1f} J of flipper work per metre against {energy_o.estimate:.1f}{ratio}")
     if roll is not None and roll_o is not None:
-        parts.append(f"{RAD_TO_DEG * roll.estimate:.1f} deg of largest roll beyond the terrain against {RAD_TO_DEG * roll_o.estimate:.1f}")
+        parts.append(
+            f"{RAD_TO_DEG * roll.estimate:.1f} deg of largest roll beyond the terrain against {RAD_TO_DEG * roll_o.estimate:.1f}"
+        )
     if not parts:
         return f"the records of `{first.policy}` or `{other.policy}` carry no costs"
     return f"`{first.policy}`'s successes cost " + " and ".join(parts) + f" for `{other.policy}`'s"

@@ -82,7 +82,16 @@ EPISODES_SUFFIX = ".episodes.jsonl.xz"
 KINDS: tuple[str, ...] = ("reference", "baseline", "agent")
 _SAFE_RE = re.compile(r"[^A-Za-z0-9_.-]+")
 _REQUIRED_METADATA = ("policy", "kind", "suite", "seeds", "command")
-_TEXT_METADATA = ("suite_source", "split", "env", "git_commit", "code_fingerprint", "command", "crawler_gym_version", "created")
+_TEXT_METADATA = (
+    "suite_source",
+    "split",
+    "env",
+    "git_commit",
+    "code_fingerprint",
+    "command",
+    "crawler_gym_version",
+    "created",
+)
 
 
 class ResultsError(ValueError):
@@ -175,7 +184,9 @@ def git_commit(repo_dir: str | Path | None = None) -> str:
     """Short hash of HEAD of the repository holding ``repo_dir`` (``"unknown"`` outside git)."""
     cwd = Path(repo_dir) if repo_dir is not None else Path(__file__).resolve().parent
     try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=cwd, capture_output=True, text=True, timeout=10, check=True)
+        out = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=cwd, capture_output=True, text=True, timeout=10, check=True
+        )
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return out.stdout.strip() or "unknown"
@@ -326,7 +337,9 @@ def read_results(path: str | Path) -> Results:
 def read_stored(path: Path) -> tuple[dict[str, Any], list[Any]]:
     """A results file's JSON (its ``metadata`` a mapping) and its records as stored, of either format."""
     if path.name.endswith(EPISODES_SUFFIX):
-        raise ResultsError(f"{path} holds the episodes of a results file; read its header {path.name.removesuffix(EPISODES_SUFFIX)}.json")
+        raise ResultsError(
+            f"{path} holds the episodes of a results file; read its header {path.name.removesuffix(EPISODES_SUFFIX)}.json"
+        )
     try:
         data = json.loads(path.read_text())
     except FileNotFoundError:
@@ -335,7 +348,9 @@ def read_stored(path: Path) -> tuple[dict[str, Any], list[Any]]:
         raise ResultsError(f"{path}: not valid JSON ({error})") from None
     formats = (RESULTS_FORMAT, PLAIN_RESULTS_FORMAT)
     if not isinstance(data, dict) or data.get("format") not in formats:
-        raise ResultsError(f"{path}: not a crawler_gym results file (expected format {' or '.join(map(repr, formats))})")
+        raise ResultsError(
+            f"{path}: not a crawler_gym results file (expected format {' or '.join(map(repr, formats))})"
+        )
     if not isinstance(data.get("metadata"), dict):
         raise ResultsError(f"{path}: 'metadata' must be a mapping")
     if data["format"] == PLAIN_RESULTS_FORMAT:
@@ -352,12 +367,16 @@ def _read_episodes(header_path: Path, header: Mapping[str, Any]) -> list[Any]:
     if not isinstance(listed, dict) or not all(isinstance(listed.get(k), str) for k in ("file", "sha256")):
         raise ResultsError(f"{header_path}: 'episodes' must be a mapping with the episodes' 'file' name and 'sha256'")
     if Path(listed["file"]).name != listed["file"]:
-        raise ResultsError(f"{header_path}: episodes file {listed['file']!r} must be a bare file name (beside the header)")
+        raise ResultsError(
+            f"{header_path}: episodes file {listed['file']!r} must be a bare file name (beside the header)"
+        )
     path = header_path.with_name(listed["file"])
     try:
         packed = path.read_bytes()
     except FileNotFoundError:
-        raise ResultsError(f"{header_path}: its episodes file {str(path)!r} does not exist (a results file is both)") from None
+        raise ResultsError(
+            f"{header_path}: its episodes file {str(path)!r} does not exist (a results file is both)"
+        ) from None
     try:
         text = lzma.decompress(packed, format=lzma.FORMAT_XZ).decode("utf-8")
     except (lzma.LZMAError, UnicodeDecodeError) as error:
@@ -540,10 +559,14 @@ def _coverage(records: Sequence[EpisodeRecord], meta: Mapping[str, Any]) -> Cove
             where = f"record {i} (entry {record.entry_id!r}, run {record.run})"
             entry = by_id.get(record.entry_id)
             if entry is None:
-                raise ResultsError(f"{where}: not an entry of the built-in suite {builtin.name!r} (was it run with another suite file?)")
+                raise ResultsError(
+                    f"{where}: not an entry of the built-in suite {builtin.name!r} (was it run with another suite file?)"
+                )
             for name in ("env_id", "level_seed"):
                 if getattr(record, name) != getattr(entry, name):
-                    raise ResultsError(f"{where}: {name} {getattr(record, name)!r}, the suite's entry has {getattr(entry, name)!r}")
+                    raise ResultsError(
+                        f"{where}: {name} {getattr(record, name)!r}, the suite's entry has {getattr(entry, name)!r}"
+                    )
         expected: Sequence[str] | None = list(by_id)
     else:
         expected = meta.get("suite_entries")

@@ -49,7 +49,18 @@ _SUITE_KEYS = {"name", "description", "split", "bucket_edges", "defaults", "grou
 _DEFAULT_KEYS = {"env_kwargs", "max_episode_steps"}
 _GROUP_KEYS = {"env_id", "family", "cell", "terrain", "levels", "env_kwargs", "max_episode_steps", "tags"}
 _LEVEL_KEYS = {"difficulty", "level_seeds"}
-_ENTRY_KEYS = {"id", "env_id", "family", "cell", "difficulty", "level_seed", "terrain", "env_kwargs", "max_episode_steps", "tags"}
+_ENTRY_KEYS = {
+    "id",
+    "env_id",
+    "family",
+    "cell",
+    "difficulty",
+    "level_seed",
+    "terrain",
+    "env_kwargs",
+    "max_episode_steps",
+    "tags",
+}
 # Gym kwargs the protocol sets itself; a suite must not override them.
 _RESERVED_ENV_KWARGS = {"split", "render_mode"}
 
@@ -123,11 +134,15 @@ def resolve_suite_path(name_or_path: str | Path) -> Path:
         path = suites_dir() / f"{text}.yaml"
         if not path.is_file():
             available = sorted(p.stem for p in suites_dir().glob("*.yaml")) if suites_dir().is_dir() else []
-            raise SuiteError(f"no built-in suite named {text!r} (looked for {path}); available: {available}, or give a .yaml path")
+            raise SuiteError(
+                f"no built-in suite named {text!r} (looked for {path}); available: {available}, or give a .yaml path"
+            )
         return path
     path = Path(text).expanduser()
     if not path.is_file():
-        raise SuiteError(f"suite file {str(path)!r} does not exist; give one of {list(SUITE_NAMES)} or a path to a .yaml file")
+        raise SuiteError(
+            f"suite file {str(path)!r} does not exist; give one of {list(SUITE_NAMES)} or a path to a .yaml file"
+        )
     return path
 
 
@@ -147,7 +162,9 @@ def parse_suite(data: Any, source: str = "<dict>") -> Suite:
     """Validate a suite given as a mapping (the YAML document) and expand its groups."""
     where = source
     if not isinstance(data, Mapping):
-        raise SuiteError(f"{where}: a suite must be a mapping with keys {sorted(_SUITE_KEYS)}, got {type(data).__name__}")
+        raise SuiteError(
+            f"{where}: a suite must be a mapping with keys {sorted(_SUITE_KEYS)}, got {type(data).__name__}"
+        )
     _check_keys(data, _SUITE_KEYS, where)
     name = data.get("name")
     if not isinstance(name, str) or not _NAME_RE.match(name):
@@ -243,7 +260,12 @@ def _parse_entry(raw: Any, defaults: Mapping[str, Any], where: str) -> SuiteEntr
         raise SuiteError(f"{where}: 'env_id' must be a registered env id such as 'CrawlerStep-v0', got {env_id!r}")
     difficulty = raw.get("difficulty")
     if difficulty is not None:
-        if isinstance(difficulty, bool) or not isinstance(difficulty, (int, float)) or not math.isfinite(difficulty) or not 0.0 <= difficulty <= 1.0:
+        if (
+            isinstance(difficulty, bool)
+            or not isinstance(difficulty, (int, float))
+            or not math.isfinite(difficulty)
+            or not 0.0 <= difficulty <= 1.0
+        ):
             raise SuiteError(f"{where}: difficulty must be a number in [0, 1] or null, got {difficulty!r}")
         difficulty = float(difficulty)
     seed = raw.get("level_seed")
@@ -255,7 +277,9 @@ def _parse_entry(raw: Any, defaults: Mapping[str, Any], where: str) -> SuiteEntr
     env_kwargs = {**dict(defaults.get("env_kwargs") or {}), **dict(raw.get("env_kwargs") or {})}
     reserved = sorted(set(env_kwargs) & (_RESERVED_ENV_KWARGS | {"difficulty", "terrain"}))
     if reserved:
-        raise SuiteError(f"{where}: env_kwargs may not set {reserved} (the suite's split, the entry's difficulty and terrain set them)")
+        raise SuiteError(
+            f"{where}: env_kwargs may not set {reserved} (the suite's split, the entry's difficulty and terrain set them)"
+        )
     steps = raw.get("max_episode_steps", defaults.get("max_episode_steps"))
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
         raise SuiteError(f"{where}: max_episode_steps must be a positive integer or null, got {steps!r}")
@@ -290,7 +314,9 @@ def _check_unique(entries: Sequence[SuiteEntry], where: str) -> None:
     seen: dict[str, int] = {}
     for index, entry in enumerate(entries):
         if entry.entry_id in seen:
-            raise SuiteError(f"{where}: entry id {entry.entry_id!r} appears twice (scenarios {seen[entry.entry_id]} and {index}); ids must be unique")
+            raise SuiteError(
+                f"{where}: entry id {entry.entry_id!r} appears twice (scenarios {seen[entry.entry_id]} and {index}); ids must be unique"
+            )
         seen[entry.entry_id] = index
 
 

@@ -48,8 +48,15 @@ from crawler_gym.robot.spec import RobotSpec
 # + tips up); the default robot at 0.2 m/s on a 0.5 m radius (in place and on 1-1.5 m radii within
 # 0.02 with the tips down, within 0.05 level; raised, 0.68 in place to 1.0 on a 1.5 m radius).
 TURNING_SHARE: tuple[tuple[float, float], ...] = (
-    (-1.4, 0.32), (-1.2, 0.25), (-0.9, 0.18), (-0.6, 0.15), (-0.3, 0.13), (0.0, 0.40), (0.3, 0.74), (1.5, 0.71),
-)  # fmt: skip
+    (-1.4, 0.32),
+    (-1.2, 0.25),
+    (-0.9, 0.18),
+    (-0.6, 0.15),
+    (-0.3, 0.13),
+    (0.0, 0.40),
+    (0.3, 0.74),
+    (1.5, 0.71),
+)
 
 
 @dataclass(frozen=True)
@@ -93,8 +100,14 @@ class YawRateLoop:
     def reset(self) -> None:
         self._integral = 0.0
 
-    def belt_yaw_rate(self, wanted_radps: float, measured_radps: float, mean_flipper_rad: float = 0.0,
-                      tilt_rad: float = 0.0, on_obstacle: bool = False) -> float:  # fmt: skip
+    def belt_yaw_rate(
+        self,
+        wanted_radps: float,
+        measured_radps: float,
+        mean_flipper_rad: float = 0.0,
+        tilt_rad: float = 0.0,
+        on_obstacle: bool = False,
+    ) -> float:
         """The yaw rate to mix into belt speeds this period, for ``wanted_radps`` with the body
         having turned at ``measured_radps`` over the last period, its flippers at
         ``mean_flipper_rad`` on average, tilted ``tilt_rad`` from level, touching a terrain box

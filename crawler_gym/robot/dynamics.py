@@ -42,8 +42,15 @@ class RobotDynamics:
     belt_speed_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("friction_scale", "body_mass_scale", "flipper_mass_scale", "flipper_torque_scale",
-                     "flipper_speed_scale", "belt_force_scale", "belt_speed_scale"):  # fmt: skip
+        for name in (
+            "friction_scale",
+            "body_mass_scale",
+            "flipper_mass_scale",
+            "flipper_torque_scale",
+            "flipper_speed_scale",
+            "belt_force_scale",
+            "belt_speed_scale",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"RobotDynamics.{name} must be a finite number > 0, got {value!r}")
@@ -66,10 +73,15 @@ class RobotDynamics:
         at ``dt_s`` (its stiffness grows with mu_s)."""
         nominal = belt.resolved(spec)
         s = self.friction_scale
-        new_belt = BeltParams(**{**belt.__dict__, "friction": nominal.friction * s,
-                                 "lateral_friction": nominal.lateral_friction * s,
-                                 "static_friction": nominal.static_friction * s,
-                                 "max_force_n": nominal.max_force_n * self.belt_force_scale})  # fmt: skip
+        new_belt = BeltParams(
+            **{
+                **belt.__dict__,
+                "friction": nominal.friction * s,
+                "lateral_friction": nominal.lateral_friction * s,
+                "static_friction": nominal.static_friction * s,
+                "max_force_n": nominal.max_force_n * self.belt_force_scale,
+            }
+        )
         stability = new_belt.resolved(spec).stability_number(dt_s)
         if stability > 1.5:
             raise ValueError(

@@ -108,13 +108,22 @@ def hull_profile_xz_m(spec: RobotSpec) -> tuple[tuple[float, float], ...]:
     bottom = -spec.pulley_radius_m + spec.hull_clearance_m
     top = spec.pulley_radius_m
     c = spec.hull_nose_chamfer_m
-    points = ((-half + c, bottom), (half - c, bottom), (half, bottom + c), (half, top), (-half, top), (-half, bottom + c))
+    points = (
+        (-half + c, bottom),
+        (half - c, bottom),
+        (half, bottom + c),
+        (half, top),
+        (-half, top),
+        (-half, bottom + c),
+    )
     # A zero chamfer would repeat corners: keep each point once.
     return tuple(dict.fromkeys(points))
 
 
-def _composite_inertia(parts: list[tuple[float, tuple[float, float, float], tuple[float, float, float]]],
-                       centre: tuple[float, float, float]) -> tuple[float, float, float]:
+def _composite_inertia(
+    parts: list[tuple[float, tuple[float, float, float], tuple[float, float, float]]],
+    centre: tuple[float, float, float],
+) -> tuple[float, float, float]:
     """Principal inertia about ``centre`` of parts (mass, centre, principal inertia along the body
     axes) whose products of inertia cancel (the parts are placed symmetrically in x and y)."""
     total = np.zeros(3)
@@ -134,9 +143,14 @@ def body_inertials(spec: RobotSpec) -> dict[str, tuple[LinkInertial, tuple[float
     com_z = spec.body_mass_kg * spec.com_height_offset_m / m_hull
     nominal = (0.0, 0.0, spec.body_mass_kg * spec.com_height_offset_m / spec.base_mass_kg)  # base_com_m at no offset
     parts = [(m_hull, (0.0, 0.0, com_z), _box_inertia(m_hull, hull_size_m(spec)))]
-    parts += [(m_battery, (x, 0.0, 0.0), _box_inertia(m_battery, BATTERY_SIZE_M)) for x in (spec.battery_x_m, -spec.battery_x_m)]
+    parts += [
+        (m_battery, (x, 0.0, 0.0), _box_inertia(m_battery, BATTERY_SIZE_M))
+        for x in (spec.battery_x_m, -spec.battery_x_m)
+    ]
     base = LinkInertial(spec.base_mass_kg, spec.base_com_m(), _composite_inertia(parts, nominal))
-    track = LinkInertial(m_track, (0.0, 0.0, 0.0), _box_inertia(m_track, (spec.track_length_m, spec.track_width_m, 2 * r)))
+    track = LinkInertial(
+        m_track, (0.0, 0.0, 0.0), _box_inertia(m_track, (spec.track_length_m, spec.track_width_m, 2 * r))
+    )
     y = spec.track_centre_y_m
     return {
         BODY_LINK: (base, (0.0, 0.0, 0.0)),
@@ -385,7 +399,9 @@ def cached_urdf(spec: RobotSpec) -> Path:
 
     centred = spec if spec.com_offset_m == (0.0, 0.0, 0.0) else spec.with_changes(com_offset_m=(0.0, 0.0, 0.0))
     centred_text = urdf_text(centred)
-    folder = Path(tempfile.gettempdir()) / f"crawler_gym_{os.getuid() if hasattr(os, 'getuid') else 0}" / key(centred_text)
+    folder = (
+        Path(tempfile.gettempdir()) / f"crawler_gym_{os.getuid() if hasattr(os, 'getuid') else 0}" / key(centred_text)
+    )
     centred_path = folder / URDF_NAME
     if not centred_path.exists():  # meshes are written before the URDF
         write_urdf(centred, centred_path)

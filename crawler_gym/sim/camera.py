@@ -65,5 +65,7 @@ def render_robot(
     proj = client.computeProjectionMatrixFOV(
         fov=camera.fov_deg, aspect=width / height, nearVal=NEAR_PLANE_M, farVal=FAR_PLANE_M
     )
-    _, _, rgba, _, _ = client.getCameraImage(width, height, viewMatrix=view, projectionMatrix=proj, renderer=pybullet.ER_TINY_RENDERER)
+    _, _, rgba, _, _ = client.getCameraImage(
+        width, height, viewMatrix=view, projectionMatrix=proj, renderer=pybullet.ER_TINY_RENDERER
+    )
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()

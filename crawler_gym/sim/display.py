@@ -31,12 +31,16 @@ def require_gui_display() -> None:
     try:
         xlib = ctypes.CDLL("libX11.so.6")
     except OSError as error:
-        raise RuntimeError(f"PyBullet's GUI needs libX11, which cannot be loaded ({error}); {HEADLESS_ALTERNATIVE}") from None
+        raise RuntimeError(
+            f"PyBullet's GUI needs libX11, which cannot be loaded ({error}); {HEADLESS_ALTERNATIVE}"
+        ) from None
     xlib.XOpenDisplay.restype = ctypes.c_void_p
     xlib.XOpenDisplay.argtypes = [ctypes.c_char_p]
     handle = xlib.XOpenDisplay(display.encode())
     if not handle:
-        raise RuntimeError(f"PyBullet's GUI cannot connect to the X display DISPLAY={display!r}; {HEADLESS_ALTERNATIVE}")
+        raise RuntimeError(
+            f"PyBullet's GUI cannot connect to the X display DISPLAY={display!r}; {HEADLESS_ALTERNATIVE}"
+        )
     xlib.XCloseDisplay.argtypes = [ctypes.c_void_p]
     xlib.XCloseDisplay(handle)
 

@@ -74,8 +74,15 @@ class StepClimbSchedule:
     the edge, push with the rear flippers to lift the rear; once the rear pulleys are on top, level.
     """
 
-    def __init__(self, step_x_m: float, height_m: float, spec: RobotSpec = DEFAULT_SPEC,
-                 approach_rad: float = 0.9, front_press_rad: float = -0.3, rear_push_rad: float = -0.8) -> None:
+    def __init__(
+        self,
+        step_x_m: float,
+        height_m: float,
+        spec: RobotSpec = DEFAULT_SPEC,
+        approach_rad: float = 0.9,
+        front_press_rad: float = -0.3,
+        rear_push_rad: float = -0.8,
+    ) -> None:
         self.step_x_m = step_x_m
         self.height_m = height_m
         self.spec = spec
@@ -99,8 +106,9 @@ class StepClimbSchedule:
         return self.initial()
 
 
-def stairs_boxes(rise_m: float, run_m: float, steps: int, start_x_m: float = 1.0, landing_m: float = 3.0,
-                 width_m: float = 6.0) -> np.ndarray:  # fmt: skip
+def stairs_boxes(
+    rise_m: float, run_m: float, steps: int, start_x_m: float = 1.0, landing_m: float = 3.0, width_m: float = 6.0
+) -> np.ndarray:
     """A straight flight (steps, 10) up along +x: riser k (k = 0, 1, ...) at start_x_m + k run_m, its
     tread at (k + 1) rise_m; the last tread is a landing ``landing_m`` deep. Each step is one box from
     its riser to the landing's far end, so no box edge lies where a tread meets the next riser."""
@@ -123,8 +131,16 @@ class StairClimbSchedule:
     the landing; once on the landing, level.
     """
 
-    def __init__(self, start_x_m: float, rise_m: float, run_m: float, steps: int, spec: RobotSpec = DEFAULT_SPEC,
-                 approach_rad: float = 0.9, rear_push_rad: float = -0.6) -> None:  # fmt: skip
+    def __init__(
+        self,
+        start_x_m: float,
+        rise_m: float,
+        run_m: float,
+        steps: int,
+        spec: RobotSpec = DEFAULT_SPEC,
+        approach_rad: float = 0.9,
+        rear_push_rad: float = -0.6,
+    ) -> None:
         self.start_x_m = start_x_m
         self.top_x_m = start_x_m + (steps - 1) * run_m
         self.top_z_m = steps * rise_m

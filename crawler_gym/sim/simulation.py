@@ -162,7 +162,9 @@ class Simulation:
         self._ground_id = p.createMultiBody(0.0, ground_shape, ground_visual, [0.0, 0.0, 0.0])
         self._terrain_id, self._wall_links = self._create_terrain_body()
         flags = pb.URDF_USE_IMPLICIT_CYLINDER | pb.URDF_USE_INERTIA_FROM_FILE
-        urdf_spec = self._nominal_robot[0] if self._dynamics is None else self._dynamics.urdf_spec(self._nominal_robot[0])
+        urdf_spec = (
+            self._nominal_robot[0] if self._dynamics is None else self._dynamics.urdf_spec(self._nominal_robot[0])
+        )
         if urdf_spec != self._urdf_spec:
             self._urdf_spec, self._urdf_path = urdf_spec, str(cached_urdf(urdf_spec))
             self._com_offset = body_com_offset_m(urdf_spec)

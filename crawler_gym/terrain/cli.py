@@ -14,8 +14,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--family", default="step", choices=list(family_names()), help="terrain family")
     parser.add_argument("--seed", type=int, default=0, help="level seed (train [0, 2^30), test [2^31, 2^32))")
     parser.add_argument("--difficulty", type=float, default=None, help="difficulty in [0, 1] (default: sample)")
-    parser.add_argument("--terrain", type=json_object, default=None, metavar="JSON",
-                        help='parameter overrides, e.g. \'{"height_m": 0.3, "approach_deg": 45}\'')
+    parser.add_argument(
+        "--terrain",
+        type=json_object,
+        default=None,
+        metavar="JSON",
+        help='parameter overrides, e.g. \'{"height_m": 0.3, "approach_deg": 45}\'',
+    )
     parser.add_argument("--out", default=None, help="PNG path (default: runs/terrain/<family>.png)")
     parser.add_argument("--list-params", action="store_true", help="print every family's parameters and exit")
 

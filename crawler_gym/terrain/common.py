@@ -20,13 +20,19 @@ BOUNDS_HALF_WIDTH_M = 2.0  # lateral half-width of straight levels
 MAP_MARGIN_M = 1.8
 
 START_DISTANCE = Param(
-    "start_distance_m", "m",
+    "start_distance_m",
+    "m",
     "free flat ground between the robot's front (flippers level) and the first contact with the feature",
-    low=0.3, high=2.0, sample_range=(0.8, 1.2),
+    low=0.3,
+    high=2.0,
+    sample_range=(0.8, 1.2),
 )
 SIDE = Param(
-    "side", "-", "which side of the robot meets the feature first (sign of the approach angle)",
-    kind="choice", choices=("left", "right"),
+    "side",
+    "-",
+    "which side of the robot meets the feature first (sign of the approach angle)",
+    kind="choice",
+    choices=("left", "right"),
 )
 
 

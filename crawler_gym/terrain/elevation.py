@@ -61,7 +61,9 @@ class ElevationMap:
         v = (xy[..., 1] - self.origin_xy_m[1]) * (1.0 / self.resolution_m)
         return self._bilinear(u, v)
 
-    def sample_rotated_grid(self, centre_xy_m: np.ndarray, yaw_rad: float, xs_m: np.ndarray, ys_m: np.ndarray) -> np.ndarray:
+    def sample_rotated_grid(
+        self, centre_xy_m: np.ndarray, yaw_rad: float, xs_m: np.ndarray, ys_m: np.ndarray
+    ) -> np.ndarray:
         """Heights on the grid ``xs_m`` x ``ys_m`` of a frame at ``centre_xy_m`` rotated by ``yaw_rad``.
 
         Equal to ``sample`` of the rotated points, but the map coordinates of an affine grid are

@@ -49,7 +49,13 @@ def box_row(
 
 
 def rect_box(
-    x0: float, x1: float, y0: float, y1: float, z0: float, z1: float, yaw_rad: float = 0.0,
+    x0: float,
+    x1: float,
+    y0: float,
+    y1: float,
+    z0: float,
+    z1: float,
+    yaw_rad: float = 0.0,
     pivot_xy: tuple[float, float] = (0.0, 0.0),
 ) -> np.ndarray:
     """A box spanning [x0,x1]x[y0,y1]x[z0,z1] in a frame rotated by yaw about ``pivot_xy``."""
@@ -80,8 +86,16 @@ def half_plane_box(
     if depth <= 0:
         raise ValueError("half-plane box does not reach into the cover rectangle")
     along = corners @ t
-    return rect_box(0.0, depth + 0.01, float(along.min()) - 0.01, float(along.max()) + 0.01, z0, z1,
-                    normal_rad, pivot_xy=(float(edge_xy[0]), float(edge_xy[1])))
+    return rect_box(
+        0.0,
+        depth + 0.01,
+        float(along.min()) - 0.01,
+        float(along.max()) + 0.01,
+        z0,
+        z1,
+        normal_rad,
+        pivot_xy=(float(edge_xy[0]), float(edge_xy[1])),
+    )
 
 
 def box_top_z(boxes: np.ndarray, xy: np.ndarray) -> np.ndarray:

@@ -145,7 +145,9 @@ def _disc_offsets(resolution_m: float, radius_m: float, margin_cells: float = 0.
     return offsets, lift
 
 
-def expansion_layer(heights: np.ndarray, resolution_m: float, pulley_radius_m: float, margin_cells: float = 0.0) -> np.ndarray:
+def expansion_layer(
+    heights: np.ndarray, resolution_m: float, pulley_radius_m: float, margin_cells: float = 0.0
+) -> np.ndarray:
     """h_F: max over |d| <= r of h(p + d) + sqrt(r^2 - |d|^2), over the last two axes (edge-clamped).
 
     ``margin_cells`` > 0 counts each cell's height over the square of that half-width around its
@@ -201,7 +203,9 @@ def _column_span_maxima(h: np.ndarray, widest: int) -> list[np.ndarray]:
 
 
 @functools.lru_cache(maxsize=32)
-def _disc_plan(resolution_m: float, radius_m: float, margin_cells: float) -> tuple[tuple[float, tuple[tuple[int, int], ...]], ...]:
+def _disc_plan(
+    resolution_m: float, radius_m: float, margin_cells: float
+) -> tuple[tuple[float, tuple[tuple[int, int], ...]], ...]:
     """The disc of :func:`_disc_offsets` as (lift z, ((row offset, half-width of its column span), ...)).
 
     One entry per distinct lift, the largest (the centre) first; each covers every offset whose own

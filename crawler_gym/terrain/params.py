@@ -68,9 +68,7 @@ class Param:
             number = int(round(number))
         assert self.low is not None and self.high is not None
         if not self.low - 1e-12 <= number <= self.high + 1e-12:
-            raise ValueError(
-                f"{where}={value!r} is outside the allowed range {self.range_text()} {self.unit}"
-            )
+            raise ValueError(f"{where}={value!r} is outside the allowed range {self.range_text()} {self.unit}")
         return number
 
     def sample(self, rng: np.random.Generator, difficulty: float | None) -> Any:
@@ -156,9 +154,7 @@ def resolve_params(
     overrides = dict(overrides or {})
     unknown = sorted(set(overrides) - set(by_name))
     if unknown:
-        raise ValueError(
-            f"unknown {family} parameter(s) {unknown}; allowed:\n{format_table(family, table)}"
-        )
+        raise ValueError(f"unknown {family} parameter(s) {unknown}; allowed:\n{format_table(family, table)}")
     values: dict[str, Any] = {}
     for p in table:
         sampled = p.sample(rng, difficulty)

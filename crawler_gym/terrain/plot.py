@@ -39,8 +39,9 @@ def _mark_course(ax: plt.Axes, terrain: Terrain, spec: RobotSpec) -> None:
     ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], ":", color="orange", lw=1, label="bounds")
 
 
-def _image(ax: plt.Axes, grid: np.ndarray, extent: tuple[float, float, float, float], title: str,
-           vmin: float, vmax: float) -> None:
+def _image(
+    ax: plt.Axes, grid: np.ndarray, extent: tuple[float, float, float, float], title: str, vmin: float, vmax: float
+) -> None:
     im = ax.imshow(grid, origin="lower", extent=extent, cmap="viridis", vmin=vmin, vmax=vmax, interpolation="nearest")
     ax.set_title(title, fontsize=9)
     ax.set_aspect("equal")
@@ -73,8 +74,9 @@ def draw_terrain(
     top = fig.add_subplot(grid[0, :])
     _image(top, emap.heights_m, extent, "top view: elevation, boxes (walls red), start, course, goal", vmin, vmax)
     for k, corners in enumerate(box_footprint_corners(terrain.boxes)):
-        top.add_patch(Polygon(_hull(corners), closed=True, fill=False,
-                              ec="red" if terrain.is_wall[k] else "black", lw=0.6))
+        top.add_patch(
+            Polygon(_hull(corners), closed=True, fill=False, ec="red" if terrain.is_wall[k] else "black", lw=0.6)
+        )
     _mark_course(top, terrain, spec)
     top.set_xlim(extent[0], extent[1])
     top.set_ylim(extent[2], extent[3])
@@ -83,8 +85,11 @@ def draw_terrain(
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
     for col, (name, title) in enumerate(
-        [("elevation", f"elevation @ {gres} m"), ("expansion", "expansion h_F (pulley centre)"),
-         ("smoothed", "smoothed h_R (body reference)")]
+        [
+            ("elevation", f"elevation @ {gres} m"),
+            ("expansion", "expansion h_F (pulley centre)"),
+            ("smoothed", "smoothed h_R (body reference)"),
+        ]
     ):
         ax = fig.add_subplot(grid[1, col])
         _image(ax, gm.layer(name).T, gextent, title, vmin, vmax)

@@ -120,8 +120,9 @@ def check_overrides(family: str, overrides: Mapping[str, Any]) -> dict[str, Any]
     return checked
 
 
-def _resolve(fam: Family, rng: np.random.Generator, difficulty: float | None, overrides: Mapping[str, Any],
-             spec: RobotSpec) -> dict[str, Any]:
+def _resolve(
+    fam: Family, rng: np.random.Generator, difficulty: float | None, overrides: Mapping[str, Any], spec: RobotSpec
+) -> dict[str, Any]:
     values = resolve_params(fam.name, fam.params, rng, difficulty, overrides)
     if fam.finalize is not None:
         values = fam.finalize(values, overrides, rng, spec)

@@ -18,23 +18,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="training seed")
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the config")
     parser.add_argument("--n-envs", type=int, default=None, help="default: n_envs of the config")
-    parser.add_argument("--config", dest="config_path", default=None,
-                        help="hyperparameter YAML (default: the built-in <algo>.yml; `crawler-gym config <algo>` prints its path, "
-                             "with --copy DIR writes a copy to edit)")
+    parser.add_argument(
+        "--config",
+        dest="config_path",
+        default=None,
+        help="hyperparameter YAML (default: the built-in <algo>.yml; `crawler-gym config <algo>` prints its path, "
+        "with --copy DIR writes a copy to edit)",
+    )
     parser.add_argument("--run-dir", default=None, help="default: runs/<algo>-<mode>-<env>-s<seed>")
     parser.add_argument("--resume", default=None, help="a model or checkpoint .zip to continue from")
     parser.add_argument("--eval-freq", type=int, default=10_000, help="env steps between validation runs")
     parser.add_argument("--eval-episodes", type=int, default=10, help="episodes per validation run")
-    parser.add_argument("--eval-envs", type=int, default=1,
-                        help="validation envs run at once, in worker processes when > 1 (default 1: in this process)")
+    parser.add_argument(
+        "--eval-envs",
+        type=int,
+        default=1,
+        help="validation envs run at once, in worker processes when > 1 (default 1: in this process)",
+    )
     parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
-    parser.add_argument("--curriculum", action="store_true",
-                        help="each training env's difficulty rises on success and falls on an early failure (legged_gym style)")
-    parser.add_argument("--update-threads", type=int, default=1,
-                        help="torch threads for the gradient updates, while the env workers wait (default 1). The "
-                        "machine's core count speeds up one training alone (2 cores: PPO +5 %%, SAC +20-30 %%); "
-                        "trainings side by side then oversubscribe the cores and slow down several-fold")
-    parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false", help="no progress bar")  # fmt: skip
+    parser.add_argument(
+        "--curriculum",
+        action="store_true",
+        help="each training env's difficulty rises on success and falls on an early failure (legged_gym style)",
+    )
+    parser.add_argument(
+        "--update-threads",
+        type=int,
+        default=1,
+        help="torch threads for the gradient updates, while the env workers wait (default 1). The "
+        "machine's core count speeds up one training alone (2 cores: PPO +5 %%, SAC +20-30 %%); "
+        "trainings side by side then oversubscribe the cores and slow down several-fold",
+    )
+    parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -17,9 +17,13 @@ from crawler_gym.usage import UsageError, writable_dir
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("algo", choices=ALGORITHMS, help="the algorithm whose hyperparameter file to show")
-    parser.add_argument("--copy", metavar="DIR", default=None,
-                        help="write a copy to DIR/<algo>.yml (never over an existing file) and print its path "
-                             "(default: print the built-in file's path)")  # fmt: skip
+    parser.add_argument(
+        "--copy",
+        metavar="DIR",
+        default=None,
+        help="write a copy to DIR/<algo>.yml (never over an existing file) and print its path "
+        "(default: print the built-in file's path)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -36,7 +36,9 @@ class TrainConfig:
     normalize: dict[str, Any] | None
     policy_kwargs: dict[str, Any]
     env_kwargs: dict[str, Any]
-    env_wrapper: list[tuple[str, dict[str, Any]]] = field(default_factory=list)  # (import path, kwargs), innermost first
+    env_wrapper: list[tuple[str, dict[str, Any]]] = field(
+        default_factory=list
+    )  # (import path, kwargs), innermost first
     hyperparams: dict[str, Any] = field(default_factory=dict)
     source: str = ""
 
@@ -140,13 +142,17 @@ def _check_extractor(policy_kwargs: dict[str, Any], source: str) -> None:
     from crawler_gym.training.extractors import EXTRACTORS
 
     if name not in EXTRACTORS:
-        raise ValueError(f"{source}: policy_kwargs features_extractor_class={name!r} is not one of {sorted(EXTRACTORS)}")
+        raise ValueError(
+            f"{source}: policy_kwargs features_extractor_class={name!r} is not one of {sorted(EXTRACTORS)}"
+        )
     kwargs = policy_kwargs.get("features_extractor_kwargs", {})
     if not isinstance(kwargs, dict):
         raise ValueError(f"{source}: policy_kwargs features_extractor_kwargs={kwargs!r} must be a dict")
     unknown, allowed = _unknown_arguments(EXTRACTORS[name], kwargs, first="observation_space")
     if unknown:
-        raise ValueError(f"{source}: features_extractor_kwargs {unknown} are not arguments of {name}; allowed: {allowed}")
+        raise ValueError(
+            f"{source}: features_extractor_kwargs {unknown} are not arguments of {name}; allowed: {allowed}"
+        )
 
 
 def _unknown_arguments(cls: type, kwargs: dict[str, Any], first: str) -> tuple[list[str], list[str]]:
@@ -167,10 +173,12 @@ def parse_env_wrapper(value: Any, source: str) -> list[tuple[str, dict[str, Any]
         if isinstance(entry, str):
             path, kwargs = entry, {}
         elif isinstance(entry, dict) and len(entry) == 1:
-            (path, kwargs), = entry.items()
+            ((path, kwargs),) = entry.items()
             kwargs = {} if kwargs is None else kwargs
         else:
-            raise ValueError(f"{source}: env_wrapper entry {entry!r} must be a wrapper path or a one-key map {{path: kwargs}}")
+            raise ValueError(
+                f"{source}: env_wrapper entry {entry!r} must be a wrapper path or a one-key map {{path: kwargs}}"
+            )
         if path not in TRAINING_WRAPPERS:
             raise ValueError(f"{source}: env_wrapper {path!r} is not one of {sorted(TRAINING_WRAPPERS)}")
         if not isinstance(kwargs, dict):

@@ -32,7 +32,9 @@ class HeightmapCNN(BaseFeaturesExtractor):
     forward and backward of 256 12.4 ms against 6.4; 16 and 32 channels, 420 us and 19.0 ms.
     """
 
-    def __init__(self, observation_space: spaces.Dict, features_dim: int = 64, channels: Sequence[int] = (8, 16)) -> None:
+    def __init__(
+        self, observation_space: spaces.Dict, features_dim: int = 64, channels: Sequence[int] = (8, 16)
+    ) -> None:
         heightmap, proprio = _check_space(observation_space)
         channels = tuple(channels)
         if not channels or any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in channels):
@@ -68,7 +70,9 @@ class HeightmapPool(BaseFeaturesExtractor):
         heightmap, proprio = _check_space(observation_space, "HeightmapPool")
         rows, cols = heightmap.shape
         if isinstance(cell, bool) or not isinstance(cell, int) or cell < 1 or rows % cell or cols % cell:
-            raise ValueError(f"HeightmapPool: cell={cell!r} must be a positive integer dividing the map's {rows} x {cols} cells")
+            raise ValueError(
+                f"HeightmapPool: cell={cell!r} must be a positive integer dividing the map's {rows} x {cols} cells"
+            )
         super().__init__(observation_space, 2 * (rows // cell) * (cols // cell) + proprio.shape[0])
         self.mean = nn.Sequential(nn.AvgPool2d(cell), nn.Flatten())
         self.max = nn.Sequential(nn.MaxPool2d(cell), nn.Flatten())
@@ -81,7 +85,9 @@ class HeightmapPool(BaseFeaturesExtractor):
 def _check_space(space: spaces.Space, name: str = "HeightmapCNN") -> tuple[spaces.Box, spaces.Box]:
     """The (heightmap, proprio) boxes of the crawler's observation space, or a clear error."""
     if not isinstance(space, spaces.Dict) or not {"heightmap", "proprio"} <= set(space.spaces):
-        raise ValueError(f"{name} needs a Dict observation with 'heightmap' and 'proprio' (crawler_gym.contract), got {space}")
+        raise ValueError(
+            f"{name} needs a Dict observation with 'heightmap' and 'proprio' (crawler_gym.contract), got {space}"
+        )
     heightmap, proprio = space["heightmap"], space["proprio"]
     if len(heightmap.shape) != 2 or len(proprio.shape) != 1:
         raise ValueError(f"{name} needs a 2-D heightmap and a 1-D proprio, got {heightmap.shape} and {proprio.shape}")

@@ -30,7 +30,9 @@ class ContinuingEvalCallback(EvalCallback):
 
     def _init_callback(self) -> None:
         super()._init_callback()
-        history = Path(f"{self.log_path}.npz") if self.log_path else None  # SB3 keeps the name without the suffix np.savez adds
+        history = (
+            Path(f"{self.log_path}.npz") if self.log_path else None
+        )  # SB3 keeps the name without the suffix np.savez adds
         if history is None or not history.exists() or self.model.num_timesteps == 0:
             return
         with np.load(history) as saved:
@@ -63,10 +65,17 @@ class SegmentLedgerCallback(BaseCallback):
         from crawler_gym.evaluation.results import git_commit
 
         self._segments.append(
-            {"started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"), "from_steps": steps,
-             "to_steps": steps, "wall_s": 0.0, "finished": False, "code_fingerprint": code_fingerprint(),
-             "git_commit": git_commit(), "args": self.args}
-        )  # fmt: skip
+            {
+                "started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                "from_steps": steps,
+                "to_steps": steps,
+                "wall_s": 0.0,
+                "finished": False,
+                "code_fingerprint": code_fingerprint(),
+                "git_commit": git_commit(),
+                "args": self.args,
+            }
+        )
         self._last_written = steps
         self._write()
 
@@ -81,7 +90,11 @@ class SegmentLedgerCallback(BaseCallback):
 
     def _write(self, finished: bool = False) -> None:
         segment = self._segments[-1]
-        segment.update(to_steps=int(self.model.num_timesteps), wall_s=round(time.perf_counter() - self._started, 1), finished=finished)
+        segment.update(
+            to_steps=int(self.model.num_timesteps),
+            wall_s=round(time.perf_counter() - self._started, 1),
+            finished=finished,
+        )
         self.path.write_text(json.dumps(self._segments, indent=2))
 
 

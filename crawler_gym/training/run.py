@@ -75,9 +75,14 @@ def wrap_env(env: Any, env_wrapper: tuple[tuple[str, dict[str, Any]], ...] = (),
 
 
 def make_vec_env(
-    env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str = "subproc", curriculum: bool = False,
+    env_id: str,
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    kind: str = "subproc",
+    curriculum: bool = False,
     env_wrapper: list[tuple[str, dict[str, Any]]] | None = None,
-):  # fmt: skip
+):
     """``n_envs`` envs, one worker process each (``kind="subproc"``, spawned) or all in this one ("dummy");
     each in the config's ``env_wrapper`` wrappers and, with ``curriculum``, a
     :class:`~crawler_gym.training.curriculum.DifficultyCurriculum`."""
@@ -95,8 +100,9 @@ def make_vec_env(
         vec_env_cls=SubprocVecEnv if use_subproc else DummyVecEnv,
         vec_env_kwargs={"start_method": "spawn"} if use_subproc else None,
         wrapper_class=functools.partial(wrap_env, env_wrapper=tuple(env_wrapper or ()), curriculum=curriculum)
-        if env_wrapper or curriculum else None,
-    )  # fmt: skip
+        if env_wrapper or curriculum
+        else None,
+    )
 
 
 def configure_torch() -> None:
@@ -118,9 +124,14 @@ def configure_torch() -> None:
 def new_model(cfg: TrainConfig, env: Any, seed: int, tensorboard_log: str | None = None):
     """The algorithm of ``cfg`` on ``env`` with the config's policy, policy_kwargs and hyperparameters."""
     return algorithm_class(cfg.algo)(
-        cfg.policy, env, seed=seed, verbose=0, tensorboard_log=tensorboard_log,
-        policy_kwargs=resolve_policy_kwargs(cfg.policy_kwargs), **cfg.hyperparams,
-    )  # fmt: skip
+        cfg.policy,
+        env,
+        seed=seed,
+        verbose=0,
+        tensorboard_log=tensorboard_log,
+        policy_kwargs=resolve_policy_kwargs(cfg.policy_kwargs),
+        **cfg.hyperparams,
+    )
 
 
 def train(args: TrainArgs) -> Path:
@@ -144,21 +155,36 @@ def train(args: TrainArgs) -> Path:
     if args.resume is None and (run_dir / "model.zip").exists():
         raise FileExistsError(f"{run_dir} already holds a trained model; pass --resume or another --run-dir")
     output_dir(run_dir, "--run-dir")
-    if args.resume is None or not (run_dir / "args.yml").exists():  # a resume keeps the first command's; segments.json has each
+    if (
+        args.resume is None or not (run_dir / "args.yml").exists()
+    ):  # a resume keeps the first command's; segments.json has each
         (run_dir / "args.yml").write_text(yaml.safe_dump(asdict(args), sort_keys=False))
-    (run_dir / "config.yml").write_text(yaml.safe_dump(json.loads(json.dumps(asdict(cfg), default=str)), sort_keys=False))
+    (run_dir / "config.yml").write_text(
+        yaml.safe_dump(json.loads(json.dumps(asdict(cfg), default=str)), sort_keys=False)
+    )
     configure_torch()
 
     steps_done = _steps_of(args.resume) if args.resume else 0
     env = make_vec_env(
-        args.env_id, n_envs, args.seed + steps_done, env_kwargs, args.vec_env, curriculum=args.curriculum, env_wrapper=cfg.env_wrapper,
-    )  # fmt: skip
+        args.env_id,
+        n_envs,
+        args.seed + steps_done,
+        env_kwargs,
+        args.vec_env,
+        curriculum=args.curriculum,
+        env_wrapper=cfg.env_wrapper,
+    )
     # One validation env steps in this process while the workers wait; more run in workers of their own
     # (the episodes then come from several seeded envs, so other validation levels than with one).
     # The training wrappers too (as rl-zoo does), so that its rewards are the training's; never the curriculum.
     eval_env = make_vec_env(
-        args.env_id, args.eval_envs, args.seed + 10_000, {**env_kwargs, "split": "validation"}, args.vec_env, env_wrapper=cfg.env_wrapper,
-    )  # fmt: skip
+        args.env_id,
+        args.eval_envs,
+        args.seed + 10_000,
+        {**env_kwargs, "split": "validation"},
+        args.vec_env,
+        env_wrapper=cfg.env_wrapper,
+    )
     if cfg.normalize is not None:
         if args.resume:
             env = VecNormalize.load(str(_vecnormalize_beside(args.resume)), env)
@@ -166,7 +192,9 @@ def train(args: TrainArgs) -> Path:
             env = VecNormalize(env, **cfg.normalize)
         # The same observation keys as the training env's: SB3 copies its statistics over before each
         # validation run, and they hold only the keys it normalises (SAC's config leaves the map raw).
-        eval_env = VecNormalize(eval_env, training=False, norm_obs=env.norm_obs, norm_obs_keys=env.norm_obs_keys, norm_reward=False)
+        eval_env = VecNormalize(
+            eval_env, training=False, norm_obs=env.norm_obs, norm_obs_keys=env.norm_obs_keys, norm_reward=False
+        )
 
     if args.resume:
         model = algorithm_class(args.algo).load(args.resume, env=env, tensorboard_log=str(run_dir / "tb"))
@@ -178,20 +206,30 @@ def train(args: TrainArgs) -> Path:
             CrawlerMetricsCallback(),
             *([UpdateThreadsCallback(args.update_threads)] if args.update_threads > 1 else []),
             CheckpointCallback(
-                save_freq=max(args.checkpoint_freq // n_envs, 1), save_path=str(run_dir / "checkpoints"),
-                name_prefix="model", save_vecnormalize=cfg.normalize is not None,
+                save_freq=max(args.checkpoint_freq // n_envs, 1),
+                save_path=str(run_dir / "checkpoints"),
+                name_prefix="model",
+                save_vecnormalize=cfg.normalize is not None,
             ),
             SegmentLedgerCallback(run_dir, asdict(args), every=args.checkpoint_freq),
             ContinuingEvalCallback(
-                eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(args.eval_freq // n_envs, 1),
-                log_path=str(run_dir), best_model_save_path=str(run_dir), deterministic=True, verbose=0,
+                eval_env,
+                n_eval_episodes=args.eval_episodes,
+                eval_freq=max(args.eval_freq // n_envs, 1),
+                log_path=str(run_dir),
+                best_model_save_path=str(run_dir),
+                deterministic=True,
+                verbose=0,
             ),
         ]
-    )  # fmt: skip
+    )
     model.learn(
-        total_timesteps=timesteps, callback=callbacks, progress_bar=args.progress_bar,
-        reset_num_timesteps=args.resume is None, tb_log_name="run",
-    )  # fmt: skip
+        total_timesteps=timesteps,
+        callback=callbacks,
+        progress_bar=args.progress_bar,
+        reset_num_timesteps=args.resume is None,
+        tb_log_name="run",
+    )
     model.save(run_dir / "model.zip")
     if cfg.normalize is not None:
         env.save(str(run_dir / "vecnormalize.pkl"))
@@ -219,4 +257,6 @@ def _vecnormalize_beside(model_path: str) -> Path:
     for candidate in candidates:
         if candidate.exists():
             return candidate
-    raise FileNotFoundError(f"no normalisation statistics beside {model_path} (looked for {[str(c) for c in candidates]})")
+    raise FileNotFoundError(
+        f"no normalisation statistics beside {model_path} (looked for {[str(c) for c in candidates]})"
+    )

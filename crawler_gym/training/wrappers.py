@@ -51,9 +51,7 @@ class ResidualPenalty(gym.Wrapper):
 
 
 # The wrappers a config may name, by their import path (the path is what rl-zoo imports).
-TRAINING_WRAPPERS: dict[str, type[gym.Wrapper]] = {
-    f"{__name__}.{cls.__name__}": cls for cls in (ResidualPenalty,)
-}
+TRAINING_WRAPPERS: dict[str, type[gym.Wrapper]] = {f"{__name__}.{cls.__name__}": cls for cls in (ResidualPenalty,)}
 
 
 def apply_wrappers(env: gym.Env, wrappers: list[tuple[str, dict[str, Any]]]) -> gym.Env:

@@ -51,7 +51,9 @@ def has_design_cells(records_by_policy: Mapping[str, Sequence[EpisodeRecord]]) -
     return any(r.cell in names for records in records_by_policy.values() for r in records)
 
 
-def cells_figure(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], discriminating: set[tuple[str, str]]) -> Figure:
+def cells_figure(
+    records_by_policy: Mapping[str, Sequence[EpisodeRecord]], discriminating: set[tuple[str, str]]
+) -> Figure:
     """The figure of the module docstring; families without records are left out."""
     counts = {p: _counts(records) for p, records in records_by_policy.items()}
     grids = [g for g in GRIDS if any(_layout(g)[2].keys() & c.keys() for c in counts.values())]
@@ -75,8 +77,15 @@ def cells_figure(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], discr
                     shared = (grid.family, cell) not in discriminating
                     if shared:
                         faded[r, c] = (1.0, 1.0, 1.0, 0.6)
-                    ax.text(c, r, f"{s}/{n}", ha="center", va="center", fontsize=7,
-                            color="0.45" if shared else ("white" if s / n < 0.35 else "black"))  # fmt: skip
+                    ax.text(
+                        c,
+                        r,
+                        f"{s}/{n}",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="0.45" if shared else ("white" if s / n < 0.35 else "black"),
+                    )
             ax.imshow(rate, cmap=cmap, vmin=0.0, vmax=1.0, aspect="auto")
             ax.imshow(faded, aspect="auto")
             ax.set_xticks(range(len(cols)), cols, fontsize=7)
@@ -85,7 +94,10 @@ def cells_figure(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], discr
                 ax.set_title(policy, fontsize=10)
             if j == 0:
                 ax.set_ylabel(grid.family, fontsize=10)
-    fig.suptitle("success by cell (successes / levels)\npale: every row had the same outcome there (it moves no row against another)", fontsize=10)
+    fig.suptitle(
+        "success by cell (successes / levels)\npale: every row had the same outcome there (it moves no row against another)",
+        fontsize=10,
+    )
     return fig
 
 

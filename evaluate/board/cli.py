@@ -22,13 +22,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="evaluate/LEADERBOARD.md", help="Markdown file to write")
     parser.add_argument("--plots-dir", default="evaluate/plots", help="folder for the leaderboard plots")
     parser.add_argument("--no-plots", action="store_true", help="write only the Markdown")
-    parser.add_argument("--readme", default="README.md", help="README whose marked leaderboard section is updated ('-': none)")
-    parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if --out differs from what the results give")
     parser.add_argument(
-        "--versus", metavar="POLICY",
+        "--readme", default="README.md", help="README whose marked leaderboard section is updated ('-': none)"
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="write nothing; exit 1 if --out differs from what the results give"
+    )
+    parser.add_argument(
+        "--versus",
+        metavar="POLICY",
         help="write nothing; print every row's headline and its paired difference to POLICY (a row's name, e.g. "
         "residual-random) instead of to the reference, over the same cells as the leaderboard",
-    )  # fmt: skip
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -95,8 +100,10 @@ def print_versus(results_dir: str | Path, versus: str) -> int:
         if versus not in by_policy:
             continue
         rows = ranking.ranking_rows(by_policy, versus)
-        print(f"suite {suite!r}: family-weighted success over {rows[0].headline.cells} cells, "
-              f"paired difference to {versus!r} in points [95 % interval]")  # fmt: skip
+        print(
+            f"suite {suite!r}: family-weighted success over {rows[0].headline.cells} cells, "
+            f"paired difference to {versus!r} in points [95 % interval]"
+        )
         width = max(len(row.policy) for row in rows)
         for row in rows:
             success, difference = ranking.headline_text(row.headline)
@@ -115,7 +122,9 @@ def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
     folder = Path(plots_dir)
     for suite, by_policy in _headline_suites(results).items():
         ordered = dict(sorted(by_policy.items(), key=lambda kv: _policy_order(kv[0])))
-        written.append(plots.save_figure(plots.success_by_family(ordered), folder / f"success_by_family__{safe_name(suite)}.png"))
+        written.append(
+            plots.save_figure(plots.success_by_family(ordered), folder / f"success_by_family__{safe_name(suite)}.png")
+        )
         reference = REFERENCE_POLICY if REFERENCE_POLICY in ordered else None
         cost_figure = cost_plots.success_vs_cost(ranking.ranking_rows(ordered, reference), reference, suite)
         written.append(plots.save_figure(cost_figure, folder / f"success_vs_cost__{safe_name(suite)}.png"))
@@ -124,7 +133,11 @@ def write_leaderboard_plots(results: list, plots_dir: str | Path) -> list[Path]:
             written.append(plots.save_figure(figure, folder / f"cells__{safe_name(suite)}.png"))
         with_steps = {p: r for p, r in ordered.items() if plots.step_points(r)[0].size}
         if with_steps:
-            written.append(plots.save_figure(plots.traversability_maps(with_steps), folder / f"traversability__{safe_name(suite)}.png"))
+            written.append(
+                plots.save_figure(
+                    plots.traversability_maps(with_steps), folder / f"traversability__{safe_name(suite)}.png"
+                )
+            )
     return written
 
 
@@ -139,9 +152,10 @@ def _headline_suites(results: list) -> dict[str, dict[str, list]]:
         if result.records:
             by_suite.setdefault(result.suite, {})[result.policy] = result.records
     return {
-        suite: by_policy for suite, by_policy in sorted(by_suite.items())
+        suite: by_policy
+        for suite, by_policy in sorted(by_suite.items())
         if not any(robustness.condition_success(records) for records in by_policy.values())
-    }  # fmt: skip
+    }
 
 
 def _policy_order(policy: str) -> tuple[int, str]:
@@ -151,7 +165,8 @@ def _policy_order(policy: str) -> tuple[int, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m evaluate.board", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m evaluate.board", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_arguments(parser)
     return run(parser.parse_args(argv))

@@ -20,13 +20,22 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-PANELS: tuple[tuple[str, bool], ...] = (("energy_j_per_m", True), ("max_abs_roll_over_terrain_rad", False))  # (cost, log x)
+PANELS: tuple[tuple[str, bool], ...] = (
+    ("energy_j_per_m", True),
+    ("max_abs_roll_over_terrain_rad", False),
+)  # (cost, log x)
 MARKER_CLEARANCE_PT = 6.0  # half the side of the square around each point that no name may cover
 # Where a point's name may go, in points from it (x, y, horizontal alignment), tried in this order.
 LABEL_OFFSETS: tuple[tuple[float, float, str], ...] = (
-    (8, 6, "left"), (8, -16, "left"), (-8, 6, "right"), (-8, -16, "right"), (8, 18, "left"), (-8, 18, "right"),
-    (8, -28, "left"), (-8, -28, "right"),
-)  # fmt: skip
+    (8, 6, "left"),
+    (8, -16, "left"),
+    (-8, 6, "right"),
+    (-8, -16, "right"),
+    (8, 18, "left"),
+    (-8, 18, "right"),
+    (8, -28, "left"),
+    (-8, -28, "right"),
+)
 
 
 def _draw_panel(ax: Axes, rows: Sequence[RankingRow], field: str, log_x: bool, reference: str | None) -> None:
@@ -39,9 +48,21 @@ def _draw_panel(ax: Axes, rows: Sequence[RankingRow], field: str, log_x: bool, r
         xerr = np.array([[x - column.scale * cost.low], [column.scale * cost.high - x]])
         yerr = np.array([[y - 100 * success.low], [100 * success.high - y]])
         is_reference = row.policy == reference
-        ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt="*" if is_reference else "o", markersize=13 if is_reference else 8,
-                    color=f"C{index}", capsize=4, elinewidth=1.5, label=row.policy + (" (reference)" if is_reference else ""))  # fmt: skip
-        ax.annotate(row.policy, (x, y), xytext=LABEL_OFFSETS[0][:2], textcoords="offset points", fontsize=11, color=f"C{index}")
+        ax.errorbar(
+            x,
+            y,
+            xerr=xerr,
+            yerr=yerr,
+            fmt="*" if is_reference else "o",
+            markersize=13 if is_reference else 8,
+            color=f"C{index}",
+            capsize=4,
+            elinewidth=1.5,
+            label=row.policy + (" (reference)" if is_reference else ""),
+        )
+        ax.annotate(
+            row.policy, (x, y), xytext=LABEL_OFFSETS[0][:2], textcoords="offset points", fontsize=11, color=f"C{index}"
+        )
     if log_x:
         ax.set_xscale("log")
     ax.set_xlabel(column.heading + ", mean over successful episodes" + (" (log scale)" if log_x else ""), fontsize=11)

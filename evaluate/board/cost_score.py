@@ -56,7 +56,11 @@ def episode_score(record: EpisodeRecord, constants: ScoreConstants = ScoreConsta
     """One episode's cost-aware score in [0, 1]; ``None`` when a successful episode lacks a cost."""
     if not record.success:
         return 0.0
-    energy, roll, pitch = record.energy_j_per_m, record.max_abs_roll_over_terrain_rad, record.max_abs_pitch_over_terrain_rad
+    energy, roll, pitch = (
+        record.energy_j_per_m,
+        record.max_abs_roll_over_terrain_rad,
+        record.max_abs_pitch_over_terrain_rad,
+    )
     if energy is None or roll is None or pitch is None:
         return None
     cost_of_transport = energy / constants.weight_n
@@ -88,7 +92,9 @@ VARIANTS: tuple[tuple[str, ScoreConstants], ...] = (
 )
 
 
-def sensitivity(records_by_policy: Mapping[str, Sequence[EpisodeRecord]]) -> list[tuple[str, list[tuple[str, float | None]]]]:
+def sensitivity(
+    records_by_policy: Mapping[str, Sequence[EpisodeRecord]],
+) -> list[tuple[str, list[tuple[str, float | None]]]]:
     """Per variant of the constants: the policies and their scores, best first (n/a last)."""
     out = []
     for label, constants in VARIANTS:

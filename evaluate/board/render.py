@@ -59,7 +59,7 @@ def render_leaderboard(
         "",
         f"Success: Wilson 95 % interval over all episodes. Normalised score: success rate per cell, "
         f"mean over runs x cells, divided by `{reference_policy}`'s mean (1 = as often as the reference), with a "
-        "stratified-bootstrap 95 % interval over training seeds (rliable); \"(levels)\": one seed, the interval "
+        'stratified-bootstrap 95 % interval over training seeds (rliable); "(levels)": one seed, the interval '
         "resamples test levels instead. Tip-overs: share of episodes. Flipper collisions: flipper-wall contacts an episode.",
         "",
         "Submit a row: `crawler-gym eval --policy <model.zip | package.module:factory> --suite standard --name <name>` "
@@ -89,13 +89,20 @@ def render_leaderboard(
             lines += [f"Score over {len(used)} cells.", ""]
         elif not any(r.policy == reference_policy for r in ranked) and not robustness_table:
             partial_reference = any(r.policy == reference_policy for r in results)
-            lines += [f"No normalised score: results for `{reference_policy}` on this suite are needed"
-                      + (" (its file is partial, see below)." if partial_reference else "."), ""]  # fmt: skip
+            lines += [
+                f"No normalised score: results for `{reference_policy}` on this suite are needed"
+                + (" (its file is partial, see below)." if partial_reference else "."),
+                "",
+            ]
         lines += provenance(rows)
         unchecked = [r.policy for r in ranked if not r.coverage.checked]
         if unchecked:
-            lines += ["Coverage not checked (the suite is not built in and the file lists no `suite_entries`): "
-                      + ", ".join(f"`{p}`" for p in unchecked) + ".", ""]  # fmt: skip
+            lines += [
+                "Coverage not checked (the suite is not built in and the file lists no `suite_entries`): "
+                + ", ".join(f"`{p}`" for p in unchecked)
+                + ".",
+                "",
+            ]
         if robustness_table:  # a robustness suite: its conditions are the comparison, the other sections mix them
             lines += robustness_table + render_partial(results, suite)
             continue
@@ -108,12 +115,20 @@ def render_leaderboard(
             lines += [f"![success against cost](plots/success_vs_cost__{safe_name(suite)}.png)", ""]
             lines += cost_score.render_sensitivity({r.policy: r.records for r in ranked if r.records}, suite)
             if cell_plots.has_design_cells({r.policy: r.records for r in ranked}):
-                lines += [f"### Success by cell (`{suite}`)", "", CELLS_NOTE, "",
-                          f"![success by cell](plots/cells__{safe_name(suite)}.png)", ""]  # fmt: skip
+                lines += [
+                    f"### Success by cell (`{suite}`)",
+                    "",
+                    CELLS_NOTE,
+                    "",
+                    f"![success by cell](plots/cells__{safe_name(suite)}.png)",
+                    "",
+                ]
         lines += render_partial(results, suite)
         if rows:
             lines += [f"### Success by family (`{suite}`)", ""] + render_family_table(rows) + [""]
-        improvements = [(r.policy, r.improvement) for r in rows if r.improvement is not None and r.policy != reference_policy]
+        improvements = [
+            (r.policy, r.improvement) for r in rows if r.improvement is not None and r.policy != reference_policy
+        ]
         if improvements:
             lines += [
                 f"### Probability of improvement over `{reference_policy}` (`{suite}`)",
@@ -148,12 +163,27 @@ def readme_section(results_dir: str | Path, plots_dir: str = "evaluate/plots", s
     if results:
         rows = {r.policy: r for r in compute_rows(results, suite_edges(suite, results))[0]}
         reference = reference_in(results, REFERENCE_POLICY)
-        header = ["policy", "kind", "success [CI]", *ranking.readme_headings(reference), "normalised score [CI]", "tip-overs", "episodes"]
+        header = [
+            "policy",
+            "kind",
+            "success [CI]",
+            *ranking.readme_headings(reference),
+            "normalised score [CI]",
+            "tip-overs",
+            "episodes",
+        ]
         lines += ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
         for ranked_row in headline_rows(results, REFERENCE_POLICY):  # best family-weighted success first
             r = rows[ranked_row.policy]
-            cells = [r.policy, r.kind, percent_text(r.success), *ranking.readme_cells(ranked_row), score_text(r),
-                     f"{100 * r.tip_over_rate:.1f} %", str(r.episodes)]  # fmt: skip
+            cells = [
+                r.policy,
+                r.kind,
+                percent_text(r.success),
+                *ranking.readme_cells(ranked_row),
+                score_text(r),
+                f"{100 * r.tip_over_rate:.1f} %",
+                str(r.episodes),
+            ]
             lines.append("| " + " | ".join(markdown_cell(c) for c in cells) + " |")
         lines += ["", "Costs: means over the successful episodes, see the leaderboard's notes.", ""]
         lines += provenance(list(rows.values()))

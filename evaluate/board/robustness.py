@@ -39,8 +39,12 @@ def condition_success(records: Sequence[EpisodeRecord]) -> dict[str, dict[tuple[
     return out
 
 
-def paired_effect(condition: Mapping[object, float], nominal: Mapping[object, float], reps: int = ROBUSTNESS_REPS,
-                  seed: int = DEFAULT_SEED) -> tuple[float, float, float] | None:
+def paired_effect(
+    condition: Mapping[object, float],
+    nominal: Mapping[object, float],
+    reps: int = ROBUSTNESS_REPS,
+    seed: int = DEFAULT_SEED,
+) -> tuple[float, float, float] | None:
     """Mean of (condition - nominal) over the levels both ran, with its 95 % bootstrap interval."""
     levels = sorted(set(condition) & set(nominal), key=str)
     if not levels:
@@ -56,10 +60,15 @@ def render_robustness(records_by_policy: Mapping[str, Sequence[EpisodeRecord]], 
     if not any(tables.values()):
         return []
     shown = [c for c in CONDITIONS if any(c in t for t in tables.values())]
-    lines = [f"### Robustness (`{suite}`)", "",
-             "Success on the same levels under each condition; in brackets the paired difference to `nominal` "
-             "in points with its 95 % bootstrap interval over levels.", "",
-             "| policy | " + " | ".join(shown) + " |", "|---|" + "|".join("---" for _ in shown) + "|"]  # fmt: skip
+    lines = [
+        f"### Robustness (`{suite}`)",
+        "",
+        "Success on the same levels under each condition; in brackets the paired difference to `nominal` "
+        "in points with its 95 % bootstrap interval over levels.",
+        "",
+        "| policy | " + " | ".join(shown) + " |",
+        "|---|" + "|".join("---" for _ in shown) + "|",
+    ]
     for policy, table in tables.items():
         cells = []
         for condition in shown:

@@ -28,7 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=DEFAULT_OUT_DIR, help=f"output folder (default {DEFAULT_OUT_DIR})")
     add_episode_run_arguments(parser)
     parser.add_argument("--quick", action="store_true", help="one level per case and no diagnostics (a smoke run)")
-    parser.add_argument("--no-diagnostics", action="store_true", help="only the reference controller and the synced baseline")
+    parser.add_argument(
+        "--no-diagnostics", action="store_true", help="only the reference controller and the synced baseline"
+    )
     parser.add_argument("--write-suite", action="store_true", help="write the built-in suite paper.yaml and exit")
 
 
@@ -47,16 +49,23 @@ def run(args: argparse.Namespace) -> int:
     if args.out != DEFAULT_OUT_DIR:
         command += ["--out", args.out]
     results = reproduce(
-        out_dir=args.out, n_workers=args.workers, cache_dir=None if args.no_cache else args.cache_dir, quick=args.quick,
-        diagnostics=not args.no_diagnostics, progress=not args.no_progress, command=shlex.join(command),
-    )  # fmt: skip
+        out_dir=args.out,
+        n_workers=args.workers,
+        cache_dir=None if args.no_cache else args.cache_dir,
+        quick=args.quick,
+        diagnostics=not args.no_diagnostics,
+        progress=not args.no_progress,
+        command=shlex.join(command),
+    )
     boundary = results["boundary"].get("geometric") or {}
     print(f"failure boundary (geometric): {boundary_text(boundary)}; the paper: climbed at 45 deg, fell at 50 deg")
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m evaluate.paper_study", description=__doc__.splitlines()[0], epilog=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m evaluate.paper_study", description=__doc__.splitlines()[0], epilog=__doc__
+    )
     add_arguments(parser)
     return run(parser.parse_args(argv))
 

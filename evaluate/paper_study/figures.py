@@ -33,8 +33,10 @@ def figure_time_series(trace: Trace, title: str | None = None) -> Figure:
     ax.set_ylabel("body centre z (m)")
     ax.set_title("(i) body height", loc="left", fontsize=10)
     ax = axes[1]
-    for name, actual, target, colour in (("roll", trace.roll_rad, trace.target_roll_rad, "tab:purple"),
-                                         ("pitch", trace.pitch_rad, trace.target_pitch_rad, "tab:brown")):  # fmt: skip
+    for name, actual, target, colour in (
+        ("roll", trace.roll_rad, trace.target_roll_rad, "tab:purple"),
+        ("pitch", trace.pitch_rad, trace.target_pitch_rad, "tab:brown"),
+    ):
         ax.plot(t, np.degrees(actual), color=colour, label=f"{name}")
         ax.plot(t, np.degrees(target), color=colour, ls="--", label=f"{name} target")
     ax.set_ylabel("angle (deg)")
@@ -42,8 +44,13 @@ def figure_time_series(trace: Trace, title: str | None = None) -> Figure:
     for ax, idx, label in ((axes[2], (0, 1), "(iii) front flippers"), (axes[3], (2, 3), "(iv) rear flippers")):
         for i in idx:
             ax.plot(t, np.degrees(trace.flipper_rad[:, i]), color=_FLIPPER_COLOURS[i], label=_FLIPPER_LABELS[i])
-            ax.plot(t, np.degrees(trace.target_flipper_rad[:, i]), color=_FLIPPER_COLOURS[i], ls="--",
-                    label=f"{_FLIPPER_LABELS[i]} target")  # fmt: skip
+            ax.plot(
+                t,
+                np.degrees(trace.target_flipper_rad[:, i]),
+                color=_FLIPPER_COLOURS[i],
+                ls="--",
+                label=f"{_FLIPPER_LABELS[i]} target",
+            )
         ax.set_ylabel("joint angle (deg)")
         ax.set_title(f"{label}: 0 = level, + = tip up", loc="left", fontsize=10)
     for i, part in enumerate(PARTS[:4]):
@@ -52,16 +59,30 @@ def figure_time_series(trace: Trace, title: str | None = None) -> Figure:
             continue
         for ax in axes:
             ax.axvline(touch, color=_FLIPPER_COLOURS[i], lw=0.8, alpha=0.6)
-        axes[0].annotate(f"{_FLIPPER_LABELS[i]} on step", (touch, 0.97), xycoords=("data", "axes fraction"),
-                         rotation=90, va="top", ha="center", fontsize=7, color=_FLIPPER_COLOURS[i],
-                         bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})  # fmt: skip
+        axes[0].annotate(
+            f"{_FLIPPER_LABELS[i]} on step",
+            (touch, 0.97),
+            xycoords=("data", "axes fraction"),
+            rotation=90,
+            va="top",
+            ha="center",
+            fontsize=7,
+            color=_FLIPPER_COLOURS[i],
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85},
+        )
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, ncol=2, loc="best")
     axes[-1].set_xlabel("time (s)")
     outcome = "climbed" if trace.success else f"failed ({trace.end_reason})"
-    fig.suptitle(title or (f"Task (a): 0.30 m step at {trace.approach_deg:.0f} deg, level seed {trace.level_seed}, "
-                           f"{trace.speed_mps:.2f} m/s: {outcome}"), fontsize=11)  # fmt: skip
+    fig.suptitle(
+        title
+        or (
+            f"Task (a): 0.30 m step at {trace.approach_deg:.0f} deg, level seed {trace.level_seed}, "
+            f"{trace.speed_mps:.2f} m/s: {outcome}"
+        ),
+        fontsize=11,
+    )
     return fig
 
 
@@ -98,7 +119,9 @@ def figure_frames(trace: Trace, title: str | None = None) -> Figure:
                 ax.set_title(f"t = {times[k]:.1f} s: {label}", fontsize=8)
             if col == 0:
                 ax.set_ylabel(view, fontsize=8)
-    fig.suptitle(title or f"Task (a): 0.30 m step at {trace.approach_deg:.0f} deg, level seed {trace.level_seed}", fontsize=10)
+    fig.suptitle(
+        title or f"Task (a): 0.30 m step at {trace.approach_deg:.0f} deg, level seed {trace.level_seed}", fontsize=10
+    )
     return fig
 
 
@@ -160,6 +183,8 @@ def figure_corridor_contacts(summaries: Mapping[str, Sequence[CaseSummary]], lab
         ax.set_ylabel("flipper-wall contacts an episode")
     handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, fontsize=8, loc="outside lower center", ncol=2, frameon=False)
-    fig.suptitle("Task (b), corridors without a step: contacts (mean, min-max over the seeds; hollow: not every level reached the goal)",
-                 fontsize=9)  # fmt: skip
+    fig.suptitle(
+        "Task (b), corridors without a step: contacts (mean, min-max over the seeds; hollow: not every level reached the goal)",
+        fontsize=9,
+    )
     return fig

@@ -23,9 +23,15 @@ from evaluate.paper_study.summary import CaseSummary, boundary_text
 from evaluate.paper_study.trace import PARTS
 from evaluate.paper_study.variants import BOUNDARY_ANGLES_DEG
 
-OUTPUT_FILES = {"report": "RESULTS.md", "json": "results.json", "fig5": "fig5_step45.png",
-                "failure": "fig_step_failure.png", "failure_frames": "fig_step_failure_frames.png",
-                "sweep": "fig_step_sweep.png", "corridors": "fig_corridor_contacts.png"}  # fmt: skip
+OUTPUT_FILES = {
+    "report": "RESULTS.md",
+    "json": "results.json",
+    "fig5": "fig5_step45.png",
+    "failure": "fig_step_failure.png",
+    "failure_frames": "fig_step_failure_frames.png",
+    "sweep": "fig_step_sweep.png",
+    "corridors": "fig_corridor_contacts.png",
+}
 Summaries = Mapping[str, Mapping[str, Sequence[CaseSummary]]]  # variant -> task -> cases
 _SNIPPET_MARK = re.compile(r"^<!-- (\w+) -->\n", re.MULTILINE)
 _LOW_BLOCKS_MAX_M = 0.15  # the irregular blocks the paper's "crossed" is compared with
@@ -82,7 +88,9 @@ def _contacts_text(cases: Sequence[CaseSummary]) -> str:
     return f"mean {np.mean(contacts):.1f}, max {max(contacts)}; none in {zero}/{len(contacts)} episodes"
 
 
-def _variant_cases(summaries: Summaries, key: str, task: str, angles: Sequence[float] | None = None) -> list[CaseSummary]:
+def _variant_cases(
+    summaries: Summaries, key: str, task: str, angles: Sequence[float] | None = None
+) -> list[CaseSummary]:
     cases = summaries.get(key, {}).get(task, [])
     return [c for c in cases if angles is None or any(math.isclose(c.value, a) for a in angles)]
 
@@ -96,8 +104,12 @@ def _reason_count(cases: Sequence[CaseSummary], reason: str) -> int:
 
 
 def _max_roll(variant: Mapping[str, Any], task_prefix: str, values: Sequence[float] | None = None) -> float:
-    rolls = [r["max_abs_roll_deg"] for r in variant["records"] if r["entry_id"].startswith(task_prefix)
-             and (values is None or any(f"_a{a:02.0f}_" in r["entry_id"] for a in values))]  # fmt: skip
+    rolls = [
+        r["max_abs_roll_deg"]
+        for r in variant["records"]
+        if r["entry_id"].startswith(task_prefix)
+        and (values is None or any(f"_a{a:02.0f}_" in r["entry_id"] for a in values))
+    ]
     return max(rolls) if rolls else float("nan")
 
 
@@ -106,8 +118,9 @@ def _columns(values: Sequence[float], fmt: str, extra: int = 0) -> dict[str, str
     return {"columns": " | ".join(fmt.format(v) for v in values), "rules": "---|" * (len(values) + extra)}
 
 
-def _case_table(task: str, summaries: Summaries, keys: Sequence[str], labels: Mapping[str, str], header: str,
-                value_fmt: str) -> str:  # fmt: skip
+def _case_table(
+    task: str, summaries: Summaries, keys: Sequence[str], labels: Mapping[str, str], header: str, value_fmt: str
+) -> str:
     present = [k for k in keys if task in summaries.get(k, {})]
     lines = [f"| {header} | " + " | ".join(labels[k] for k in present) + " |", "|---|" + "---|" * len(present)]
     cases = summaries[present[0]][task] if present else []
@@ -139,9 +152,19 @@ def render_report(results: Mapping[str, Any], summaries: Summaries) -> str:
     """``RESULTS.md``: ours beside the paper, the failure boundary, per-case tables, figures, diagnoses."""
     meta = results["meta"]
     seeds = meta["seeds_per_case"]
-    lines = [_text("header", command=meta["command"], commit=meta["commit"], date_utc=meta["date_utc"],
-                   wall_s=f"{meta['wall_s']:.0f}", seeds_step=seeds["step_approach"], seeds_corridor=seeds["corridor_wall"],
-                   seeds_slope=seeds["slope_side"], seeds_irregular=seeds["irregular_side_steps"])]  # fmt: skip
+    lines = [
+        _text(
+            "header",
+            command=meta["command"],
+            commit=meta["commit"],
+            date_utc=meta["date_utc"],
+            wall_s=f"{meta['wall_s']:.0f}",
+            seeds_step=seeds["step_approach"],
+            seeds_corridor=seeds["corridor_wall"],
+            seeds_slope=seeds["slope_side"],
+            seeds_irregular=seeds["irregular_side_steps"],
+        )
+    ]
     if meta["quick"]:
         lines += ["", _text("quick_run")]
     lines += ["", _ours_beside_the_paper(results, summaries)]
@@ -159,14 +182,21 @@ def _ours_beside_the_paper(results: Mapping[str, Any], summaries: Summaries) -> 
         steps, irregular = s.get("step_approach"), s.get("irregular_side_steps")
         low = [c for h in IRREGULAR_HEIGHTS_M if h <= _LOW_BLOCKS_MAX_M + 1e-9 for c in _at(irregular, h)]
         high = [c for h in IRREGULAR_HEIGHTS_M if h > _LOW_BLOCKS_MAX_M + 1e-9 for c in _at(irregular, h)]
-        cells.update({
-            f"step45_{column}": _cell(_at(steps, 45.0)), f"step50_{column}": _cell(_at(steps, 50.0)),
-            f"steps_{column}": _k_of_n(steps or []), f"boundary_{column}": boundary_text(results["boundary"].get(key)),
-            f"corridor_{column}": _k_of_n(s.get("corridor_wall", [])), f"contacts_{column}": _contacts_text(s.get("corridor_wall", [])),
-            f"slope30_{column}": _cell(_at(s.get("slope_side"), 30.0)), f"slopes_{column}": _cell(s.get("slope_side", [])),
-            f"irregular_{column}": _cell(irregular or []), f"irregular_low_{column}": _cell(low),
-            f"irregular_high_{column}": _cell(high),
-        })  # fmt: skip
+        cells.update(
+            {
+                f"step45_{column}": _cell(_at(steps, 45.0)),
+                f"step50_{column}": _cell(_at(steps, 50.0)),
+                f"steps_{column}": _k_of_n(steps or []),
+                f"boundary_{column}": boundary_text(results["boundary"].get(key)),
+                f"corridor_{column}": _k_of_n(s.get("corridor_wall", [])),
+                f"contacts_{column}": _contacts_text(s.get("corridor_wall", [])),
+                f"slope30_{column}": _cell(_at(s.get("slope_side"), 30.0)),
+                f"slopes_{column}": _cell(s.get("slope_side", [])),
+                f"irregular_{column}": _cell(irregular or []),
+                f"irregular_low_{column}": _cell(low),
+                f"irregular_high_{column}": _cell(high),
+            }
+        )
     return _text("ours_beside_the_paper", **cells)
 
 
@@ -181,15 +211,36 @@ def _boundary_section(results: Mapping[str, Any]) -> list[str]:
         if not t:
             continue
         lf = t["first_step_contact_s"].get("front_left")
-        left_front = _text("left_front_never") if lf is None else _text(
-            "left_front_touched", time=f"{lf:.1f}", roll=f"{t['roll_at_left_front_contact_deg']:.1f}",
-            max_before=f"{t['max_abs_roll_before_left_front_contact_deg']:.1f}")  # fmt: skip
-        lines.append(_text("traced_episode", name=name, approach=f"{t['approach_deg']:.0f}", seed=t["seed_index"],
-                           speed=f"{t['speed_mps']:.2f}", end_reason=t["end_reason"], left_front=left_front,
-                           max_roll=f"{t['max_abs_roll_deg']:.1f}"))  # fmt: skip
+        left_front = (
+            _text("left_front_never")
+            if lf is None
+            else _text(
+                "left_front_touched",
+                time=f"{lf:.1f}",
+                roll=f"{t['roll_at_left_front_contact_deg']:.1f}",
+                max_before=f"{t['max_abs_roll_before_left_front_contact_deg']:.1f}",
+            )
+        )
+        lines.append(
+            _text(
+                "traced_episode",
+                name=name,
+                approach=f"{t['approach_deg']:.0f}",
+                seed=t["seed_index"],
+                speed=f"{t['speed_mps']:.2f}",
+                end_reason=t["end_reason"],
+                left_front=left_front,
+                max_roll=f"{t['max_abs_roll_deg']:.1f}",
+            )
+        )
     if fail:
         loads = fail["end_loads_n"]
-        parts = [f"{p.replace('_', ' ')} {where} {n:.0f} N" for p in PARTS for where, n in loads[p].items() if n > _LOAD_SHOWN_N]
+        parts = [
+            f"{p.replace('_', ' ')} {where} {n:.0f} N"
+            for p in PARTS
+            for where, n in loads[p].items()
+            if n > _LOAD_SHOWN_N
+        ]
         lines.append(_text("how_it_fails", max_roll=f"{fail['max_abs_roll_deg']:.0f}", loads="; ".join(parts)))
     return lines
 
@@ -200,7 +251,9 @@ def _per_case_section(results: Mapping[str, Any], summaries: Summaries) -> str:
     return _text(
         "per_case",
         step_table=_case_table("step_approach", summaries, keys, labels, "approach", "{:.0f} deg"),
-        corridor_table=_case_table("corridor_wall", summaries, keys + ["fixed_level", "fixed_raised"], labels, "corridor", "{}"),
+        corridor_table=_case_table(
+            "corridor_wall", summaries, keys + ["fixed_level", "fixed_raised"], labels, "corridor", "{}"
+        ),
         corridor_widths=_corridor_widths_text(summaries.get("geometric", {}).get("corridor_wall", [])),
         corridors=OUTPUT_FILES["corridors"],
         slope_table=_case_table("slope_side", summaries, keys[:2], labels, "incline", "{:.0f} deg"),
@@ -211,7 +264,10 @@ def _per_case_section(results: Mapping[str, Any], summaries: Summaries) -> str:
 def _figures_section(results: Mapping[str, Any]) -> list[str]:
     lines = ["", _text("figures", fig5=OUTPUT_FILES["fig5"], sweep=OUTPUT_FILES["sweep"])]
     if results["traces"]["failure"]:
-        lines += ["", _text("failure_figures", failure_frames=OUTPUT_FILES["failure_frames"], failure=OUTPUT_FILES["failure"])]
+        lines += [
+            "",
+            _text("failure_figures", failure_frames=OUTPUT_FILES["failure_frames"], failure=OUTPUT_FILES["failure"]),
+        ]
     return lines
 
 
@@ -249,14 +305,28 @@ def _roll_lines(results: Mapping[str, Any], variants: Mapping[str, Any], summari
     for key in ("geometric", "level_roll", "synced"):
         if key in variants:
             cells = [_cell(_variant_cases(summaries, key, "step_approach", [a])) for a in angles]
-            rows.append(f"| {variants[key]['label']} | " + " | ".join(cells) + f" | {_max_roll(variants[key], 'step_', angles):.0f} deg |")
+            rows.append(
+                f"| {variants[key]['label']} | "
+                + " | ".join(cells)
+                + f" | {_max_roll(variants[key], 'step_', angles):.0f} deg |"
+            )
     g_ok, g_n = _ok_n(_variant_cases(summaries, "geometric", "step_approach", angles))
     l_ok, l_n = _ok_n(_variant_cases(summaries, "level_roll", "step_approach", angles))
     columns = _columns(angles, "{:.0f} deg", extra=1)
-    lines = [_text("roll_target", angle_columns=columns["columns"], angle_rules=columns["rules"], rows="\n".join(rows),
-                   level_ok=l_ok, level_n=l_n, ours_ok=g_ok, ours_n=g_n,
-                   level_roll=f"{_max_roll(variants['level_roll'], 'step_', angles):.0f}",
-                   ours_roll=f"{_max_roll(variants['geometric'], 'step_', angles):.0f}")]  # fmt: skip
+    lines = [
+        _text(
+            "roll_target",
+            angle_columns=columns["columns"],
+            angle_rules=columns["rules"],
+            rows="\n".join(rows),
+            level_ok=l_ok,
+            level_n=l_n,
+            ours_ok=g_ok,
+            ours_n=g_n,
+            level_roll=f"{_max_roll(variants['level_roll'], 'step_', angles):.0f}",
+            ours_roll=f"{_max_roll(variants['geometric'], 'step_', angles):.0f}",
+        )
+    ]
     fail = results["traces"]["failure"]
     if fail:
         lines.append(_text("roll_target_ending", max_roll=f"{fail['max_abs_roll_deg']:.0f}"))
@@ -283,21 +353,36 @@ def _physics_lines(variants: Mapping[str, Any], summaries: Summaries) -> list[st
         return _ok_n(_variant_cases(summaries, key, "step_approach", angles))[0]
 
     biggest = max(physics, key=lambda k: abs(successes(k) - successes("geometric")))
-    text = [_text("physics_largest_change", label=variants[biggest]["label"], changed=at(biggest), ours=at("geometric"))]
+    text = [
+        _text("physics_largest_change", label=variants[biggest]["label"], changed=at(biggest), ours=at("geometric"))
+    ]
     if "mu_0.6" in variants and "mu_1.0" in variants:
         text.append(_text("physics_friction", mu_0_6=at("mu_0.6"), mu_0_8=at("geometric"), mu_1_0=at("mu_1.0")))
     if "com_0.10" in variants:
-        text.append(_text("physics_centre_of_mass",
-                          tips=_reason_count(_variant_cases(summaries, "com_0.10", "step_approach", angles), "tipped_over"),
-                          ours_tips=_reason_count(_variant_cases(summaries, "geometric", "step_approach", angles), "tipped_over")))  # fmt: skip
+        text.append(
+            _text(
+                "physics_centre_of_mass",
+                tips=_reason_count(_variant_cases(summaries, "com_0.10", "step_approach", angles), "tipped_over"),
+                ours_tips=_reason_count(_variant_cases(summaries, "geometric", "step_approach", angles), "tipped_over"),
+            )
+        )
     columns = _columns(angles, "{:.0f} deg", extra=1)
-    physics_table = _text("physics", angles=", ".join(f"{a:.0f}" for a in angles), angle_columns=columns["columns"],
-                          angle_rules=columns["rules"], rows="\n".join(rows))  # fmt: skip
+    physics_table = _text(
+        "physics",
+        angles=", ".join(f"{a:.0f}" for a in angles),
+        angle_columns=columns["columns"],
+        angle_rules=columns["rules"],
+        rows="\n".join(rows),
+    )
     return [physics_table, "", " ".join(text), ""]
 
 
 def _irregular_lines(variants: Mapping[str, Any], summaries: Summaries) -> list[str]:
-    keys = [k for k in ("geometric", "synced", "first_hull", "mu_1.0") if _variant_cases(summaries, k, "irregular_side_steps")]
+    keys = [
+        k
+        for k in ("geometric", "synced", "first_hull", "mu_1.0")
+        if _variant_cases(summaries, k, "irregular_side_steps")
+    ]
     if len(keys) < 3:
         return []
     heights = IRREGULAR_HEIGHTS_M
@@ -308,13 +393,27 @@ def _irregular_lines(variants: Mapping[str, Any], summaries: Summaries) -> list[
     g = _ok_n(_variant_cases(summaries, "geometric", "irregular_side_steps"))
     h = _ok_n(_variant_cases(summaries, "first_hull", "irregular_side_steps"))
     columns = _columns(heights, "{:.2f} m")
-    return [_text("irregular", height_columns=columns["columns"], height_rules=columns["rules"], rows="\n".join(rows),
-                  hull_ok=h[0], hull_n=h[1], ours_ok=g[0], ours_n=g[1]), ""]  # fmt: skip
+    return [
+        _text(
+            "irregular",
+            height_columns=columns["columns"],
+            height_rules=columns["rules"],
+            rows="\n".join(rows),
+            hull_ok=h[0],
+            hull_n=h[1],
+            ours_ok=g[0],
+            ours_n=g[1],
+        ),
+        "",
+    ]
 
 
 def _corridor_lines(results: Mapping[str, Any], variants: Mapping[str, Any], summaries: Summaries) -> list[str]:
-    keys = [k for k in ("geometric", "synced", "horizon_0.30", "joint_plane", "fixed_level", "fixed_raised")
-            if _variant_cases(summaries, k, "corridor_wall")]  # fmt: skip
+    keys = [
+        k
+        for k in ("geometric", "synced", "horizon_0.30", "joint_plane", "fixed_level", "fixed_raised")
+        if _variant_cases(summaries, k, "corridor_wall")
+    ]
     rows = []
     for key in keys:
         cases = _variant_cases(summaries, key, "corridor_wall")
@@ -322,9 +421,19 @@ def _corridor_lines(results: Mapping[str, Any], variants: Mapping[str, Any], sum
     lines = [_text("corridor", rows="\n".join(rows))]
     yaw = results.get("yaw_tracking") or []
     if yaw:
-        reached = ", ".join(_text("corridor_yaw_reached", percent=f"{100 * y['fraction']:.0f}", flipper=f"{y['flipper_deg']:.0f}",
-                                  open=f"{100 * y.get('fraction_open', float('nan')):.0f}") for y in yaw)  # fmt: skip
-        lines += ["", _text("corridor_yaw", v=yaw[0]["command_v_mps"], omega=yaw[0]["command_omega_radps"], reached=reached)]
+        reached = ", ".join(
+            _text(
+                "corridor_yaw_reached",
+                percent=f"{100 * y['fraction']:.0f}",
+                flipper=f"{y['flipper_deg']:.0f}",
+                open=f"{100 * y.get('fraction_open', float('nan')):.0f}",
+            )
+            for y in yaw
+        )
+        lines += [
+            "",
+            _text("corridor_yaw", v=yaw[0]["command_v_mps"], omega=yaw[0]["command_omega_radps"], reached=reached),
+        ]
     return lines + [""]
 
 
@@ -348,14 +457,25 @@ def _corridor_widths_text(reference: Sequence[CaseSummary], turn_deg: float = 90
         contacts = [x for c in by_width[w] for x in c.contacts]
         ok, n = sum(c.successes for c in by_width[w]), sum(c.n for c in by_width[w])
         parts.append(f"{w:.2f} m: {ok}/{n} reached, contacts {'/'.join(map(str, contacts))}")
-    clean = [w for i, w in enumerate(widths) if all(x == 0 for v in widths[i:] for c in by_width[v] for x in c.contacts)]
+    clean = [
+        w for i, w in enumerate(widths) if all(x == 0 for v in widths[i:] for c in by_width[v] for x in c.contacts)
+    ]
     full = DEFAULT_SPEC.full_width_m
-    free = (f"It touches no wall from {clean[0]:.2f} m ({clean[0] / full:.1f} x its full width) up." if clean
-            else f"It touches a wall at every width up to {widths[-1]:.2f} m.")  # fmt: skip
+    free = (
+        f"It touches no wall from {clean[0]:.2f} m ({clean[0] / full:.1f} x its full width) up."
+        if clean
+        else f"It touches a wall at every width up to {widths[-1]:.2f} m."
+    )
     ratio = lambda w: f"{w:.2f} m ({w / full:.2f} x)"  # noqa: E731
     return _text(
-        "corridor_widths", turn=f"{turn_deg:.0f}", full_width=f"{full:.2f}", by_width="; ".join(parts), free=free,
-        level_length=f"{footprint_m(DEFAULT_SPEC)[0]:.2f}", level_corner=ratio(corner_min_width_m(DEFAULT_SPEC, turn_deg, "level")),
+        "corridor_widths",
+        turn=f"{turn_deg:.0f}",
+        full_width=f"{full:.2f}",
+        by_width="; ".join(parts),
+        free=free,
+        level_length=f"{footprint_m(DEFAULT_SPEC)[0]:.2f}",
+        level_corner=ratio(corner_min_width_m(DEFAULT_SPEC, turn_deg, "level")),
         level_in_place=ratio(turn_in_place_width_m(DEFAULT_SPEC, "level")),
-        raised_corner=ratio(corner_min_width_m(DEFAULT_SPEC, turn_deg)), raised_in_place=ratio(turn_in_place_width_m(DEFAULT_SPEC)),
-    )  # fmt: skip
+        raised_corner=ratio(corner_min_width_m(DEFAULT_SPEC, turn_deg)),
+        raised_in_place=ratio(turn_in_place_width_m(DEFAULT_SPEC)),
+    )

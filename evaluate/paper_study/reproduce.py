@@ -24,16 +24,32 @@ FAILURE_FRAME_EVERY_S = 0.25
 
 
 def _record_row(r: EpisodeRecord) -> dict[str, Any]:
-    return {"entry_id": r.entry_id, "level_seed": r.level_seed, "success": bool(r.success), "end_reason": r.end_reason,
-            "progress": round(float(r.progress), 4), "max_abs_roll_deg": round(math.degrees(r.max_abs_roll_rad), 2),
-            "max_abs_pitch_deg": round(math.degrees(r.max_abs_pitch_rad), 2), "flipper_collisions": int(r.flipper_collisions),
-            "steps": int(r.steps), "time_to_goal_s": r.time_to_goal_s}  # fmt: skip
+    return {
+        "entry_id": r.entry_id,
+        "level_seed": r.level_seed,
+        "success": bool(r.success),
+        "end_reason": r.end_reason,
+        "progress": round(float(r.progress), 4),
+        "max_abs_roll_deg": round(math.degrees(r.max_abs_roll_rad), 2),
+        "max_abs_pitch_deg": round(math.degrees(r.max_abs_pitch_rad), 2),
+        "flipper_collisions": int(r.flipper_collisions),
+        "steps": int(r.steps),
+        "time_to_goal_s": r.time_to_goal_s,
+    }
 
 
 def _case_row(c: CaseSummary) -> dict[str, Any]:
-    return {"case": c.case, "value": c.value, "n": c.n, "successes": c.successes, "rate": c.rate,
-            "wilson95": [c.interval.low, c.interval.high], "reasons": c.reasons, "median_max_roll_deg": round(c.max_roll_deg, 2),
-            "contacts": list(c.contacts)}  # fmt: skip
+    return {
+        "case": c.case,
+        "value": c.value,
+        "n": c.n,
+        "successes": c.successes,
+        "rate": c.rate,
+        "wilson95": [c.interval.low, c.interval.high],
+        "reasons": c.reasons,
+        "median_max_roll_deg": round(c.max_roll_deg, 2),
+        "contacts": list(c.contacts),
+    }
 
 
 def reproduce(
@@ -83,22 +99,40 @@ def reproduce(
         save_figure(figure_frames(failure_trace), out / OUTPUT_FILES["failure_frames"])
     step_keys = [k for k in ("geometric", "synced", "horizon_0.30", "joint_plane") if k in summaries]
     labels = {v.key: v.label for v in variants}
-    save_figure(figure_step_sweep({k: summaries[k]["step_approach"] for k in step_keys}, labels), out / OUTPUT_FILES["sweep"])
+    save_figure(
+        figure_step_sweep({k: summaries[k]["step_approach"] for k in step_keys}, labels), out / OUTPUT_FILES["sweep"]
+    )
     corridor_keys = [k for k in ("geometric", "synced", "fixed_raised") if "corridor_wall" in summaries.get(k, {})]
-    save_figure(figure_corridor_contacts({k: summaries[k]["corridor_wall"] for k in corridor_keys}, labels), out / OUTPUT_FILES["corridors"])
+    save_figure(
+        figure_corridor_contacts({k: summaries[k]["corridor_wall"] for k in corridor_keys}, labels),
+        out / OUTPUT_FILES["corridors"],
+    )
     yaw = yaw_tracking() if diagnostics and not quick else []
 
     results = {
         "meta": {
-            "commit": git_commit(), "command": command, "quick": quick, "seeds_per_case": seeds,
-            "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()), "wall_s": round(time.time() - started, 1),
-            "cpu_s_this_process": round(time.process_time() - cpu0, 1), "workers": n_workers,
+            "commit": git_commit(),
+            "command": command,
+            "quick": quick,
+            "seeds_per_case": seeds,
+            "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
+            "wall_s": round(time.time() - started, 1),
+            "cpu_s_this_process": round(time.process_time() - cpu0, 1),
+            "workers": n_workers,
         },
         "paper": dict(PAPER_CLAIMS),
-        "variants": {v.key: {"label": v.label, "group": v.group, "policy": v.policy, "tasks": list(v.tasks),
-                             "angles_deg": None if v.angles_deg is None else list(v.angles_deg),
-                             "spec_changes": dict(v.spec_changes),
-                             "records": [_record_row(r) for r in records[v.key]]} for v in variants},  # fmt: skip
+        "variants": {
+            v.key: {
+                "label": v.label,
+                "group": v.group,
+                "policy": v.policy,
+                "tasks": list(v.tasks),
+                "angles_deg": None if v.angles_deg is None else list(v.angles_deg),
+                "spec_changes": dict(v.spec_changes),
+                "records": [_record_row(r) for r in records[v.key]],
+            }
+            for v in variants
+        },
         "summaries": {k: {t: [_case_row(c) for c in cs] for t, cs in s.items()} for k, s in summaries.items()},
         "boundary": boundaries,
         "traces": {"fig5": fig5.summary(), "failure": None if failure_trace is None else failure_trace.summary()},

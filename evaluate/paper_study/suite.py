@@ -22,7 +22,12 @@ SUITE_DIFFICULTY = 0.5  # parameters the paper does not fix are drawn at this di
 TASKS: tuple[str, ...] = ("step_approach", "corridor_wall", "slope_side", "irregular_side_steps")
 # Levels per case: the built-in suite (crawler-gym eval --suite paper) and the reproduction's.
 SUITE_SEEDS: Mapping[str, int] = {"step_approach": 1, "corridor_wall": 2, "slope_side": 1, "irregular_side_steps": 2}
-REPRODUCTION_SEEDS: Mapping[str, int] = {"step_approach": 5, "corridor_wall": 3, "slope_side": 3, "irregular_side_steps": 3}
+REPRODUCTION_SEEDS: Mapping[str, int] = {
+    "step_approach": 5,
+    "corridor_wall": 3,
+    "slope_side": 3,
+    "irregular_side_steps": 3,
+}
 MAX_SEEDS_PER_CASE = 50
 
 # What the paper reports (section 3), quoted for the table.
@@ -39,22 +44,38 @@ def cases() -> dict[str, list[tuple[str, str, dict[str, Any]]]]:
     """Per task, its cases: (id stem, env id, terrain overrides), in table order."""
     return {
         "step_approach": [
-            (f"step_h{STEP_HEIGHT_M:.2f}_a{a:02.0f}", "CrawlerStep-v0", {"height_m": STEP_HEIGHT_M, "approach_deg": a, "side": "right"})
+            (
+                f"step_h{STEP_HEIGHT_M:.2f}_a{a:02.0f}",
+                "CrawlerStep-v0",
+                {"height_m": STEP_HEIGHT_M, "approach_deg": a, "side": "right"},
+            )
             for a in STEP_ANGLES_DEG
         ],
         "corridor_wall": [
-            (f"corridor_w{w:.2f}_t{n}x{t:.0f}", "CrawlerCorridor-v0", {"width_m": w, "num_turns": n, "turn_deg": t, "step_height_m": 0.0})
+            (
+                f"corridor_w{w:.2f}_t{n}x{t:.0f}",
+                "CrawlerCorridor-v0",
+                {"width_m": w, "num_turns": n, "turn_deg": t, "step_height_m": 0.0},
+            )
             for w, n, t in CORRIDORS
         ],
         "slope_side": [
-            (f"slope_i{i:.0f}_a{SLOPE_SIDE_APPROACH_DEG:.0f}", "CrawlerSlope-v0", {"incline_deg": i, "approach_deg": SLOPE_SIDE_APPROACH_DEG})
+            (
+                f"slope_i{i:.0f}_a{SLOPE_SIDE_APPROACH_DEG:.0f}",
+                "CrawlerSlope-v0",
+                {"incline_deg": i, "approach_deg": SLOPE_SIDE_APPROACH_DEG},
+            )
             for i in SLOPE_INCLINES_DEG
         ],
         "irregular_side_steps": [
-            (f"irregular_h{h:.2f}", "CrawlerRandomSteps-v0", {"max_height_m": h, "approach_deg": IRREGULAR_APPROACH_DEG})
+            (
+                f"irregular_h{h:.2f}",
+                "CrawlerRandomSteps-v0",
+                {"max_height_m": h, "approach_deg": IRREGULAR_APPROACH_DEG},
+            )
             for h in IRREGULAR_HEIGHTS_M
         ],
-    }  # fmt: skip
+    }
 
 
 # The reproduction keeps the episode end it was first run with (a stall of 8 s ends an episode, the
@@ -80,12 +101,18 @@ def paper_suite_data(seeds: Mapping[str, int] | None = None) -> dict[str, Any]:
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_SEEDS_PER_CASE:
             raise ValueError(f"seeds[{task!r}]={n!r} must be an integer in [1, {MAX_SEEDS_PER_CASE}]")
     entries = [
-        {"id": f"{stem}_s{s}", "env_id": env_id, "difficulty": SUITE_DIFFICULTY, "level_seed": level_seed(task, c, s),
-         "terrain": dict(terrain), "tags": [task]}
+        {
+            "id": f"{stem}_s{s}",
+            "env_id": env_id,
+            "difficulty": SUITE_DIFFICULTY,
+            "level_seed": level_seed(task, c, s),
+            "terrain": dict(terrain),
+            "tags": [task],
+        }
         for task, task_cases in cases().items()
         for c, (stem, env_id, terrain) in enumerate(task_cases)
         for s in range(counts[task])
-    ]  # fmt: skip
+    ]
     return {
         "name": "paper",
         "description": "The paper's tasks: 0.30 m step at 0-60 deg, turning beside walls, side slopes 10-35 deg, "
@@ -122,9 +149,15 @@ _SUITE_HEADER = """\
 def paper_suite_yaml(seeds: Mapping[str, int] | None = None) -> str:
     """The text of the built-in ``paper.yaml`` (header comment, then one flow-style line per entry)."""
     data = paper_suite_data(seeds)
-    lines = [_SUITE_HEADER.rstrip("\n"), f"name: {data['name']}", f"description: {json.dumps(data['description'])}",
-             f"split: {data['split']}", f"bucket_edges: {json.dumps(data['bucket_edges'])}",
-             f"defaults: {{env_kwargs: {json.dumps(data['defaults']['env_kwargs'])}}}", "entries:"]  # fmt: skip
+    lines = [
+        _SUITE_HEADER.rstrip("\n"),
+        f"name: {data['name']}",
+        f"description: {json.dumps(data['description'])}",
+        f"split: {data['split']}",
+        f"bucket_edges: {json.dumps(data['bucket_edges'])}",
+        f"defaults: {{env_kwargs: {json.dumps(data['defaults']['env_kwargs'])}}}",
+        "entries:",
+    ]
     for e in data["entries"]:
         terrain = ", ".join(f"{k}: {_yaml_scalar(v)}" for k, v in e["terrain"].items())
         lines.append(

@@ -15,8 +15,12 @@ from crawler_gym.evaluation.stats import Interval, wilson_interval
 from evaluate.paper_study.suite import cases
 
 # The terrain parameter a task's cases vary (the value a case is plotted and tabled at).
-CASE_PARAMETER: Mapping[str, str] = {"step_approach": "approach_deg", "corridor_wall": "width_m",
-                                     "slope_side": "incline_deg", "irregular_side_steps": "max_height_m"}  # fmt: skip
+CASE_PARAMETER: Mapping[str, str] = {
+    "step_approach": "approach_deg",
+    "corridor_wall": "width_m",
+    "slope_side": "incline_deg",
+    "irregular_side_steps": "max_height_m",
+}
 
 
 @dataclass(frozen=True)
@@ -52,7 +56,11 @@ def summarize(records: Sequence[EpisodeRecord]) -> dict[str, list[CaseSummary]]:
     """Per task, per case (in the suite's order): success with a 95 % Wilson interval, end reasons,
     median largest roll, contacts."""
     suite_cases = cases()
-    order = {stem: (task, i, terrain) for task, task_cases in suite_cases.items() for i, (stem, _, terrain) in enumerate(task_cases)}
+    order = {
+        stem: (task, i, terrain)
+        for task, task_cases in suite_cases.items()
+        for i, (stem, _, terrain) in enumerate(task_cases)
+    }
     groups: dict[str, list[EpisodeRecord]] = {}
     for r in records:
         if case_of(r) not in order:
@@ -67,9 +75,17 @@ def summarize(records: Sequence[EpisodeRecord]) -> dict[str, list[CaseSummary]]:
         for r in rs:
             reasons[r.end_reason] = reasons.get(r.end_reason, 0) + 1
         out.setdefault(task, []).append(
-            CaseSummary(task, case, float(terrain[CASE_PARAMETER[task]]), len(rs), ok, wilson_interval(ok, len(rs)), reasons,
-                        float(np.median([math.degrees(r.max_abs_roll_rad) for r in rs])),
-                        tuple(int(r.flipper_collisions) for r in rs))  # fmt: skip
+            CaseSummary(
+                task,
+                case,
+                float(terrain[CASE_PARAMETER[task]]),
+                len(rs),
+                ok,
+                wilson_interval(ok, len(rs)),
+                reasons,
+                float(np.median([math.degrees(r.max_abs_roll_rad) for r in rs])),
+                tuple(int(r.flipper_collisions) for r in rs),
+            )
         )
     return out
 
@@ -85,7 +101,9 @@ def failure_boundary(step_cases: Sequence[CaseSummary]) -> dict[str, Any]:
         "first_failure_deg": None if first is None else first.value,
         "first_failure_reasons": {} if first is None else {k: v for k, v in first.reasons.items() if k != "goal"},
         "majority_failure_deg": None if majority is None else majority.value,
-        "majority_failure_reasons": {} if majority is None else {k: v for k, v in majority.reasons.items() if k != "goal"},
+        "majority_failure_reasons": {}
+        if majority is None
+        else {k: v for k, v in majority.reasons.items() if k != "goal"},
         "recovered_above_deg": recovered,
         "last_all_success_deg": max((c.value for c in ordered if first is None or c.value < first.value), default=None),
     }
@@ -103,7 +121,9 @@ def boundary_text(b: Mapping[str, Any] | None) -> str:
     return text
 
 
-def first_failed_episode(step_cases: Sequence[CaseSummary], records: Sequence[EpisodeRecord]) -> tuple[float, int] | None:
+def first_failed_episode(
+    step_cases: Sequence[CaseSummary], records: Sequence[EpisodeRecord]
+) -> tuple[float, int] | None:
     """(angle, seed index) of the first failed episode at the smallest angle with a failure."""
     angle = failure_boundary(step_cases)["first_failure_deg"]
     if angle is None:

@@ -17,7 +17,11 @@ from evaluate.paper_study.suite import STEP_ANGLES_DEG, STEP_HEIGHT_M, SUITE_DIF
 
 STEP_CONTACT_Z_M = 0.05  # a contact point this high above the floor lies on the step, not on the floor
 PARTS: tuple[str, ...] = (*FLIPPER_NAMES, "track_left", "track_right", "hull")
-PART_OF_LINK: Mapping[str, str] = {**dict(zip(FLIPPER_LINKS, PARTS[:4])), **dict(zip(TRACK_LINKS, PARTS[4:6])), BODY_LINK: "hull"}
+PART_OF_LINK: Mapping[str, str] = {
+    **dict(zip(FLIPPER_LINKS, PARTS[:4])),
+    **dict(zip(TRACK_LINKS, PARTS[4:6])),
+    BODY_LINK: "hull",
+}
 # (name, yaw offset from behind, camera pitch, distance): behind the robot, and its left side (the one
 # that meets the step last).
 FRAME_CAMERAS: dict[str, Camera] = {  # the failure figure's rows: a view from behind and one from the left
@@ -48,7 +52,9 @@ class Trace:
     end_reason: str
     success: bool
     end_loads_n: dict[str, dict[str, float]]  # part -> {"step": N, "floor": N} normal force at the last step
-    frames: list[tuple[float, tuple[np.ndarray, ...]]] = field(default_factory=list)  # (time_s, one RGB image per FRAME_CAMERAS)
+    frames: list[tuple[float, tuple[np.ndarray, ...]]] = field(
+        default_factory=list
+    )  # (time_s, one RGB image per FRAME_CAMERAS)
 
     def first_touch_s(self, part: str) -> float | None:
         """Time the part first touches the step, or None."""
@@ -64,15 +70,21 @@ class Trace:
         touches = {p: self.first_touch_s(p) for p in PARTS[:4]}
         lf = touches["front_left"]
         return {
-            "approach_deg": self.approach_deg, "seed_index": self.seed_index, "level_seed": self.level_seed,
-            "speed_mps": self.speed_mps, "end_reason": self.end_reason, "success": self.success,
+            "approach_deg": self.approach_deg,
+            "seed_index": self.seed_index,
+            "level_seed": self.level_seed,
+            "speed_mps": self.speed_mps,
+            "end_reason": self.end_reason,
+            "success": self.success,
             "duration_s": float(self.time_s[-1]) if self.time_s.size else 0.0,
             "first_step_contact_s": touches,
-            "roll_at_left_front_contact_deg": None if lf is None else float(np.degrees(np.interp(lf, self.time_s, self.roll_rad))),
+            "roll_at_left_front_contact_deg": None
+            if lf is None
+            else float(np.degrees(np.interp(lf, self.time_s, self.roll_rad))),
             "max_abs_roll_before_left_front_contact_deg": self.max_abs_roll_before_deg(lf),
             "max_abs_roll_deg": self.max_abs_roll_before_deg(None),
             "end_loads_n": self.end_loads_n,
-        }  # fmt: skip
+        }
 
 
 def loads_by_part(sim: Any) -> dict[str, dict[str, float]]:
@@ -107,7 +119,9 @@ def trace_step_episode(
     env = gym.make("CrawlerStep-v0", split="test")
     try:
         policy = make_policy("geometric", env, **dict(policy_kwargs or {}))
-        obs, info = env.reset(seed=seed, options={"level_seed": seed, "difficulty": SUITE_DIFFICULTY, "terrain": terrain})
+        obs, info = env.reset(
+            seed=seed, options={"level_seed": seed, "difficulty": SUITE_DIFFICULTY, "terrain": terrain}
+        )
         sim = env.unwrapped.sim
         dt = 1.0 / env.metadata["render_fps"]
         rows: list[list[float]] = []
@@ -123,9 +137,19 @@ def trace_step_episode(
             step += 1
             done = terminated or truncated
             t = step * dt
-            rows.append([t, info["base_position_m"][2], z_before + float(plan.target_z_m), info["roll_rad"],
-                         float(plan.target_roll_rad), info["pitch_rad"], float(plan.target_pitch_rad),
-                         *obs["proprio"][PROPRIO["flipper_angles"]], *plan.flipper_angles_rad])  # fmt: skip
+            rows.append(
+                [
+                    t,
+                    info["base_position_m"][2],
+                    z_before + float(plan.target_z_m),
+                    info["roll_rad"],
+                    float(plan.target_roll_rad),
+                    info["pitch_rad"],
+                    float(plan.target_pitch_rad),
+                    *obs["proprio"][PROPRIO["flipper_angles"]],
+                    *plan.flipper_angles_rad,
+                ]
+            )
             loads = loads_by_part(sim)
             flags.append([loads[p]["step"] > 0.0 for p in PARTS])
             if frame_every_s is not None and (t >= next_frame_s - 1e-9 or done):
@@ -137,9 +161,26 @@ def trace_step_episode(
         env.close()
     data = np.asarray(rows)
     reason = info["termination_reason"] or ("time_limit" if truncated else "none")
-    return Trace(float(approach_deg), seed_index, seed, speed, data[:, 0], data[:, 1], data[:, 2], data[:, 3], data[:, 4],
-                 data[:, 5], data[:, 6], data[:, 7:11], data[:, 11:15], np.asarray(flags, dtype=bool), reason,
-                 bool(info["success"]), end_loads, frames)  # fmt: skip
+    return Trace(
+        float(approach_deg),
+        seed_index,
+        seed,
+        speed,
+        data[:, 0],
+        data[:, 1],
+        data[:, 2],
+        data[:, 3],
+        data[:, 4],
+        data[:, 5],
+        data[:, 6],
+        data[:, 7:11],
+        data[:, 11:15],
+        np.asarray(flags, dtype=bool),
+        reason,
+        bool(info["success"]),
+        end_loads,
+        frames,
+    )
 
 
 def yaw_tracking(
@@ -175,7 +216,14 @@ def yaw_tracking(
                     if k >= settle_steps:
                         turned += measured * CONTROL_DT_S
                 fractions[closed] = turned / duration_s / command[1]
-            out.append({"flipper_deg": float(angle), "command_v_mps": command[0], "command_omega_radps": command[1],
-                        "yaw_rate_radps": fractions[True] * command[1], "fraction": fractions[True],
-                        "fraction_open": fractions[False]})  # fmt: skip
+            out.append(
+                {
+                    "flipper_deg": float(angle),
+                    "command_v_mps": command[0],
+                    "command_omega_radps": command[1],
+                    "yaw_rate_radps": fractions[True] * command[1],
+                    "fraction": fractions[True],
+                    "fraction_open": fractions[False],
+                }
+            )
     return out

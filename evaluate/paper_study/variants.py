@@ -43,7 +43,11 @@ class Variant:
         task = task_of(entry.tags)
         if task not in self.tasks:
             return False
-        return self.angles_deg is None or task != "step_approach" or float(entry.terrain["approach_deg"]) in self.angles_deg
+        return (
+            self.angles_deg is None
+            or task != "step_approach"
+            or float(entry.terrain["approach_deg"]) in self.angles_deg
+        )
 
 
 BOUNDARY_ANGLES_DEG: tuple[float, ...] = (45.0, 50.0, 55.0)
@@ -52,30 +56,99 @@ MAIN_VARIANTS: tuple[Variant, ...] = (
     Variant("synced", "synced baseline (left = right, centre line)", "synced"),
 )
 DIAGNOSTIC_VARIANTS: tuple[Variant, ...] = (
-    Variant("horizon_0.30", "look-ahead 0.3 s (first version)", f"{FACTORIES}:geometric_horizon_0_30",
-            tasks=("step_approach", "corridor_wall"), group="reading"),
-    Variant("joint_plane", "skeleton on the joint plane (first version)", f"{FACTORIES}:geometric_joint_plane",
-            tasks=("step_approach", "corridor_wall"), group="reading"),
-    Variant("level_roll", "target roll held at 0 (mechanism test)", f"{FACTORIES}:geometric_level_roll",
-            tasks=("step_approach",), group="mechanism"),
-    Variant("mu_0.6", "friction 0.6 (default 0.8)", "geometric", ("step_approach",), BOUNDARY_ANGLES_DEG,
-            {"belt_friction": 0.6, "lateral_friction": 0.6}, "physics"),
-    Variant("mu_1.0", "friction 1.0", "geometric", ("step_approach", "irregular_side_steps"), BOUNDARY_ANGLES_DEG,
-            {"belt_friction": 1.0, "lateral_friction": 1.0}, "physics"),
-    Variant("first_hull", "the first hull: 3 cm belly, vertical ends (default 8 cm, chamfered)", "geometric",
-            ("step_approach", "irregular_side_steps"), BOUNDARY_ANGLES_DEG, FIRST_HULL_CHANGES, "physics"),
-    Variant("com_0.10", "centre of mass 0.10 m above the axes (default 0.02)", "geometric", ("step_approach",),
-            BOUNDARY_ANGLES_DEG, {"com_height_offset_m": 0.10}, "physics"),
-    Variant("mass_15", "body 15 kg (default 22)", "geometric", ("step_approach",), BOUNDARY_ANGLES_DEG,
-            {"body_mass_kg": 15.0}, "physics"),
-    Variant("torque_120", "flipper torque 120 N m (default 60)", "geometric", ("step_approach",), BOUNDARY_ANGLES_DEG,
-            {"flipper_max_torque_nm": 120.0}, "physics"),
-    Variant("speed_2.0", "flipper speed 2 rad/s (default 1)", "geometric", ("step_approach",), BOUNDARY_ANGLES_DEG,
-            {"flipper_max_speed_radps": 2.0}, "physics"),
+    Variant(
+        "horizon_0.30",
+        "look-ahead 0.3 s (first version)",
+        f"{FACTORIES}:geometric_horizon_0_30",
+        tasks=("step_approach", "corridor_wall"),
+        group="reading",
+    ),
+    Variant(
+        "joint_plane",
+        "skeleton on the joint plane (first version)",
+        f"{FACTORIES}:geometric_joint_plane",
+        tasks=("step_approach", "corridor_wall"),
+        group="reading",
+    ),
+    Variant(
+        "level_roll",
+        "target roll held at 0 (mechanism test)",
+        f"{FACTORIES}:geometric_level_roll",
+        tasks=("step_approach",),
+        group="mechanism",
+    ),
+    Variant(
+        "mu_0.6",
+        "friction 0.6 (default 0.8)",
+        "geometric",
+        ("step_approach",),
+        BOUNDARY_ANGLES_DEG,
+        {"belt_friction": 0.6, "lateral_friction": 0.6},
+        "physics",
+    ),
+    Variant(
+        "mu_1.0",
+        "friction 1.0",
+        "geometric",
+        ("step_approach", "irregular_side_steps"),
+        BOUNDARY_ANGLES_DEG,
+        {"belt_friction": 1.0, "lateral_friction": 1.0},
+        "physics",
+    ),
+    Variant(
+        "first_hull",
+        "the first hull: 3 cm belly, vertical ends (default 8 cm, chamfered)",
+        "geometric",
+        ("step_approach", "irregular_side_steps"),
+        BOUNDARY_ANGLES_DEG,
+        FIRST_HULL_CHANGES,
+        "physics",
+    ),
+    Variant(
+        "com_0.10",
+        "centre of mass 0.10 m above the axes (default 0.02)",
+        "geometric",
+        ("step_approach",),
+        BOUNDARY_ANGLES_DEG,
+        {"com_height_offset_m": 0.10},
+        "physics",
+    ),
+    Variant(
+        "mass_15",
+        "body 15 kg (default 22)",
+        "geometric",
+        ("step_approach",),
+        BOUNDARY_ANGLES_DEG,
+        {"body_mass_kg": 15.0},
+        "physics",
+    ),
+    Variant(
+        "torque_120",
+        "flipper torque 120 N m (default 60)",
+        "geometric",
+        ("step_approach",),
+        BOUNDARY_ANGLES_DEG,
+        {"flipper_max_torque_nm": 120.0},
+        "physics",
+    ),
+    Variant(
+        "speed_2.0",
+        "flipper speed 2 rad/s (default 1)",
+        "geometric",
+        ("step_approach",),
+        BOUNDARY_ANGLES_DEG,
+        {"flipper_max_speed_radps": 2.0},
+        "physics",
+    ),
     Variant("fixed_level", "fixed flippers, level", "fixed", ("corridor_wall",), group="corridor"),
-    Variant("fixed_raised", "fixed flippers, fully raised (+90 deg)", f"{FACTORIES}:fixed_raised", ("corridor_wall",),
-            group="corridor"),
-)  # fmt: skip
+    Variant(
+        "fixed_raised",
+        "fixed flippers, fully raised (+90 deg)",
+        f"{FACTORIES}:fixed_raised",
+        ("corridor_wall",),
+        group="corridor",
+    ),
+)
 
 
 def run_variant(
@@ -95,6 +168,12 @@ def run_variant(
 
     env_kwargs = {"robot_spec": DEFAULT_SPEC.with_changes(**variant.spec_changes)} if variant.spec_changes else None
     return evaluate(
-        variant.policy, suite, n_workers=n_workers, cache_dir=None if env_kwargs else cache_dir, progress=progress,
-        name=variant.key, env_kwargs=env_kwargs, entries=variant.selects,
-    )  # fmt: skip
+        variant.policy,
+        suite,
+        n_workers=n_workers,
+        cache_dir=None if env_kwargs else cache_dir,
+        progress=progress,
+        name=variant.key,
+        env_kwargs=env_kwargs,
+        entries=variant.selects,
+    )

@@ -43,7 +43,9 @@ def test_sections_are_extensible(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert json.loads(out.read_text())["rows"][0]["rate"] == 1234.0
 
 
-def test_the_training_section_runs_only_when_named(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_training_section_runs_only_when_named(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     ran = []
     fake = {name: (lambda seconds, name=name: ran.append(name) or []) for name in ("physics", "training")}
     monkeypatch.setattr(bench, "SECTIONS", fake)
@@ -85,9 +87,11 @@ def test_env_and_control_sections_cover_every_id_with_a_consistent_split(tmp_pat
         assert d["step_over_physics"] > 1.0  # a step runs its substeps and more
     control = {r["case"]: r for r in rows if r["section"] == "control"}
     assert set(control) == {
-        "geometric: predict on the level map, 1 obs", "geometric: geometry after the layers, 1 obs",
-        "geometric: predict on the patch, 1 obs", "geometric: predict on the patch, batch of 8",
-    }  # fmt: skip
+        "geometric: predict on the level map, 1 obs",
+        "geometric: geometry after the layers, 1 obs",
+        "geometric: predict on the patch, 1 obs",
+        "geometric: predict on the patch, batch of 8",
+    }
     for row in control.values():
         assert row["rate"] > 0 and row["details"]["us_per_obs"] > 0 and row["details"]["fraction_of_env_step"] > 0
     # the controller's share is of the envs section's own CrawlerStep-v0 step: one measurement, not two
@@ -110,7 +114,9 @@ def test_terrain_section_builds_every_family_and_times_both_layers(tmp_path: Pat
         assert d["levels"] >= 3 and d["build_and_load_ms"] > 0 and d["build_max_ms"] >= d["build_ms"]
     layers = [case for case in rows if "layer" in case]
     assert sorted(layers) == sorted(
-        f"{layer} layer, {patch}" for layer in ("expansion", "smoothed") for patch in ("observation patch 64x48", "2x2 m patch 50x50")
+        f"{layer} layer, {patch}"
+        for layer in ("expansion", "smoothed")
+        for patch in ("observation patch 64x48", "2x2 m patch 50x50")
     )
     assert all(rows[case]["details"]["us_per_call"] > 0 for case in layers)
 
@@ -126,7 +132,9 @@ def test_scaling_section_runs_two_processes(tmp_path: Path) -> None:
 def test_the_substep_cost_script_compares_trees_with_one_output_line() -> None:
     """tools/substep_cost.py (the old-vs-new ratio of docs/traction.md) runs and prints both workloads."""
     script = REPO_ROOT / "tools" / "substep_cost.py"
-    out = subprocess.run([sys.executable, str(script), "probe"], capture_output=True, text=True, timeout=120, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, str(script), "probe"], capture_output=True, text=True, timeout=120, check=True
+    ).stdout
     line = next(line for line in out.splitlines() if line.startswith("probe "))
     costs = [float(part.split("us/substep")[0].split(":")[-1]) for part in line.split(" | ")]
     assert len(costs) == 2 and all(0 < c < 10_000 for c in costs), line
@@ -154,9 +162,14 @@ def test_training_section_reports_rates_and_consistent_ratios() -> None:
         assert ppo_res.details["over_env"] == pytest.approx(ppo_res.rate / env_res.rate)
         assert ppo_res.details["over_absolute_env"] == pytest.approx(ppo_res.rate / env_abs.rate)
         assert ppo_abs.details["cpu_ms_per_step"] > 0 and ppo_res.details["cpu_ms_per_step"] > 0
-    env_abs, env_res = by_case["CrawlerStep-v0 x2 workers, absolute: env alone"], by_case["CrawlerStep-v0 x2 workers, residual: env alone"]
+    env_abs, env_res = (
+        by_case["CrawlerStep-v0 x2 workers, absolute: env alone"],
+        by_case["CrawlerStep-v0 x2 workers, residual: env alone"],
+    )
     sac_abs = by_case["CrawlerStep-v0 x2 workers, absolute: SAC learn"]
-    assert sac_abs.details["timed_steps"] == 64 and sac_abs.details["over_env"] == pytest.approx(sac_abs.rate / env_abs.rate)
+    assert sac_abs.details["timed_steps"] == 64 and sac_abs.details["over_env"] == pytest.approx(
+        sac_abs.rate / env_abs.rate
+    )
     for row in (env_abs, env_res, sac_abs):
         assert row.details["cpu_ms_per_step"] > 0  # this process and the workers (Linux /proc)
     share = by_case["CrawlerStep-v0: reference predict, share of an env step"].details

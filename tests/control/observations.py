@@ -8,7 +8,9 @@ import numpy as np
 from crawler_gym.contract import PROPRIO, PROPRIO_SIZE
 
 
-def patch_observation(heights, v_mps=0.0, omega_radps=0.0, roll_rad=0.0, pitch_rad=0.0, flipper_angles_rad=(0, 0, 0, 0)):
+def patch_observation(
+    heights, v_mps=0.0, omega_radps=0.0, roll_rad=0.0, pitch_rad=0.0, flipper_angles_rad=(0, 0, 0, 0)
+):
     proprio = np.zeros(PROPRIO_SIZE, dtype=np.float32)
     proprio[PROPRIO["roll"]] = roll_rad
     proprio[PROPRIO["pitch"]] = pitch_rad

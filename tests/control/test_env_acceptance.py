@@ -30,18 +30,30 @@ LEVELS = 30
 MAX_DIFFICULTY = 0.5
 REQUIRED_RATE = 0.9
 MIXED_LEVELS = 200
-SEED_BASES = {"CrawlerStep-v0": 1_000_000, "CrawlerSlope-v0": 1_100_000, "CrawlerCorridor-v0": 1_200_000, "CrawlerMixed-v0": 1_300_000}
+SEED_BASES = {
+    "CrawlerStep-v0": 1_000_000,
+    "CrawlerSlope-v0": 1_100_000,
+    "CrawlerCorridor-v0": 1_200_000,
+    "CrawlerMixed-v0": 1_300_000,
+}
 
 
 def acceptance_suite(env_id: str, levels: int, max_difficulty: float | None) -> Suite:
     """``levels`` test levels of ``env_id``; difficulty evenly spread over [0, max_difficulty] (None: the env samples it)."""
-    family = {"CrawlerStep-v0": "step", "CrawlerSlope-v0": "slope", "CrawlerCorridor-v0": "corridor", "CrawlerMixed-v0": "mixed"}[env_id]
+    family = {
+        "CrawlerStep-v0": "step",
+        "CrawlerSlope-v0": "slope",
+        "CrawlerCorridor-v0": "corridor",
+        "CrawlerMixed-v0": "mixed",
+    }[env_id]
     entries = tuple(
         SuiteEntry(
-            f"{family}_{k:03d}", env_id, family,
+            f"{family}_{k:03d}",
+            env_id,
+            family,
             None if max_difficulty is None else round(max_difficulty * k / max(levels - 1, 1), 6),
             level_seed_for("test", SEED_BASES[env_id] + k),
-        )  # fmt: skip
+        )
         for k in range(levels)
     )
     return Suite(f"acceptance_{family}", entries, split="test")
@@ -55,7 +67,9 @@ def _describe(records) -> str:
 @pytest.mark.slow
 @pytest.mark.parametrize("env_id", ["CrawlerStep-v0", "CrawlerSlope-v0", "CrawlerCorridor-v0"])
 def test_geometric_controller_succeeds_on_easy_half_of_test_levels(env_id):
-    records = evaluate("geometric", acceptance_suite(env_id, LEVELS, MAX_DIFFICULTY), n_workers=1, cache_dir=None, progress=False)
+    records = evaluate(
+        "geometric", acceptance_suite(env_id, LEVELS, MAX_DIFFICULTY), n_workers=1, cache_dir=None, progress=False
+    )
     assert len(records) == LEVELS
     ok = sum(r.success for r in records)
     iv = wilson_interval(ok, LEVELS)
@@ -92,10 +106,15 @@ def test_geometric_controller_beats_fixed_and_is_not_worse_than_synced_on_mixed_
     open_ground = [e for e in success["geometric"] if family[e] != "corridor"]
     corridors = [e for e in success["geometric"] if family[e] == "corridor"]
     wins, losses = against_synced(open_ground)
-    summary = ", ".join(f"{p} {k}/{MIXED_LEVELS} ({wilson_interval(k, MIXED_LEVELS).low:.0%}-{wilson_interval(k, MIXED_LEVELS).high:.0%})"
-                        for p, k in rates.items())  # fmt: skip
-    summary += (f"; against synced outside corridors the reference wins {wins} levels and loses {losses}, "
-                f"p = {sign_test_p(wins, losses):.2f}; in the {len(corridors)} corridors it wins %d and loses %d" % against_synced(corridors))  # fmt: skip
+    summary = ", ".join(
+        f"{p} {k}/{MIXED_LEVELS} ({wilson_interval(k, MIXED_LEVELS).low:.0%}-{wilson_interval(k, MIXED_LEVELS).high:.0%})"
+        for p, k in rates.items()
+    )
+    summary += (
+        f"; against synced outside corridors the reference wins {wins} levels and loses {losses}, "
+        f"p = {sign_test_p(wins, losses):.2f}; in the {len(corridors)} corridors it wins %d and loses %d"
+        % against_synced(corridors)
+    )
     print(f"CrawlerMixed-v0: {summary}")
     assert rates["geometric"] > rates["fixed"], summary
     # Against synced (both sides at one angle from the centre line): with grousers, the 8 cm belly

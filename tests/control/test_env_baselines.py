@@ -15,7 +15,11 @@ R = DEFAULT_SPEC.pulley_radius_m
 def _obs(rng: np.random.Generator) -> dict[str, np.ndarray]:
     x, y = np.moveaxis(PATCH_GRID.cell_centres_base(), -1, 0)
     edge = rng.uniform(0.3, 0.8)
-    heights = np.where(x - rng.uniform(-1, 1) * y >= edge, rng.uniform(0.05, 0.35), 0.0) + 0.02 * rng.standard_normal(x.shape) - R
+    heights = (
+        np.where(x - rng.uniform(-1, 1) * y >= edge, rng.uniform(0.05, 0.35), 0.0)
+        + 0.02 * rng.standard_normal(x.shape)
+        - R
+    )
     proprio = np.zeros(PROPRIO_SIZE, np.float32)
     proprio[PROPRIO["roll"]], proprio[PROPRIO["pitch"]] = rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2)
     proprio[PROPRIO["command"]] = (rng.uniform(0.2, 0.4), rng.uniform(-0.8, 0.8))

@@ -47,7 +47,9 @@ def test_absolute_action_is_angle_over_half_range():
     assert action[0] > 0.1  # the front flippers rise to the step
     # the env maps it back to the controller's angles
     mapper = ActionMapper(DEFAULT_SPEC, "absolute", "flippers", DT)
-    np.testing.assert_allclose(mapper.flipper_targets(action, np.zeros(4), None), ctl.flipper_angles_rad(obs), atol=1e-6)
+    np.testing.assert_allclose(
+        mapper.flipper_targets(action, np.zeros(4), None), ctl.flipper_angles_rad(obs), atol=1e-6
+    )
 
 
 def test_delta_action_moves_towards_the_angle_at_the_speed_limit():
@@ -77,7 +79,9 @@ def test_full_control_appends_the_normalised_task_command(mode):
     v, omega = 0.3, -0.8
     action, _ = ctl.predict(make_obs(FLAT, v, omega))
     assert action.shape == (6,)
-    assert action[4:] == pytest.approx([v / DEFAULT_SPEC.belt_max_speed_mps, omega / DEFAULT_SPEC.max_yaw_rate_radps], abs=1e-6)
+    assert action[4:] == pytest.approx(
+        [v / DEFAULT_SPEC.belt_max_speed_mps, omega / DEFAULT_SPEC.max_yaw_rate_radps], abs=1e-6
+    )
     mapper = ActionMapper(DEFAULT_SPEC, mode, "full", DT)
     assert mapper.drive(action.astype(np.float64), (0.0, 0.0)) == pytest.approx((v, omega), abs=1e-6)
 
@@ -137,8 +141,11 @@ def test_the_env_applies_a_residual_policy_at_the_policy_own_angles(name):
     env = gym.make("CrawlerStep-v0", action_mode="residual", residual_scale=2.0)  # reach: the whole range
     obs, _ = env.reset(seed=1, options={"terrain": {"height_m": 0.2, "approach_deg": 20.0}})
     pol = make_policy(name, env, **({"angle_deg": 25.0} if name == "fixed" else {}))
-    absolute = make_policy(name, SimpleNamespace(action_mode="absolute", control="flippers"),
-                           **({"angle_deg": 25.0} if name == "fixed" else {}))  # fmt: skip
+    absolute = make_policy(
+        name,
+        SimpleNamespace(action_mode="absolute", control="flippers"),
+        **({"angle_deg": 25.0} if name == "fixed" else {}),
+    )
     for _ in range(15):
         action, _ = pol.predict(obs)
         expected = absolute.flipper_angles_rad(obs)
@@ -183,7 +190,9 @@ def test_synced_policy_in_residual_mode_is_a_residual_on_the_geometric_reference
     y = PATCH_GRID.cell_centres_base()[..., 1]
     obs = make_obs(np.where(X - y >= 0.47, 0.25, 0.0) - R)
     action, _ = make_policy("synced", RESIDUAL_ENV).predict(obs)
-    expected = (SyncedPolicy().flipper_angles_rad(obs) - GeometricController().flipper_angles_rad(obs)) / (0.25 * HALF_RANGE)
+    expected = (SyncedPolicy().flipper_angles_rad(obs) - GeometricController().flipper_angles_rad(obs)) / (
+        0.25 * HALF_RANGE
+    )
     np.testing.assert_allclose(action, np.clip(expected, -1, 1), atol=1e-6)
     assert np.abs(action).max() > 0.1
 
@@ -197,7 +206,9 @@ def test_random_policy_is_seeded_and_in_bounds():
     assert many.shape == (200, 6) and many.dtype == np.float32
     assert many.min() >= -1 and many.max() <= 1 and many.std(axis=0).min() > 0.4  # uniform on [-1, 1]: std 0.577
     task_drive = RandomPolicy(seed=1, control="full", random_drive=False).predict(make_obs(FLAT, 0.3, 0.6))[0]
-    assert task_drive[4:] == pytest.approx([0.3 / DEFAULT_SPEC.belt_max_speed_mps, 0.6 / DEFAULT_SPEC.max_yaw_rate_radps])
+    assert task_drive[4:] == pytest.approx(
+        [0.3 / DEFAULT_SPEC.belt_max_speed_mps, 0.6 / DEFAULT_SPEC.max_yaw_rate_radps]
+    )
 
 
 # make_policy -----------------------------------------------------------------------------------------
@@ -254,9 +265,7 @@ def test_make_policy_on_an_sb3_vec_env_and_batched_predict():
 
     import crawler_gym  # noqa: F401
 
-    venv = make_vec_env(
-        "CrawlerStep-v0", n_envs=2, env_kwargs={"action_mode": "delta", "control": "full"}, seed=0
-    )
+    venv = make_vec_env("CrawlerStep-v0", n_envs=2, env_kwargs={"action_mode": "delta", "control": "full"}, seed=0)
     try:
         pol = make_policy("geometric", venv)
         assert (pol.action_mode, pol.control) == ("delta", "full")
@@ -279,7 +288,9 @@ def test_the_controller_of_a_subprocess_vec_env_says_where_its_level_maps_are():
 
     import crawler_gym  # noqa: F401
 
-    venv = make_vec_env("CrawlerStep-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "fork"})
+    venv = make_vec_env(
+        "CrawlerStep-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "fork"}
+    )
     try:
         with pytest.raises(ValueError, match="SubprocVecEnv keeps in other processes.*level_map=None"):
             make_policy("geometric", venv)

@@ -11,7 +11,9 @@ from crawler_gym.control import GeometricController, make_policy
 from crawler_gym.control.base import as_batch
 
 
-def _numpy_search(controller: GeometricController, h_f: np.ndarray, frames: np.ndarray, clamp: bool) -> tuple[np.ndarray, np.ndarray]:
+def _numpy_search(
+    controller: GeometricController, h_f: np.ndarray, frames: np.ndarray, clamp: bool
+) -> tuple[np.ndarray, np.ndarray]:
     """Every point of every candidate at once, then the largest touching candidate (the search before the kernel)."""
     n, count = frames.shape[0], controller.angles_rad.size
     basis = np.stack([np.ones(controller._s_cos.size), controller._s_cos.ravel(), controller._s_sin.ravel()])
@@ -70,7 +72,11 @@ def test_the_kernel_gives_the_numpy_searchs_angles_on_patches_and_on_a_level():
         env, seen = _climb_observations(env_id)
         for obs, (elevation, position, yaw) in seen[::4]:
             proprio, _, _ = as_batch(obs)
-            command, roll, pitch = proprio[0, PROPRIO["command"]], proprio[0, PROPRIO["roll"]][0], proprio[0, PROPRIO["pitch"]][0]
+            command, roll, pitch = (
+                proprio[0, PROPRIO["command"]],
+                proprio[0, PROPRIO["roll"]][0],
+                proprio[0, PROPRIO["pitch"]][0],
+            )
             for source in ("patch", "level"):
                 if source == "patch":
                     controller.plan(obs)

@@ -12,9 +12,18 @@ import crawler_gym
 from crawler_gym.contract import INFO_KEYS, TERMINATION_REASONS
 
 CONTRACT_INFO_KEYS = {
-    "success", "termination_reason", "progress", "roll_rad", "pitch_rad", "flipper_collisions",
-    "reward_terms", "terrain", "level_seed", "base_position_m", "yaw_rad",
-}  # fmt: skip
+    "success",
+    "termination_reason",
+    "progress",
+    "roll_rad",
+    "pitch_rad",
+    "flipper_collisions",
+    "reward_terms",
+    "terrain",
+    "level_seed",
+    "base_position_m",
+    "yaw_rad",
+}
 REASONS = {None, "goal", "tipped_over", "stuck", "out_of_bounds", "physics_error"}
 
 
@@ -25,9 +34,13 @@ def test_contract_info_keys_and_reasons_are_the_documented_ones():
 
 def test_env_ids_are_the_contract():
     assert crawler_gym.ENV_IDS == (
-        "CrawlerStep-v0", "CrawlerRandomSteps-v0", "CrawlerSlope-v0",
-        "CrawlerStairs-v0", "CrawlerCorridor-v0", "CrawlerMixed-v0",
-    )  # fmt: skip
+        "CrawlerStep-v0",
+        "CrawlerRandomSteps-v0",
+        "CrawlerSlope-v0",
+        "CrawlerStairs-v0",
+        "CrawlerCorridor-v0",
+        "CrawlerMixed-v0",
+    )
     for env_id in crawler_gym.ENV_IDS:
         assert gym.spec(env_id).max_episode_steps > 0
 

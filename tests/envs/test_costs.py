@@ -15,10 +15,17 @@ from crawler_gym.robot import DEFAULT_SPEC
 from crawler_gym.terrain.elevation import ElevationMap
 
 ACCUMULATED = (
-    "flipper_energy_j", "flipper_collisions", "flipper_wall_contact_s", "distance_driven_m",
-    "max_abs_roll_over_terrain_rad", "rms_roll_over_terrain_rad", "max_abs_pitch_over_terrain_rad",
-    "rms_pitch_over_terrain_rad", "rms_angular_rate_radps", "rms_flipper_jerk_radps3",
-)  # fmt: skip
+    "flipper_energy_j",
+    "flipper_collisions",
+    "flipper_wall_contact_s",
+    "distance_driven_m",
+    "max_abs_roll_over_terrain_rad",
+    "rms_roll_over_terrain_rad",
+    "max_abs_pitch_over_terrain_rad",
+    "rms_pitch_over_terrain_rad",
+    "rms_angular_rate_radps",
+    "rms_flipper_jerk_radps3",
+)
 FLAT = {"incline_deg": 0.0, "approach_deg": 0.0}
 
 
@@ -161,7 +168,9 @@ def _patch(height, yaw_rad: float = 0.0, centre_xy_m=(0.3, -0.2)) -> np.ndarray:
     """The observation patch (heights relative to nothing) of a world terrain ``height(x, y)``."""
     xs = np.arange(-3.0, 3.0001, 0.02)
     x, y = np.meshgrid(xs, xs, indexing="xy")  # rows along y, as ElevationMap
-    elevation = ElevationMap(heights_m=height(x, y).astype(np.float32), origin_xy_m=np.array([-3.0, -3.0]), resolution_m=0.02)
+    elevation = ElevationMap(
+        heights_m=height(x, y).astype(np.float32), origin_xy_m=np.array([-3.0, -3.0]), resolution_m=0.02
+    )
     cells = PATCH_GRID.cell_centres_base()
     return elevation.sample_rotated_grid(np.asarray(centre_xy_m), yaw_rad, cells[:, 0, 0], cells[0, :, 1])
 

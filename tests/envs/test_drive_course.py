@@ -45,7 +45,9 @@ def _check(rows: np.ndarray) -> None:
     to_corner, error = rows[:, 0], rows[:, 1]
     straight = (to_corner >= AFTER_CORNER_M) | (to_corner <= -BEFORE_CORNER_M)
     assert straight.sum() > 40, "too few samples on straight legs to judge"
-    assert error[straight].max() <= STRAIGHT_BOUND_M, f"straight legs: {100 * error[straight].max():.1f} cm off the course"
+    assert error[straight].max() <= STRAIGHT_BOUND_M, (
+        f"straight legs: {100 * error[straight].max():.1f} cm off the course"
+    )
     assert error.max() <= CORNER_BOUND_M, f"at a corner: {100 * error.max():.1f} cm off the course"
 
 
@@ -70,7 +72,7 @@ def test_after_an_oblique_step_the_drive_returns_to_its_line() -> None:
     crawler_gym/robot/drive.py); on the flat beyond it the drive is back within 5 cm of the line."""
     reason, rows = _drive("CrawlerStep-v0", {"height_m": 0.15, "approach_deg": 30.0}, 0.3)
     assert reason == "goal"
-    last_metre = rows[-round(1.0 / 0.3 / 0.05):, 1]
+    last_metre = rows[-round(1.0 / 0.3 / 0.05) :, 1]
     assert last_metre.max() <= STRAIGHT_BOUND_M, f"{100 * last_metre.max():.1f} cm off the course over the last metre"
 
 
@@ -79,7 +81,9 @@ def _turn_ratio(yaw_rate_loop: bool | None) -> float:
     env = gym.make("CrawlerStep-v0", difficulty=0.0, control="full", yaw_rate_loop=yaw_rate_loop)
     env.reset(seed=0)
     spec = env.unwrapped.robot_spec
-    action = np.array([0.0, 0.0, 0.0, 0.0, 0.3 / spec.belt_max_speed_mps, 0.3 / spec.max_yaw_rate_radps], dtype=np.float32)
+    action = np.array(
+        [0.0, 0.0, 0.0, 0.0, 0.3 / spec.belt_max_speed_mps, 0.3 / spec.max_yaw_rate_radps], dtype=np.float32
+    )
     for _ in range(40):  # 2 s to settle
         _, _, terminated, _, info = env.step(action)
     start = info["yaw_rad"]

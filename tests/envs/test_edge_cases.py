@@ -119,7 +119,12 @@ BAD_ARGUMENTS = [
     ("terrain", {"heigth_m": 0.3}, ValueError, r"unknown step parameter\(s\) \['heigth_m'\]"),
     ("terrain", {"height_m": float("nan")}, ValueError, r"step\.height_m must be finite"),
     ("terrain", [("height_m", 0.3)], TypeError, r"terrain=.* must be None or a dict"),
-    ("action_mode", "velocity", ValueError, r"action_mode='velocity' must be one of \['absolute', 'delta', 'residual'\]"),
+    (
+        "action_mode",
+        "velocity",
+        ValueError,
+        r"action_mode='velocity' must be one of \['absolute', 'delta', 'residual'\]",
+    ),
     ("control", "both", ValueError, r"control='both' must be one of \['flippers', 'full'\]"),
     ("control", None, ValueError, r"control=None must be one of"),
     ("render_mode", "rgb", ValueError, r"render_mode='rgb' must be one of \['human', 'rgb_array', None\]"),
@@ -147,18 +152,38 @@ BAD_ARGUMENTS = [
     ("stuck_time_s", -1, ValueError, r"stuck_time_s=-1 must be a finite number in \(0, inf\)"),
     ("stuck_time_s", float("nan"), ValueError, r"stuck_time_s=nan"),
     ("stuck_time_s", 0.0, ValueError, r"stuck_time_s=0\.0"),
-    ("stuck_time_s", "8", TypeError, r"stuck_time_s='8' \(str\) must be a finite number in \(0, inf\)"),  # None is allowed: never "stuck"
+    (
+        "stuck_time_s",
+        "8",
+        TypeError,
+        r"stuck_time_s='8' \(str\) must be a finite number in \(0, inf\)",
+    ),  # None is allowed: never "stuck"
     ("time_budget_factor", 0.5, ValueError, r"time_budget_factor=0\.5 must be a finite number in \[1, inf\)"),
     ("time_budget_factor", True, TypeError, r"time_budget_factor=True \(bool\)"),  # more in test_time_budget.py
-    ("robot_spec", {"body_length_m": 0.45}, TypeError, r"robot_spec=.* \(dict\) must be a crawler_gym\.robot\.RobotSpec"),
+    (
+        "robot_spec",
+        {"body_length_m": 0.45},
+        TypeError,
+        r"robot_spec=.* \(dict\) must be a crawler_gym\.robot\.RobotSpec",
+    ),
     ("render_size", (0, 120), ValueError, r"render_size\[0\] \(width\)=0 must be an int >= 1"),
     ("render_size", (160, 120.0), TypeError, r"render_size\[1\] \(height\)=120\.0 \(float\) must be an int"),
     ("render_size", 160, TypeError, r"render_size=160 must be two positive ints"),
     ("domain_randomization", "wild", ValueError, r"domain_randomization='wild' is no named range set"),
     ("yaw_rate_loop", "on", TypeError, r"yaw_rate_loop='on' \(str\) must be True, False or None"),
     ("yaw_rate_loop", 1, TypeError, r"yaw_rate_loop=1 \(int\) must be True, False or None"),
-    ("domain_randomization", {"gravity": (0.9, 1.1)}, ValueError, r"unknown domain_randomization parameter\(s\) \['gravity'\]"),
-    ("domain_randomization", {"friction_scale": 1.0}, ValueError, r"domain_randomization\['friction_scale'\] must be a pair"),
+    (
+        "domain_randomization",
+        {"gravity": (0.9, 1.1)},
+        ValueError,
+        r"unknown domain_randomization parameter\(s\) \['gravity'\]",
+    ),
+    (
+        "domain_randomization",
+        {"friction_scale": 1.0},
+        ValueError,
+        r"domain_randomization\['friction_scale'\] must be a pair",
+    ),
 ]
 
 
@@ -225,15 +250,22 @@ BAD_RESET_OPTIONS = [
     ({"level_seed": "7"}, TypeError, r"options\['level_seed'\]='7' \(str\)"),
     ({"level_seed": -1}, ValueError, r"options\['level_seed'\]=-1 must be an int in \[0, 4294967296\)"),
     ({"level_seed": 2**32}, ValueError, r"options\['level_seed'\]=4294967296 must be an int"),
-    ({"level_seed": 2**30}, ValueError,
-     r"=1073741824 belongs to the 'validation' split, but this env uses split='train': its level seeds are ints in \[0, 1073741824\)"),
+    (
+        {"level_seed": 2**30},
+        ValueError,
+        r"=1073741824 belongs to the 'validation' split, but this env uses split='train': its level seeds are ints in \[0, 1073741824\)",
+    ),
     ({"difficulty": 1.01}, ValueError, r"options\['difficulty'\]=1\.01 must be a finite number in \[0, 1\]"),
     ({"difficulty": float("nan")}, ValueError, r"options\['difficulty'\]=nan"),
     ({"difficulty": "0.5"}, TypeError, r"options\['difficulty'\]='0\.5' \(str\)"),
     ({"terrain": 0.3}, TypeError, r"options\['terrain'\]=0\.3 must be None or a dict"),
     ({"terrain": {"height_m": 0.9}}, ValueError, r"step\.height_m=0\.9 is outside the allowed range"),
     ({"terrain": {"hieght_m": 0.2}}, ValueError, r"unknown step parameter\(s\) \['hieght_m'\]"),
-    ({"seed": 3}, ValueError, r"unknown reset option\(s\) \['seed'\]; allowed: \['difficulty', 'level_seed', 'terrain'\]"),
+    (
+        {"seed": 3},
+        ValueError,
+        r"unknown reset option\(s\) \['seed'\]; allowed: \['difficulty', 'level_seed', 'terrain'\]",
+    ),
 ]
 
 

@@ -53,11 +53,15 @@ def test_draws_are_recorded_in_range_and_reproducible() -> None:
 
 
 def test_the_draw_changes_the_simulated_robot() -> None:
-    env = gym.make("CrawlerStep-v0", domain_randomization={"friction_scale": (0.6, 0.7), "flipper_torque_scale": (0.5, 0.6)})
+    env = gym.make(
+        "CrawlerStep-v0", domain_randomization={"friction_scale": (0.6, 0.7), "flipper_torque_scale": (0.5, 0.6)}
+    )
     try:
         _, info = env.reset(seed=3)
         draw, sim = info["robot_dynamics"], env.unwrapped.sim
-        assert sim.belt_params.static_friction == pytest.approx(DEFAULT_SPEC.belt_static_friction * draw["friction_scale"])
+        assert sim.belt_params.static_friction == pytest.approx(
+            DEFAULT_SPEC.belt_static_friction * draw["friction_scale"]
+        )
         assert sim.spec.flipper_max_torque_nm == pytest.approx(60.0 * draw["flipper_torque_scale"])
         assert draw["body_mass_scale"] == 1.0  # not named: nominal
         _, info = env.reset(seed=4)
@@ -69,7 +73,10 @@ def test_the_draw_changes_the_simulated_robot() -> None:
 def test_centre_of_mass_draws_are_whole_millimetres_the_simulated_robot_carries() -> None:
     """Any offset inside the bounds is simulated exactly (the URDF's base inertial origin moves); the
     draws are quantised to 1 mm so that the cached URDFs stay few."""
-    bounds = {name: (PARAMETERS[name].lowest, PARAMETERS[name].highest) for name in ("com_offset_x_m", "com_offset_y_m", "com_offset_z_m")}
+    bounds = {
+        name: (PARAMETERS[name].lowest, PARAMETERS[name].highest)
+        for name in ("com_offset_x_m", "com_offset_y_m", "com_offset_z_m")
+    }
     env = gym.make("CrawlerStep-v0", domain_randomization=bounds)
     try:
         for seed in range(3):
@@ -82,7 +89,9 @@ def test_centre_of_mass_draws_are_whole_millimetres_the_simulated_robot_carries(
             sim = env.unwrapped.sim
             assert sim.spec.com_offset_m == offset
             assert sim.spec.with_changes(com_offset_m=(0.0, 0.0, 0.0)) == DEFAULT_SPEC
-            inertial_origin = sim.client.getDynamicsInfo(sim.robot_id, -1)[DYNAMICS_LOCAL_INERTIAL_POSITION]  # the URDF's base
+            inertial_origin = sim.client.getDynamicsInfo(sim.robot_id, -1)[
+                DYNAMICS_LOCAL_INERTIAL_POSITION
+            ]  # the URDF's base
             np.testing.assert_allclose(inertial_origin, sim.spec.base_com_m(), atol=1e-9)
     finally:
         env.close()

@@ -68,8 +68,15 @@ def test_without_a_factor_there_is_no_budget() -> None:
     ids=["standing-still", "pinned-at-a-wall"],
 )
 def test_a_robot_that_cannot_finish_is_truncated_exactly_at_the_budget(control, terrain, action) -> None:
-    env = gym.make("CrawlerStep-v0", control=control, terrain=terrain, stuck_time_s=None, time_budget_factor=2.0,
-                   speed_range_mps=(0.3, 0.3), max_episode_steps=NO_LIMIT)  # fmt: skip
+    env = gym.make(
+        "CrawlerStep-v0",
+        control=control,
+        terrain=terrain,
+        stuck_time_s=None,
+        time_budget_factor=2.0,
+        speed_range_mps=(0.3, 0.3),
+        max_episode_steps=NO_LIMIT,
+    )
     infos, terminated, truncated = _drive(env, action, steps=2000)
     last = infos[-1]
     budget = last["time_budget_s"]
@@ -89,7 +96,9 @@ def test_a_robot_that_cannot_finish_is_truncated_exactly_at_the_budget(control, 
 
 
 def test_reaching_the_goal_within_the_budget_is_a_success() -> None:
-    env = gym.make("CrawlerSlope-v0", terrain=FLAT, stuck_time_s=None, time_budget_factor=2.0, max_episode_steps=NO_LIMIT)
+    env = gym.make(
+        "CrawlerSlope-v0", terrain=FLAT, stuck_time_s=None, time_budget_factor=2.0, max_episode_steps=NO_LIMIT
+    )
     infos, terminated, truncated = _drive(env, LEVEL_FLIPPERS, steps=2000)
     assert terminated and not truncated and infos[-1]["termination_reason"] == "goal" and infos[-1]["success"]
     assert infos[-1]["time_s"] < infos[-1]["time_budget_s"]
@@ -99,7 +108,9 @@ def test_reaching_the_goal_within_the_budget_is_a_success() -> None:
 def test_stuck_time_none_never_ends_a_pinned_episode_and_the_default_does() -> None:
     pinned_s = 20.0
     steps = round(pinned_s / CONTROL_DT_S)
-    env = gym.make("CrawlerStep-v0", terrain=WALL, speed_range_mps=(0.3, 0.3), stuck_time_s=None, max_episode_steps=NO_LIMIT)
+    env = gym.make(
+        "CrawlerStep-v0", terrain=WALL, speed_range_mps=(0.3, 0.3), stuck_time_s=None, max_episode_steps=NO_LIMIT
+    )
     infos, terminated, truncated = _drive(env, LEVEL_FLIPPERS, steps)
     env.close()
     assert not (terminated or truncated) and len(infos) == steps + 1
@@ -126,7 +137,9 @@ def _new_best_times_s(infos) -> list[float]:
 
 
 def test_stall_time_is_the_time_pinned_in_spells_of_two_seconds() -> None:
-    env = gym.make("CrawlerStep-v0", terrain=WALL, speed_range_mps=(0.3, 0.3), stuck_time_s=None, max_episode_steps=NO_LIMIT)
+    env = gym.make(
+        "CrawlerStep-v0", terrain=WALL, speed_range_mps=(0.3, 0.3), stuck_time_s=None, max_episode_steps=NO_LIMIT
+    )
     infos, _, _ = _drive(env, LEVEL_FLIPPERS, steps=round(15.0 / CONTROL_DT_S))
     env.close()
     times = np.array([i["time_s"] for i in infos])

@@ -17,9 +17,12 @@ def test_sb3_subproc_vec_env_with_spawn():
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     venv = make_vec_env(
-        "crawler_gym:CrawlerStep-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv,
+        "crawler_gym:CrawlerStep-v0",
+        n_envs=2,
+        seed=0,
+        vec_env_cls=SubprocVecEnv,
         vec_env_kwargs={"start_method": "spawn"},
-    )  # fmt: skip
+    )
     try:
         obs = venv.reset()
         assert obs["heightmap"].shape == (2, 64, 48)

@@ -23,9 +23,20 @@ from crawler_gym.usage import MissingExtraError
 from tests.fakes import QUALIFIED_FAKE_ENV_ID
 
 RAISE = "tests.fakes:raise_front_policy"
-SUITE = {"name": "fake", "split": "test", "entries": [
-    {"id": "low", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.2, "level_seed": 2**31 + 11, "terrain": {"height_m": 0.10}},
-]}  # fmt: skip
+SUITE = {
+    "name": "fake",
+    "split": "test",
+    "entries": [
+        {
+            "id": "low",
+            "env_id": QUALIFIED_FAKE_ENV_ID,
+            "family": "step",
+            "difficulty": 0.2,
+            "level_seed": 2**31 + 11,
+            "terrain": {"height_m": 0.10},
+        },
+    ],
+}
 
 
 @pytest.fixture
@@ -40,8 +51,20 @@ def counted_episodes(monkeypatch: pytest.MonkeyPatch) -> list[str]:
 def _eval_argv(tmp_path: Path, *extra: str) -> list[str]:
     suite_file = tmp_path / "fake.yaml"
     suite_file.write_text(json.dumps(SUITE))  # JSON is YAML
-    return ["eval", "--policy", RAISE, "--suite", str(suite_file), "--out", str(tmp_path / "out"), "--cache-dir", str(tmp_path / "cache"),
-            "--no-plots", "--no-progress", *extra]  # fmt: skip
+    return [
+        "eval",
+        "--policy",
+        RAISE,
+        "--suite",
+        str(suite_file),
+        "--out",
+        str(tmp_path / "out"),
+        "--cache-dir",
+        str(tmp_path / "cache"),
+        "--no-plots",
+        "--no-progress",
+        *extra,
+    ]
 
 
 def _one_line_error(stderr: str) -> str:
@@ -83,7 +106,13 @@ def _eval_on_ray_address(tmp_path: Path, address: str) -> tuple[subprocess.Compl
     code = "import sys; from crawler_gym.cli import main; sys.exit(main(sys.argv[1:]))"
     env = {**os.environ, "RAY_ADDRESS": address}
     start = time.monotonic()
-    result = subprocess.run([sys.executable, "-c", code, *_eval_argv(tmp_path, "--backend", "ray")], env=env, capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", code, *_eval_argv(tmp_path, "--backend", "ray")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     return result, time.monotonic() - start
 
 

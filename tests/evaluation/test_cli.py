@@ -53,9 +53,24 @@ def test_eval_defaults() -> None:
 def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     suite = tmp_path / "fakecli.yaml"
     suite.write_text(SUITE_YAML)
-    common = ["--suite", str(suite), "--workers", "1", "--out", str(tmp_path / "results"), "--plots-dir", str(tmp_path / "plots"),
-              "--cache-dir", str(tmp_path / "cache"), "--no-progress"]  # fmt: skip
-    for spec, name, kind in [(LEVEL, "random", "baseline"), (RAISE, "geometric", "reference"), (LEVEL, "level", "agent")]:
+    common = [
+        "--suite",
+        str(suite),
+        "--workers",
+        "1",
+        "--out",
+        str(tmp_path / "results"),
+        "--plots-dir",
+        str(tmp_path / "plots"),
+        "--cache-dir",
+        str(tmp_path / "cache"),
+        "--no-progress",
+    ]
+    for spec, name, kind in [
+        (LEVEL, "random", "baseline"),
+        (RAISE, "geometric", "reference"),
+        (LEVEL, "level", "agent"),
+    ]:
         assert cli_eval.run(_parse(cli_eval, ["--policy", spec, "--name", name, "--kind", kind, *common])) == 0
     out = capsys.readouterr().out
     assert "level (agent) on suite 'fakecli': 3 episodes" in out
@@ -63,21 +78,35 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     total_line = next(line for line in out.splitlines() if line.startswith("all "))
     assert " 33.3 % " in total_line and "goal 1, tipped_over 2" in total_line
     data, raw_records = read_stored(tmp_path / "results" / "level__fakecli.json")
-    assert data["metadata"]["kind"] == "agent" and data["metadata"]["command"].startswith(f"crawler-gym eval --policy {LEVEL} ")
+    assert data["metadata"]["kind"] == "agent" and data["metadata"]["command"].startswith(
+        f"crawler-gym eval --policy {LEVEL} "
+    )
     assert [r["success"] for r in raw_records] == [True, False, False]
     assert (tmp_path / "plots" / "level__fakecli_traversability.png").stat().st_size > 5000
 
     board = tmp_path / "LEADERBOARD.md"
     readme = tmp_path / "README.md"
     readme.write_text("# x\n<!-- leaderboard:start -->\nold\n<!-- leaderboard:end -->\nafter\n")
-    largs = ["--results-dir", str(tmp_path / "results"), "--out", str(board), "--plots-dir", str(tmp_path / "lplots"),
-             "--readme", str(readme)]  # fmt: skip
+    largs = [
+        "--results-dir",
+        str(tmp_path / "results"),
+        "--out",
+        str(board),
+        "--plots-dir",
+        str(tmp_path / "lplots"),
+        "--readme",
+        str(readme),
+    ]
     assert board_cli.run(_parse(board_cli, largs)) == 0
     # the fake suite is not 'standard': the README section says so and keeps its surroundings
     assert readme.read_text().startswith("# x\n<!-- leaderboard:start -->") and readme.read_text().endswith("after\n")
     assert "No results for the `standard` suite yet." in readme.read_text() and "old" not in readme.read_text()
     text = board.read_text()
-    rows = [line for line in text.splitlines() if any(f" | {kind} | " in line for kind in ("reference", "agent", "baseline"))]
+    rows = [
+        line
+        for line in text.splitlines()
+        if any(f" | {kind} | " in line for kind in ("reference", "agent", "baseline"))
+    ]
     assert [row.split(" | ")[0].strip("| ") for row in rows[:3]] == ["geometric", "level", "random"]
     assert (tmp_path / "lplots" / "traversability__fakecli.png").is_file()
     assert (tmp_path / "lplots" / "success_by_family__fakecli.png").is_file()
@@ -102,7 +131,9 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     results = tmp_path / "results"
     assert cli_leaderboard.run(_parse(cli_leaderboard, [str(results)])) == 0
     out = capsys.readouterr().out
-    rows = [line for line in out.splitlines() if any(f" | {kind} | " in line for kind in ("reference", "agent", "baseline"))]
+    rows = [
+        line for line in out.splitlines() if any(f" | {kind} | " in line for kind in ("reference", "agent", "baseline"))
+    ]
     assert [row.split(" | ")[0].strip("| ") for row in rows[:3]] == ["geometric", "level", "random"]
     assert "## Suite `fakecli`" in out and "one level a cell leaves the level bootstrap nothing to resample" in out
     assert "difference to `geometric` (points)" in out and "evaluate/" not in out
@@ -113,7 +144,9 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert "difference to `random` (points)" in written and "geometric" not in written
     headline = next(line for line in written.splitlines() if line.startswith("| level | 33.3 %"))
     assert "| +0.0 [+0.0, +0.0] |" in headline  # the same episodes as the reference: no difference at all
-    with pytest.raises(ValueError, match=r"--reference 'geometric' is no row of the results given; their rows: level, rand"):
+    with pytest.raises(
+        ValueError, match=r"--reference 'geometric' is no row of the results given; their rows: level, rand"
+    ):
         cli_leaderboard.run(_parse(cli_leaderboard, files))
     with pytest.raises(FileNotFoundError, match="no results file or folder 'missing.json'"):
         cli_leaderboard.run(_parse(cli_leaderboard, ["missing.json"]))
@@ -129,11 +162,26 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
 def test_eval_keeps_another_policys_results_file(tmp_path: Path) -> None:
     suite = tmp_path / "fakecli.yaml"
     suite.write_text(SUITE_YAML)
-    common = ["--suite", str(suite), "--workers", "1", "--out", str(tmp_path / "results"), "--no-plots", "--no-cache", "--no-progress", "--name", "mine"]
+    common = [
+        "--suite",
+        str(suite),
+        "--workers",
+        "1",
+        "--out",
+        str(tmp_path / "results"),
+        "--no-plots",
+        "--no-cache",
+        "--no-progress",
+        "--name",
+        "mine",
+    ]
     assert cli_eval.run(_parse(cli_eval, ["--policy", LEVEL, *common])) == 0
     results = tmp_path / "results" / "mine__fakecli.json"
     first = results.read_text()
-    with pytest.raises(UsageError, match=r"mine__fakecli.json holds the results of \['tests.fakes:level_policy'\], not of \['tests.fakes:raise_front_policy'\]: give --name"):
+    with pytest.raises(
+        UsageError,
+        match=r"mine__fakecli.json holds the results of \['tests.fakes:level_policy'\], not of \['tests.fakes:raise_front_policy'\]: give --name",
+    ):
         cli_eval.run(_parse(cli_eval, ["--policy", RAISE, *common]))
     assert results.read_text() == first
     assert cli_eval.run(_parse(cli_eval, ["--policy", LEVEL, *common])) == 0  # the same policy again: replaced
@@ -144,15 +192,37 @@ def test_the_cost_table_shows_what_success_cost_by_family() -> None:
 
     def record(family: str, success: bool, energy_j: float, contact_s: float | None) -> EpisodeRecord:
         return EpisodeRecord(
-            policy="p", env_id="E-v0", family=family, difficulty=0.5, level_seed=0, terrain={}, success=success,
-            termination_reason="goal" if success else "stuck", truncated=False, progress=1.0, time_to_goal_s=None,
-            max_abs_roll_rad=0.1, max_abs_pitch_rad=0.2, flipper_collisions=1, energy_j=energy_j, energy_source="info_energy",
-            episode_return=0.0, steps=100, duration_s=5.0, distance_driven_m=2.0, flipper_wall_contact_s=contact_s,
-            max_abs_roll_over_terrain_rad=0.1, max_abs_pitch_over_terrain_rad=0.2,
-        )  # fmt: skip
+            policy="p",
+            env_id="E-v0",
+            family=family,
+            difficulty=0.5,
+            level_seed=0,
+            terrain={},
+            success=success,
+            termination_reason="goal" if success else "stuck",
+            truncated=False,
+            progress=1.0,
+            time_to_goal_s=None,
+            max_abs_roll_rad=0.1,
+            max_abs_pitch_rad=0.2,
+            flipper_collisions=1,
+            energy_j=energy_j,
+            energy_source="info_energy",
+            episode_return=0.0,
+            steps=100,
+            duration_s=5.0,
+            distance_driven_m=2.0,
+            flipper_wall_contact_s=contact_s,
+            max_abs_roll_over_terrain_rad=0.1,
+            max_abs_pitch_over_terrain_rad=0.2,
+        )
 
-    records = [record("corridor", True, 20.0, 0.5), record("corridor", True, 20.0, 0.5), record("corridor", False, 90.0, 3.0),
-               record("step", True, 10.0, None)]  # fmt: skip
+    records = [
+        record("corridor", True, 20.0, 0.5),
+        record("corridor", True, 20.0, 0.5),
+        record("corridor", False, 90.0, 3.0),
+        record("step", True, 10.0, None),
+    ]
     lines = cli_eval.format_cost_table(aggregate(records, by=("family",))).splitlines()
     assert lines[0].split()[:4] == ["family", "successes", "energy", "J/m"]
     cells = [cell.strip() for cell in lines[2].split("  ") if cell.strip()]

@@ -26,7 +26,9 @@ SEED = 2**31 + 12
 
 
 def _task(entry: SuiteEntry, env_kwargs: dict[str, Any] | None = None, split: str = "test") -> EpisodeTask:
-    return EpisodeTask(policy_spec=LEVEL, policy_name="level", suite="t", split=split, entry=entry, env_kwargs=env_kwargs or {})
+    return EpisodeTask(
+        policy_spec=LEVEL, policy_name="level", suite="t", split=split, entry=entry, env_kwargs=env_kwargs or {}
+    )
 
 
 def _entry(env_id: str = "CrawlerStep-v0", **extra: Any) -> SuiteEntry:
@@ -49,11 +51,31 @@ def test_crawler_envs_get_the_evaluation_kwargs(env_id: str) -> None:
 def test_a_third_party_env_gets_none_of_them() -> None:
     entry = _entry(QUALIFIED_FAKE_ENV_ID)
     assert episode_env_kwargs(_task(entry)) == {"split": "test"}
-    assert episode_env_kwargs(_task(_entry(QUALIFIED_FAKE_ENV_ID, max_episode_steps=30))) == {"split": "test", "max_episode_steps": 30}
+    assert episode_env_kwargs(_task(_entry(QUALIFIED_FAKE_ENV_ID, max_episode_steps=30))) == {
+        "split": "test",
+        "max_episode_steps": 30,
+    }
     # and its episodes run (the fake env would refuse stuck_time_s / time_budget_factor)
-    (record,) = evaluate(LEVEL, parse_suite({"name": "t", "split": "test", "entries": [
-        {"env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.2, "level_seed": SEED, "terrain": {"height_m": 0.1}}]}),
-        n_workers=1, progress=False)  # fmt: skip
+    (record,) = evaluate(
+        LEVEL,
+        parse_suite(
+            {
+                "name": "t",
+                "split": "test",
+                "entries": [
+                    {
+                        "env_id": QUALIFIED_FAKE_ENV_ID,
+                        "family": "step",
+                        "difficulty": 0.2,
+                        "level_seed": SEED,
+                        "terrain": {"height_m": 0.1},
+                    }
+                ],
+            }
+        ),
+        n_workers=1,
+        progress=False,
+    )
     assert record.success and record.cell == "step-d0.20"
     assert record.time_budget_s is None and record.stall_time_s is None  # the env reports neither
 
@@ -66,7 +88,9 @@ def test_suite_and_caller_kwargs_override_the_protocol() -> None:
     assert kwargs["time_budget_factor"] == 3.0 and kwargs["stuck_time_s"] is None and kwargs["action_mode"] == "delta"
     assert kwargs["max_episode_steps"] == EVALUATION_MAX_EPISODE_STEPS
     assert episode_env_kwargs(_task(entry, {"time_budget_factor": 1.5}))["time_budget_factor"] == 1.5  # the caller last
-    assert episode_env_kwargs(_task(_entry(max_episode_steps=40)))["max_episode_steps"] == 40  # the entry's own limit wins
+    assert (
+        episode_env_kwargs(_task(_entry(max_episode_steps=40)))["max_episode_steps"] == 40
+    )  # the entry's own limit wins
 
 
 def test_the_paper_suite_keeps_the_episode_end_it_was_run_with() -> None:
@@ -94,22 +118,49 @@ def test_records_carry_cell_stall_time_and_the_budget() -> None:
     assert record.stall_time_s is not None and 0.0 <= record.stall_time_s <= record.duration_s
     assert record.duration_s <= record.time_budget_s + CONTROL_DT_S
     back = type(record).from_dict(record.to_dict())
-    assert (back.cell, back.stall_time_s, back.time_budget_s) == (record.cell, record.stall_time_s, record.time_budget_s)
+    assert (back.cell, back.stall_time_s, back.time_budget_s) == (
+        record.cell,
+        record.stall_time_s,
+        record.time_budget_s,
+    )
 
 
 def test_a_pinned_robot_runs_to_its_budget_and_records_the_stall() -> None:
     """Flippers level against a 0.40 m step: under the training default it would end "stuck" after
     8 s; the evaluation lets it run to the level's budget and records how long it was held."""
-    suite = parse_suite({"name": "wall", "split": "test", "entries": [
-        {"id": "wall", "env_id": "CrawlerStep-v0", "difficulty": 0.5, "level_seed": SEED, "cell": "step-wall",
-         "terrain": {"height_m": 0.4, "approach_deg": 0.0}, "env_kwargs": {"speed_range_mps": [0.3, 0.3]}},
-        {"id": "wall-paper-rule", "env_id": "CrawlerStep-v0", "difficulty": 0.5, "level_seed": SEED,
-         "terrain": {"height_m": 0.4, "approach_deg": 0.0},
-         "env_kwargs": {"speed_range_mps": [0.3, 0.3], "stuck_time_s": 8.0, "time_budget_factor": None}},
-    ]})  # fmt: skip
+    suite = parse_suite(
+        {
+            "name": "wall",
+            "split": "test",
+            "entries": [
+                {
+                    "id": "wall",
+                    "env_id": "CrawlerStep-v0",
+                    "difficulty": 0.5,
+                    "level_seed": SEED,
+                    "cell": "step-wall",
+                    "terrain": {"height_m": 0.4, "approach_deg": 0.0},
+                    "env_kwargs": {"speed_range_mps": [0.3, 0.3]},
+                },
+                {
+                    "id": "wall-paper-rule",
+                    "env_id": "CrawlerStep-v0",
+                    "difficulty": 0.5,
+                    "level_seed": SEED,
+                    "terrain": {"height_m": 0.4, "approach_deg": 0.0},
+                    "env_kwargs": {"speed_range_mps": [0.3, 0.3], "stuck_time_s": 8.0, "time_budget_factor": None},
+                },
+            ],
+        }
+    )
     budget, paper_rule = evaluate(LEVEL, suite, n_workers=1, progress=False)
     assert budget.cell == "step-wall" and paper_rule.cell == "step-d0.50"
-    assert not budget.success and budget.truncated and budget.termination_reason is None and budget.end_reason == "time_limit"
+    assert (
+        not budget.success
+        and budget.truncated
+        and budget.termination_reason is None
+        and budget.end_reason == "time_limit"
+    )
     assert budget.time_budget_s is not None and budget.time_budget_s > 15.0
     assert budget.time_budget_s <= budget.duration_s < budget.time_budget_s + CONTROL_DT_S
     assert budget.stall_time_s == pytest.approx(budget.duration_s - 3.0, abs=1.0)  # held from about 3 s on

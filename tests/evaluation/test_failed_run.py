@@ -38,8 +38,23 @@ def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 
 def _eval(policy: str, *extra: str) -> list[str]:
-    return ["eval", "--policy", policy, "--suite", "tiny.yaml", "--workers", "1", "--no-progress",
-            "--out", "out/results", "--plots-dir", "out/plots", "--cache-dir", "cache", *extra]  # fmt: skip
+    return [
+        "eval",
+        "--policy",
+        policy,
+        "--suite",
+        "tiny.yaml",
+        "--workers",
+        "1",
+        "--no-progress",
+        "--out",
+        "out/results",
+        "--plots-dir",
+        "out/plots",
+        "--cache-dir",
+        "cache",
+        *extra,
+    ]
 
 
 @pytest.mark.parametrize(

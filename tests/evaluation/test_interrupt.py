@@ -43,11 +43,26 @@ def _alive(pids) -> list[int]:
 def test_ctrl_c_ends_with_one_line_status_130_and_no_worker_left(tmp_path: Path) -> None:
     (tmp_path / "six.yaml").write_text(SUITE)
     cache = tmp_path / "cache"
-    argv = [sys.executable, "-m", "crawler_gym.cli", "eval", "--suite", "six.yaml", "--workers", "2", "--no-plots",
-            "--no-progress", "--out", "out", "--cache-dir", str(cache)]  # fmt: skip
+    argv = [
+        sys.executable,
+        "-m",
+        "crawler_gym.cli",
+        "eval",
+        "--suite",
+        "six.yaml",
+        "--workers",
+        "2",
+        "--no-plots",
+        "--no-progress",
+        "--out",
+        "out",
+        "--cache-dir",
+        str(cache),
+    ]
     # Its own process group, which receives the SIGINT as a terminal's Ctrl-C sends it: to the command and its workers.
-    command = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)  # fmt: skip
+    command = subprocess.Popen(
+        argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     try:
         deadline = time.monotonic() + 240
         while not list(cache.rglob("*.json")) and command.poll() is None and time.monotonic() < deadline:

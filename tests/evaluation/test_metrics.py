@@ -53,8 +53,26 @@ def test_successful_episode_hand_computed() -> None:
     recorder = EpisodeRecorder(policy="geometric", env_id="CrawlerStep-v0", family="step", dt_s=0.05, difficulty=0.3)
     steps = [
         (1.0, False, False, _info(progress=0.3, roll_rad=-0.10, pitch_rad=0.20, flipper_power_w=10.0)),
-        (2.0, False, False, _info(progress=0.7, roll_rad=0.25, pitch_rad=-0.40, flipper_power_w=-30.0, flipper_collisions=1)),
-        (0.5, True, False, _info(progress=1.0, success=True, termination_reason="goal", roll_rad=0.05, pitch_rad=0.1, flipper_power_w=0.0, flipper_collisions=1)),
+        (
+            2.0,
+            False,
+            False,
+            _info(progress=0.7, roll_rad=0.25, pitch_rad=-0.40, flipper_power_w=-30.0, flipper_collisions=1),
+        ),
+        (
+            0.5,
+            True,
+            False,
+            _info(
+                progress=1.0,
+                success=True,
+                termination_reason="goal",
+                roll_rad=0.05,
+                pitch_rad=0.1,
+                flipper_power_w=0.0,
+                flipper_collisions=1,
+            ),
+        ),
     ]
     record = _run(recorder, steps)
     assert record.success and record.termination_reason == "goal" and not record.truncated
@@ -78,8 +96,27 @@ def test_tip_over_episode_with_torque_energy_and_time_key() -> None:
     torques = [[10.0, -10.0, 0.0, 5.0], [0.0, 0.0, 0.0, 0.0]]
     speeds = [[0.5, 0.5, 1.0, -2.0], [1.0, 1.0, 1.0, 1.0]]
     steps = [
-        (-0.1, False, False, _info(progress=0.2, roll_rad=0.9, flipper_torques_nm=torques[0], flipper_speeds_radps=speeds[0], time_s=0.05)),
-        (-50.0, True, False, _info(progress=0.25, roll_rad=1.6, termination_reason="tipped_over", flipper_torques_nm=torques[1], flipper_speeds_radps=speeds[1], time_s=0.1)),
+        (
+            -0.1,
+            False,
+            False,
+            _info(
+                progress=0.2, roll_rad=0.9, flipper_torques_nm=torques[0], flipper_speeds_radps=speeds[0], time_s=0.05
+            ),
+        ),
+        (
+            -50.0,
+            True,
+            False,
+            _info(
+                progress=0.25,
+                roll_rad=1.6,
+                termination_reason="tipped_over",
+                flipper_torques_nm=torques[1],
+                flipper_speeds_radps=speeds[1],
+                time_s=0.1,
+            ),
+        ),
     ]
     record = _run(recorder, steps)
     assert not record.success and record.tipped_over
@@ -163,12 +200,35 @@ def test_difficulty_bucket_and_family() -> None:
         family_of("Unknown-v0")
 
 
-def _record(family: str, difficulty: float, success: bool, reason: str | None, progress: float, collisions: int = 0, truncated: bool = False) -> EpisodeRecord:
+def _record(
+    family: str,
+    difficulty: float,
+    success: bool,
+    reason: str | None,
+    progress: float,
+    collisions: int = 0,
+    truncated: bool = False,
+) -> EpisodeRecord:
     return EpisodeRecord(
-        policy="p", env_id="E-v0", family=family, difficulty=difficulty, level_seed=0, terrain={},
-        success=success, termination_reason=reason, truncated=truncated, progress=progress,
-        time_to_goal_s=4.0 if success else None, max_abs_roll_rad=0.1, max_abs_pitch_rad=0.2,
-        flipper_collisions=collisions, energy_j=None, energy_source=None, episode_return=0.0, steps=10, duration_s=1.0,
+        policy="p",
+        env_id="E-v0",
+        family=family,
+        difficulty=difficulty,
+        level_seed=0,
+        terrain={},
+        success=success,
+        termination_reason=reason,
+        truncated=truncated,
+        progress=progress,
+        time_to_goal_s=4.0 if success else None,
+        max_abs_roll_rad=0.1,
+        max_abs_pitch_rad=0.2,
+        flipper_collisions=collisions,
+        energy_j=None,
+        energy_source=None,
+        episode_return=0.0,
+        steps=10,
+        duration_s=1.0,
     )
 
 
@@ -207,11 +267,17 @@ def test_aggregate_by_family_and_bucket() -> None:
 
 
 COSTS_AT_END = {
-    "flipper_wall_contact_s": 0.35, "distance_driven_m": 2.5, "progress_m": 2.25,
-    "max_abs_roll_over_terrain_rad": 0.2, "rms_roll_over_terrain_rad": 0.05,
-    "max_abs_pitch_over_terrain_rad": 0.3, "rms_pitch_over_terrain_rad": 0.1,
-    "rms_angular_rate_radps": 0.4, "rms_flipper_jerk_radps3": 12.0, "stall_time_s": 3.5,
-}  # fmt: skip
+    "flipper_wall_contact_s": 0.35,
+    "distance_driven_m": 2.5,
+    "progress_m": 2.25,
+    "max_abs_roll_over_terrain_rad": 0.2,
+    "rms_roll_over_terrain_rad": 0.05,
+    "max_abs_pitch_over_terrain_rad": 0.3,
+    "rms_pitch_over_terrain_rad": 0.1,
+    "rms_angular_rate_radps": 0.4,
+    "rms_flipper_jerk_radps3": 12.0,
+    "stall_time_s": 3.5,
+}
 
 
 def test_the_recorded_costs_are_contract_keys_every_crawler_env_reports() -> None:
@@ -224,9 +290,21 @@ def test_costs_are_copied_from_the_last_info_and_divided_by_the_path_driven() ->
     halfway = {key: value / 2 for key, value in COSTS_AT_END.items()}
     steps = [
         (0.0, False, False, _info(progress=0.5, flipper_energy_j=20.0, time_s=2.0, flipper_collisions=1, **halfway)),
-        (0.0, True, False, _info(progress=1.0, success=True, termination_reason="goal", flipper_energy_j=50.0, time_s=4.0,
-                                 flipper_collisions=3, **COSTS_AT_END)),
-    ]  # fmt: skip
+        (
+            0.0,
+            True,
+            False,
+            _info(
+                progress=1.0,
+                success=True,
+                termination_reason="goal",
+                flipper_energy_j=50.0,
+                time_s=4.0,
+                flipper_collisions=3,
+                **COSTS_AT_END,
+            ),
+        ),
+    ]
     record = _run(recorder, steps)
     for key, value in COSTS_AT_END.items():
         assert getattr(record, key) == value  # the episode's totals: the last info's
@@ -237,7 +315,9 @@ def test_costs_are_copied_from_the_last_info_and_divided_by_the_path_driven() ->
     data = json.loads(json.dumps(record.to_dict()))
     assert data["energy_j_per_m"] == pytest.approx(20.0)  # the JSON carries the derived figures...
     assert EpisodeRecord.from_dict(data) == record
-    assert EpisodeRecord.from_dict({**data, "energy_j_per_m": 1.0}).energy_j_per_m == pytest.approx(20.0)  # ...recomputed on reading
+    assert EpisodeRecord.from_dict({**data, "energy_j_per_m": 1.0}).energy_j_per_m == pytest.approx(
+        20.0
+    )  # ...recomputed on reading
 
 
 def test_an_env_without_cost_keys_gives_none_costs() -> None:
@@ -250,7 +330,9 @@ def test_an_env_without_cost_keys_gives_none_costs() -> None:
 def test_a_robot_that_barely_moved_has_no_cost_per_metre() -> None:
     recorder = EpisodeRecorder(policy="p", env_id="CrawlerStep-v0", family="step", dt_s=0.05)
     short = {**COSTS_AT_END, "distance_driven_m": MIN_DISTANCE_FOR_RATES_M / 2}
-    record = _run(recorder, [(0.0, True, False, _info(termination_reason="stuck", flipper_energy_j=5.0, time_s=8.0, **short))])
+    record = _run(
+        recorder, [(0.0, True, False, _info(termination_reason="stuck", flipper_energy_j=5.0, time_s=8.0, **short))]
+    )
     assert record.distance_driven_m == MIN_DISTANCE_FOR_RATES_M / 2
     assert record.flipper_collisions_per_m is None and record.flipper_wall_contact_s_per_m is None
     assert record.energy_j_per_m is None
@@ -266,19 +348,44 @@ def test_a_cost_that_is_no_number_is_the_envs_error(value: Any) -> None:
 
 # The first record of evaluate/results/geometric__standard.json as written before the costs existed.
 RECORD_BEFORE_COSTS = {
-    "policy": "geometric", "env_id": "CrawlerStep-v0", "family": "step", "difficulty": 0.1, "level_seed": 2147483648,
-    "terrain": {"family": "step", "height_m": 0.11320078962241094, "approach_deg": 0.8269187187876648, "side": "right",
-                "down_fraction": 0.5, "start_distance_m": 0.9657524318231097},
-    "success": True, "termination_reason": "goal", "truncated": False, "progress": 1.0, "time_to_goal_s": 10.200000000000001,
-    "max_abs_roll_rad": 0.014851373808583836, "max_abs_pitch_rad": 0.18835791096454044, "flipper_collisions": 0,
-    "energy_j": 21.670261404038833, "energy_source": "info_energy", "steps": 204, "duration_s": 10.200000000000001,
-    "suite": "standard", "entry_id": "step-d0.10-s2147483648", "run": 0, "return": 86.2279945029116,
-}  # fmt: skip
+    "policy": "geometric",
+    "env_id": "CrawlerStep-v0",
+    "family": "step",
+    "difficulty": 0.1,
+    "level_seed": 2147483648,
+    "terrain": {
+        "family": "step",
+        "height_m": 0.11320078962241094,
+        "approach_deg": 0.8269187187876648,
+        "side": "right",
+        "down_fraction": 0.5,
+        "start_distance_m": 0.9657524318231097,
+    },
+    "success": True,
+    "termination_reason": "goal",
+    "truncated": False,
+    "progress": 1.0,
+    "time_to_goal_s": 10.200000000000001,
+    "max_abs_roll_rad": 0.014851373808583836,
+    "max_abs_pitch_rad": 0.18835791096454044,
+    "flipper_collisions": 0,
+    "energy_j": 21.670261404038833,
+    "energy_source": "info_energy",
+    "steps": 204,
+    "duration_s": 10.200000000000001,
+    "suite": "standard",
+    "entry_id": "step-d0.10-s2147483648",
+    "run": 0,
+    "return": 86.2279945029116,
+}
 
 
 def test_records_written_before_the_costs_still_load_with_none_costs() -> None:
     record = EpisodeRecord.from_dict(RECORD_BEFORE_COSTS)
-    assert all(getattr(record, key) is None for key in (*COSTS_AT_END, "flipper_collisions_per_m", "flipper_wall_contact_s_per_m", "energy_j_per_m"))
+    assert all(
+        getattr(record, key) is None
+        for key in (*COSTS_AT_END, "flipper_collisions_per_m", "flipper_wall_contact_s_per_m", "energy_j_per_m")
+    )
     assert record.energy_j == RECORD_BEFORE_COSTS["energy_j"] and record.success
     # its energy and duration were stored: the mean power is derived for it too
     assert record.mean_flipper_power_w == pytest.approx(21.670261404038833 / 10.2)
@@ -306,7 +413,9 @@ def _costly(success: bool, energy_j_per_m: float | None, contact_s: float) -> Ep
     """A record whose energy per metre (2 m driven) and contact time are as given."""
     record = _record("corridor", 0.5, success, "goal" if success else "stuck", 1.0 if success else 0.3)
     energy_j = None if energy_j_per_m is None else 2.0 * energy_j_per_m
-    record = dataclasses.replace(record, energy_j=energy_j, energy_source="info_energy", distance_driven_m=2.0, flipper_wall_contact_s=contact_s)
+    record = dataclasses.replace(
+        record, energy_j=energy_j, energy_source="info_energy", distance_driven_m=2.0, flipper_wall_contact_s=contact_s
+    )
     assert record.energy_j_per_m == energy_j_per_m
     return record
 
@@ -325,7 +434,11 @@ def test_summaries_give_each_cost_a_mean_with_a_bootstrap_interval() -> None:
     assert summary.costs["rms_flipper_jerk_radps3"] is None  # no record has it
     assert aggregate(records)[0] == summary  # the bootstrap is seeded: a summary is a function of its records
     entry = json.loads(json.dumps(summary.to_dict()))["costs_of_success"]["energy_j_per_m"]
-    assert entry["episodes"] == 2 and set(entry["mean"]) == {"estimate", "low", "high"} and entry["mean"]["estimate"] == 12.0
+    assert (
+        entry["episodes"] == 2
+        and set(entry["mean"]) == {"estimate", "low", "high"}
+        and entry["mean"]["estimate"] == 12.0
+    )
     failures_only = aggregate([_costly(False, 40.0, 3.0)])[0]
     assert all(value is None for value in failures_only.costs_of_success.values())
 
@@ -335,7 +448,9 @@ def test_a_crawler_episode_records_every_cost_of_its_info() -> None:
 
     import crawler_gym  # noqa: F401
 
-    env = gym.make("CrawlerSlope-v0", control="full", terrain={"incline_deg": 0.0, "approach_deg": 0.0}, max_episode_steps=40)
+    env = gym.make(
+        "CrawlerSlope-v0", control="full", terrain={"incline_deg": 0.0, "approach_deg": 0.0}, max_episode_steps=40
+    )
     recorder = EpisodeRecorder(policy="p", env_id="CrawlerSlope-v0", family="slope", dt_s=0.05)
     recorder.reset(*env.reset(seed=0))
     action = np.array([0.5, 0.5, 0.5, 0.5, 0.5, 0.0], np.float32)  # flippers up by 45 deg, forward at 0.3 m/s

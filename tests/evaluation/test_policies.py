@@ -45,8 +45,14 @@ def make(env):
 
 def _suite() -> Any:
     # a 0.30 m step: climbed with the front flippers raised (FRONT = 1), not with them level (FRONT = 0)
-    entry = {"id": "high", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.8, "level_seed": SEED,
-             "terrain": {"height_m": 0.30, "approach_deg": 0.0}}  # fmt: skip
+    entry = {
+        "id": "high",
+        "env_id": QUALIFIED_FAKE_ENV_ID,
+        "family": "step",
+        "difficulty": 0.8,
+        "level_seed": SEED,
+        "terrain": {"height_m": 0.30, "approach_deg": 0.0},
+    }
     return parse_suite({"name": "fake", "split": "test", "entries": [entry]})
 
 
@@ -63,14 +69,26 @@ def test_editing_a_factory_or_its_helpers_reruns_its_episodes(
 ) -> None:
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setattr(sys, "dont_write_bytecode", True)  # a stale .pyc of the same second and size would hide the edit
+    monkeypatch.setattr(
+        sys, "dont_write_bytecode", True
+    )  # a stale .pyc of the same second and size would hide the edit
     if layout == "package":
         (tmp_path / "mypol").mkdir()
         (tmp_path / "mypol" / "__init__.py").write_text("")
-        agent, helpers, spec, modules = tmp_path / "mypol" / "agent.py", tmp_path / "mypol" / "tuning.py", "mypol.agent:make", ("mypol", "mypol.agent", "mypol.tuning")
+        agent, helpers, spec, modules = (
+            tmp_path / "mypol" / "agent.py",
+            tmp_path / "mypol" / "tuning.py",
+            "mypol.agent:make",
+            ("mypol", "mypol.agent", "mypol.tuning"),
+        )
         agent.write_text(FACTORY_CODE.format(helpers="mypol.tuning"))
     else:
-        agent, helpers, spec, modules = tmp_path / "my_agent.py", tmp_path / "my_tuning.py", "my_agent:make", ("my_agent", "my_tuning")
+        agent, helpers, spec, modules = (
+            tmp_path / "my_agent.py",
+            tmp_path / "my_tuning.py",
+            "my_agent:make",
+            ("my_agent", "my_tuning"),
+        )
         agent.write_text(FACTORY_CODE.format(helpers="my_tuning"))
     helpers.write_text("FRONT = 0.0\n")
     calls = episode_calls
@@ -83,7 +101,10 @@ def test_editing_a_factory_or_its_helpers_reruns_its_episodes(
     (raised,) = evaluate(spec, _suite(), n_workers=1, progress=False, cache_dir=cache)
     assert raised.success and calls == ["high", "high"]  # run again, not the cached tip-over
     _forget(*modules)
-    assert evaluate(spec, _suite(), n_workers=1, progress=False, cache_dir=cache) == [raised] and calls == ["high", "high"]
+    assert evaluate(spec, _suite(), n_workers=1, progress=False, cache_dir=cache) == [raised] and calls == [
+        "high",
+        "high",
+    ]
 
     (tmp_path / "notes.txt").write_text("not code")  # beside, but not the policy's: still a cache hit
     before = policy_cache_id(spec)
@@ -103,7 +124,9 @@ def test_the_cache_key_holds_the_env_kwargs(tmp_path: Path, episode_calls: list[
     calls = episode_calls
     (step,) = evaluate(raise_front, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
     # in the corridor family the fake env counts a wall contact each step an action exceeds 0.95
-    (corridor,) = evaluate(raise_front, _suite(), n_workers=1, progress=False, cache_dir=tmp_path, env_kwargs={"family": "corridor"})
+    (corridor,) = evaluate(
+        raise_front, _suite(), n_workers=1, progress=False, cache_dir=tmp_path, env_kwargs={"family": "corridor"}
+    )
     assert calls == ["high", "high"] and step.flipper_collisions == 0 and corridor.flipper_collisions == 100
 
 
@@ -114,7 +137,9 @@ def _fake_zip(path: Path) -> Path:
     """An SB3-like zip: enough for the algorithm to be read (PPO), not a loadable model."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(path, "w") as archive:
-        archive.writestr("data", json.dumps({"policy_class": {"__module__": "stable_baselines3.common.policies"}, "clip_range": 0.2}))
+        archive.writestr(
+            "data", json.dumps({"policy_class": {"__module__": "stable_baselines3.common.policies"}, "clip_range": 0.2})
+        )
     return path
 
 
@@ -124,14 +149,33 @@ def _zoo_yaml(path: Path, data: dict[str, Any]) -> None:
     path.write_text(yaml.dump(OrderedDict(sorted(data.items()))))
 
 
-def _zoo_run(root: Path, config: dict[str, Any] | None = None, args: dict[str, Any] | None = None, stats: bool = True) -> Path:
+def _zoo_run(
+    root: Path, config: dict[str, Any] | None = None, args: dict[str, Any] | None = None, stats: bool = True
+) -> Path:
     """rl-zoo's log layout: <algo>/<env>_<n>/<env>.zip with <env>/config.yml, args.yml, vecnormalize.pkl."""
     run = root / "logs" / "ppo" / "FakeCrawler-v0_1"
     zip_path = _fake_zip(run / "FakeCrawler-v0.zip")
     settings = run / "FakeCrawler-v0"
-    _zoo_yaml(settings / "config.yml", {"normalize": "{'norm_obs': True, 'norm_reward': False}", "n_envs": 1, "policy": "MultiInputPolicy", **(config or {})})
-    _zoo_yaml(settings / "args.yml", {"algo": "ppo", "env": "FakeCrawler-v0", "env_kwargs": {"control": "full"},
-                                      "gym_packages": ["tests.fakes"], "seed": 3, **(args or {})})  # fmt: skip
+    _zoo_yaml(
+        settings / "config.yml",
+        {
+            "normalize": "{'norm_obs': True, 'norm_reward': False}",
+            "n_envs": 1,
+            "policy": "MultiInputPolicy",
+            **(config or {}),
+        },
+    )
+    _zoo_yaml(
+        settings / "args.yml",
+        {
+            "algo": "ppo",
+            "env": "FakeCrawler-v0",
+            "env_kwargs": {"control": "full"},
+            "gym_packages": ["tests.fakes"],
+            "seed": 3,
+            **(args or {}),
+        },
+    )
     if stats:
         (settings / "vecnormalize.pkl").write_bytes(b"statistics A")
     return zip_path
@@ -142,7 +186,9 @@ def test_the_cache_id_holds_every_file_used_beside_a_model(tmp_path: Path) -> No
     run = tmp_path / "runs" / "ppo-s0"
     model = _fake_zip(run / "model.zip")
     (run / "vecnormalize.pkl").write_bytes(b"statistics A")
-    (run / "args.yml").write_text(yaml.safe_dump({"algo": "ppo", "env_id": "FakeCrawler-v0", "action_mode": "absolute"}))
+    (run / "args.yml").write_text(
+        yaml.safe_dump({"algo": "ppo", "env_id": "FakeCrawler-v0", "action_mode": "absolute"})
+    )
     (run / "config.yml").write_text(yaml.safe_dump({"env_kwargs": {}, "normalize": {"norm_obs": True}}))
     first = policy_cache_id(str(model))
     (run / "vecnormalize.pkl").write_bytes(b"statistics B")  # new statistics beside the same model
@@ -159,7 +205,9 @@ def test_the_cache_id_holds_every_file_used_beside_a_model(tmp_path: Path) -> No
     ids = [policy_cache_id(str(zoo))]
     (zoo.parent / "FakeCrawler-v0" / "vecnormalize.pkl").write_bytes(b"statistics B")
     ids.append(policy_cache_id(str(zoo)))
-    _zoo_yaml(zoo.parent / "FakeCrawler-v0" / "args.yml", {"env": "FakeCrawler-v0", "env_kwargs": {"control": "flippers"}})
+    _zoo_yaml(
+        zoo.parent / "FakeCrawler-v0" / "args.yml", {"env": "FakeCrawler-v0", "env_kwargs": {"control": "flippers"}}
+    )
     ids.append(policy_cache_id(str(zoo)))
     assert len(set(ids)) == 3
     # the hub's flat layout: env_kwargs.yml beside the zip
@@ -178,7 +226,14 @@ def test_rl_zoo_settings_are_read(tmp_path: Path) -> None:
     assert setup.env_kwargs == (("control", "full"),)  # args.yml's env kwargs, the model's interface
     assert setup.normalizer == tmp_path / "logs" / "ppo" / "FakeCrawler-v0_1" / "FakeCrawler-v0" / "vecnormalize.pkl"
     # kwargs that set the task or the training (not the model's interface) are the benchmark's: not applied
-    setup = model_setup(str(_zoo_run(tmp_path / "b", args={"env_kwargs": {"control": "full", "difficulty": 0.9, "terrain": {"height_m": 0.1}}})))
+    setup = model_setup(
+        str(
+            _zoo_run(
+                tmp_path / "b",
+                args={"env_kwargs": {"control": "full", "difficulty": 0.9, "terrain": {"height_m": 0.1}}},
+            )
+        )
+    )
     assert setup.env_kwargs == (("control", "full"),)
     # a checkpoint beside the final model: its own statistics
     checkpoint = _fake_zip(tmp_path / "logs" / "ppo" / "FakeCrawler-v0_1" / "rl_model_5000_steps.zip")
@@ -194,16 +249,36 @@ def test_rl_zoo_settings_are_read(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("config", "args", "stats", "message"),
     [
-        ({"env_wrapper": ["rl_zoo3.wrappers.TimeFeatureWrapper"]}, {}, True, r"config.yml: env_wrapper=\['rl_zoo3.wrappers.TimeFeatureWrapper'\]: the model was trained behind it"),
+        (
+            {"env_wrapper": ["rl_zoo3.wrappers.TimeFeatureWrapper"]},
+            {},
+            True,
+            r"config.yml: env_wrapper=\['rl_zoo3.wrappers.TimeFeatureWrapper'\]: the model was trained behind it",
+        ),
         ({"frame_stack": 4}, {}, True, r"frame_stack=4"),
         ({"vec_env_wrapper": "stable_baselines3.common.vec_env.VecMonitor"}, {}, True, r"vec_env_wrapper="),
-        ({}, {"env": "Pendulum-v1", "env_kwargs": None}, True, r"trained on 'Pendulum-v1', which is not a crawler_gym env"),
-        ({}, {"env_kwargs": {"control": "full", "wheels": 6}}, True, r"env kwargs \['wheels'\] are not parameters of 'FakeCrawler-v0'"),
+        (
+            {},
+            {"env": "Pendulum-v1", "env_kwargs": None},
+            True,
+            r"trained on 'Pendulum-v1', which is not a crawler_gym env",
+        ),
+        (
+            {},
+            {"env_kwargs": {"control": "full", "wheels": 6}},
+            True,
+            r"env kwargs \['wheels'\] are not parameters of 'FakeCrawler-v0'",
+        ),
         ({}, {}, False, r"normalize=.*but neither of \['vecnormalize.pkl', 'vec_normalize.pkl'\] is in"),
     ],
 )
 def test_what_cannot_be_reproduced_is_refused_before_any_episode(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, config: dict[str, Any], args: dict[str, Any], stats: bool, message: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    config: dict[str, Any],
+    args: dict[str, Any],
+    stats: bool,
+    message: str,
     episode_calls: list[str],
 ) -> None:
     zip_path = _zoo_run(tmp_path, config, args, stats)
@@ -216,9 +291,13 @@ def test_what_cannot_be_reproduced_is_refused_before_any_episode(
 def test_settings_files_run_no_code(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, episode_calls: list[str]) -> None:
     zip_path = _zoo_run(tmp_path)
     marker = tmp_path / "ran"
-    (zip_path.parent / "FakeCrawler-v0" / "config.yml").write_text(f"!!python/object/apply:os.system ['touch {marker}']\n")
+    (zip_path.parent / "FakeCrawler-v0" / "config.yml").write_text(
+        f"!!python/object/apply:os.system ['touch {marker}']\n"
+    )
     calls = episode_calls
-    with pytest.raises(PolicyError, match=r"config.yml: cannot be read as a settings file: .*python/object/apply:os.system.*refused"):
+    with pytest.raises(
+        PolicyError, match=r"config.yml: cannot be read as a settings file: .*python/object/apply:os.system.*refused"
+    ):
         evaluate(str(zip_path), _suite(), n_workers=1, progress=False)
     assert calls == [] and not marker.exists()
 
@@ -231,7 +310,10 @@ def test_default_names_tell_runs_apart(tmp_path: Path) -> None:
         return str(_fake_zip(tmp_path.joinpath(*parts)))
 
     train_runs = [model("runs", f"ppo-residual-CrawlerMixed-v0-s{seed}", "model.zip") for seed in (0, 1)]
-    assert [policy_label(p) for p in train_runs] == ["ppo-residual-CrawlerMixed-v0-s0", "ppo-residual-CrawlerMixed-v0-s1"]
+    assert [policy_label(p) for p in train_runs] == [
+        "ppo-residual-CrawlerMixed-v0-s0",
+        "ppo-residual-CrawlerMixed-v0-s1",
+    ]
     assert default_policy_name(train_runs) == "ppo-residual-CrawlerMixed-v0"  # one agent, two seeds
     baselines = [model("baselines", "ppo", f"seed{seed}", "model.zip") for seed in (0, 1, 2)]
     assert policy_label(baselines[0]) == "ppo-seed0" and default_policy_name(baselines) == "ppo"

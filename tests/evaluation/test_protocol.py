@@ -30,9 +30,31 @@ SEED = 2**31 + 11
 
 def _suite(**extra: Any):
     entries = [
-        {"id": "low", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.2, "level_seed": SEED, "terrain": {"height_m": 0.10, "approach_deg": 30.0}},
-        {"id": "high", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.8, "level_seed": SEED + 1, "terrain": {"height_m": 0.30, "approach_deg": 0.0}},
-        {"id": "short", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.5, "level_seed": SEED + 2, "terrain": {"height_m": 0.20, "approach_deg": 60.0}, "max_episode_steps": 30},
+        {
+            "id": "low",
+            "env_id": QUALIFIED_FAKE_ENV_ID,
+            "family": "step",
+            "difficulty": 0.2,
+            "level_seed": SEED,
+            "terrain": {"height_m": 0.10, "approach_deg": 30.0},
+        },
+        {
+            "id": "high",
+            "env_id": QUALIFIED_FAKE_ENV_ID,
+            "family": "step",
+            "difficulty": 0.8,
+            "level_seed": SEED + 1,
+            "terrain": {"height_m": 0.30, "approach_deg": 0.0},
+        },
+        {
+            "id": "short",
+            "env_id": QUALIFIED_FAKE_ENV_ID,
+            "family": "step",
+            "difficulty": 0.5,
+            "level_seed": SEED + 2,
+            "terrain": {"height_m": 0.20, "approach_deg": 60.0},
+            "max_episode_steps": 30,
+        },
     ]
     return parse_suite({"name": "fake", "split": "test", "entries": entries, **extra})
 
@@ -47,7 +69,13 @@ def test_level_policy_hand_computed() -> None:
     assert low.episode_return == pytest.approx(100 * 0.015 + 10.0)
     assert low.energy_j == pytest.approx(0.0) and low.energy_source == "info_power"
     assert low.level_seed == SEED and low.terrain == {"family": "step", "height_m": 0.10, "approach_deg": 30.0}
-    assert (low.policy, low.suite, low.entry_id, low.family, low.difficulty) == ("level_policy", "fake", "low", "step", 0.2)
+    assert (low.policy, low.suite, low.entry_id, low.family, low.difficulty) == (
+        "level_policy",
+        "fake",
+        "low",
+        "step",
+        0.2,
+    )
     # 0.30 m > 0.15 m: tips over on reaching the step at 0.75 m (step 50).
     assert not high.success and high.tipped_over and high.steps == 50
     assert high.progress == pytest.approx(0.5) and high.max_abs_roll_rad == pytest.approx(1.5)
@@ -66,7 +94,9 @@ def test_raise_policy_climbs_and_pays_energy() -> None:
 
 
 def test_env_id_filter_and_runs() -> None:
-    records = evaluate([LEVEL, RAISE], _suite(), n_workers=1, progress=False, runs=[3, 7], entries=lambda e: e.entry_id == "high")
+    records = evaluate(
+        [LEVEL, RAISE], _suite(), n_workers=1, progress=False, runs=[3, 7], entries=lambda e: e.entry_id == "high"
+    )
     assert [(r.run, r.success) for r in records] == [(3, False), (7, True)]
     with pytest.raises(ValueError, match="no entries"):
         evaluate(LEVEL, _suite(), n_workers=1, progress=False, env_id="CrawlerStep-v0")
@@ -74,7 +104,9 @@ def test_env_id_filter_and_runs() -> None:
         evaluate([LEVEL, RAISE], _suite(), n_workers=1, progress=False, runs=[0, 0])
 
 
-def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, episode_calls: list[str]) -> None:
+def test_cache_skips_finished_episodes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, episode_calls: list[str]
+) -> None:
     calls = episode_calls
     first = evaluate(LEVEL, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
     assert calls == ["low", "high", "short"]
@@ -88,7 +120,9 @@ def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.Monke
     second = evaluate(LEVEL, _suite(), n_workers=1, progress=False, cache_dir=tmp_path)
     assert calls == ["high"] and second == first
     # A changed entry (other terrain) is not a cache hit.
-    changed = parse_suite({"name": "fake", "entries": [{**_entry_dict("low"), "terrain": {"height_m": 0.12, "approach_deg": 30.0}}]})
+    changed = parse_suite(
+        {"name": "fake", "entries": [{**_entry_dict("low"), "terrain": {"height_m": 0.12, "approach_deg": 30.0}}]}
+    )
     calls.clear()
     evaluate(LEVEL, changed, n_workers=1, progress=False, cache_dir=tmp_path)
     assert calls == ["low"]
@@ -101,7 +135,14 @@ def test_cache_skips_finished_episodes(tmp_path: Path, monkeypatch: pytest.Monke
 
 def _entry_dict(entry_id: str) -> dict[str, Any]:
     entry = next(e for e in _suite().entries if e.entry_id == entry_id)
-    return {"id": entry.entry_id, "env_id": entry.env_id, "family": entry.family, "difficulty": entry.difficulty, "level_seed": entry.level_seed, "terrain": entry.terrain}
+    return {
+        "id": entry.entry_id,
+        "env_id": entry.env_id,
+        "family": entry.family,
+        "difficulty": entry.difficulty,
+        "level_seed": entry.level_seed,
+        "terrain": entry.terrain,
+    }
 
 
 @pytest.mark.slow  # two spawned workers import numpy and gymnasium (~3 s)
@@ -159,7 +200,9 @@ def test_load_policy_errors(tmp_path: Path) -> None:
         load_policy(str(garbage), env)
     truncated = tmp_path / "truncated.zip"
     with zipfile.ZipFile(truncated, "w") as archive:
-        archive.writestr("data", '{"policy_class": {"__module__": "stable_baselines3.common.policies"}, "clip_range": 1}')
+        archive.writestr(
+            "data", '{"policy_class": {"__module__": "stable_baselines3.common.policies"}, "clip_range": 1}'
+        )
     truncated.write_bytes(truncated.read_bytes()[:-30])
     with pytest.raises(PolicyError, match="corrupt|not a zip"):
         load_policy(str(truncated), env)

@@ -10,19 +10,48 @@ from crawler_gym.evaluation import ranking
 from crawler_gym.evaluation.metrics import EpisodeRecord
 
 
-def _record(policy: str, family: str, level: int, success: bool, energy_j: float | None = 10.0, distance_m: float | None = 2.0, roll: float | None = 0.1) -> EpisodeRecord:
+def _record(
+    policy: str,
+    family: str,
+    level: int,
+    success: bool,
+    energy_j: float | None = 10.0,
+    distance_m: float | None = 2.0,
+    roll: float | None = 0.1,
+) -> EpisodeRecord:
     return EpisodeRecord(
-        policy=policy, env_id="CrawlerStep-v0", family=family, difficulty=0.5, level_seed=1000 + level, terrain={},
-        success=success, termination_reason="goal" if success else "stuck", truncated=False, progress=1.0 if success else 0.4,
-        time_to_goal_s=5.0 if success else None, max_abs_roll_rad=0.1, max_abs_pitch_rad=0.1, flipper_collisions=1,
-        energy_j=energy_j, energy_source="info_energy" if energy_j is not None else None, episode_return=0.0, steps=100,
-        duration_s=5.0, suite="unit", entry_id=f"{family}-{level}", distance_driven_m=distance_m,
+        policy=policy,
+        env_id="CrawlerStep-v0",
+        family=family,
+        difficulty=0.5,
+        level_seed=1000 + level,
+        terrain={},
+        success=success,
+        termination_reason="goal" if success else "stuck",
+        truncated=False,
+        progress=1.0 if success else 0.4,
+        time_to_goal_s=5.0 if success else None,
+        max_abs_roll_rad=0.1,
+        max_abs_pitch_rad=0.1,
+        flipper_collisions=1,
+        energy_j=energy_j,
+        energy_source="info_energy" if energy_j is not None else None,
+        episode_return=0.0,
+        steps=100,
+        duration_s=5.0,
+        suite="unit",
+        entry_id=f"{family}-{level}",
+        distance_driven_m=distance_m,
         max_abs_roll_over_terrain_rad=roll,
-    )  # fmt: skip
+    )
 
 
 def _policy(policy: str, successes: dict[str, list[bool]], **kwargs: float | None) -> list[EpisodeRecord]:
-    return [_record(policy, family, i, ok, **kwargs) for family, outcomes in successes.items() for i, ok in enumerate(outcomes)]
+    return [
+        _record(policy, family, i, ok, **kwargs)
+        for family, outcomes in successes.items()
+        for i, ok in enumerate(outcomes)
+    ]
 
 
 def test_a_family_weighs_once_whatever_its_number_of_levels() -> None:
@@ -50,8 +79,12 @@ def test_paired_bootstrap_holds_the_estimate_and_equal_policies_differ_by_exactl
 
 def test_paired_difference_is_narrower_than_unpaired_and_excludes_zero_for_a_consistent_gain() -> None:
     base = {"step": [i % 2 == 0 for i in range(40)], "stairs": [i % 4 == 0 for i in range(20)]}
-    better = {f: [ok or i % 8 == 1 for i, ok in enumerate(v)] for f, v in base.items()}  # wins every level the base wins, and more
-    headlines = ranking.paired_headlines({"ref": _policy("ref", base), "better": _policy("better", better)}, "ref", reps=4000)
+    better = {
+        f: [ok or i % 8 == 1 for i, ok in enumerate(v)] for f, v in base.items()
+    }  # wins every level the base wins, and more
+    headlines = ranking.paired_headlines(
+        {"ref": _policy("ref", base), "better": _policy("better", better)}, "ref", reps=4000
+    )
     diff, ref, new = headlines["better"].difference, headlines["ref"].success, headlines["better"].success
     assert diff.estimate == pytest.approx(new.estimate - ref.estimate)
     assert diff.low <= diff.estimate <= diff.high
@@ -72,8 +105,11 @@ def test_paired_headline_uses_only_the_levels_every_policy_ran_and_is_determinis
 
 
 def test_success_cost_is_the_mean_over_successful_episodes_only() -> None:
-    records = [_record("p", "step", 0, True, energy_j=4.0), _record("p", "step", 1, True, energy_j=8.0),
-               _record("p", "step", 2, False, energy_j=400.0)]  # fmt: skip
+    records = [
+        _record("p", "step", 0, True, energy_j=4.0),
+        _record("p", "step", 1, True, energy_j=8.0),
+        _record("p", "step", 2, False, energy_j=400.0),
+    ]
     cost = ranking.success_cost(records, "energy_j_per_m", reps=500)
     assert cost.estimate == pytest.approx((2.0 + 4.0) / 2)  # J over 2 m driven; the failure's 200 J/m left out
     assert 2.0 <= cost.low <= cost.estimate <= cost.high <= 4.0
@@ -84,7 +120,9 @@ def test_missing_costs_are_none_and_render_as_na() -> None:
     costs = ranking.success_costs(old, reps=100)
     assert costs["energy_j_per_m"] is None and costs["max_abs_roll_over_terrain_rad"] is None
     assert ranking.format_cost(costs["energy_j_per_m"], ranking.COST_COLUMNS[0]) == "n/a"
-    assert ranking.success_cost(_policy("lost", {"step": [False]}), "energy_j_per_m") is None  # no success: nothing to cost
+    assert (
+        ranking.success_cost(_policy("lost", {"step": [False]}), "energy_j_per_m") is None
+    )  # no success: nothing to cost
     rows = ranking.ranking_rows({"geometric": _policy("geometric", {"step": [True, True]}), "old": old}, "geometric")
     text = "\n".join(ranking.render_ranking(rows, "geometric", "unit"))
     old_line = next(line for line in text.splitlines() if line.startswith("| old |"))
@@ -113,7 +151,9 @@ def test_the_headline_counts_every_cell_and_a_new_row_moves_no_other_pair() -> N
         return f"{r.family}-{'easy' if r.family == 'step' and int(r.entry_id.split('-')[1]) < 10 else 'hard'}"
 
     ref = _in_cell(_policy("ref", {"step": [True] * 10 + [i % 2 == 0 for i in range(10)], "stairs": [False] * 8}), cell)
-    other = _in_cell(_policy("other", {"step": [True] * 10 + [i % 4 == 0 for i in range(10)], "stairs": [False] * 8}), cell)
+    other = _in_cell(
+        _policy("other", {"step": [True] * 10 + [i % 4 == 0 for i in range(10)], "stairs": [False] * 8}), cell
+    )
     by_policy = {"ref": ref, "other": other}
     assert ranking.discriminating_cells(by_policy) == {("step", "step-hard")}
     rows = {r.policy: r for r in ranking.ranking_rows(by_policy, "ref")}
@@ -121,7 +161,12 @@ def test_the_headline_counts_every_cell_and_a_new_row_moves_no_other_pair() -> N
     # every cell, each family once: (15/20 + 0/8) / 2 against (13/20 + 0/8) / 2
     assert ref_row.success.estimate == pytest.approx(0.375) and other_row.success.estimate == pytest.approx(0.325)
     assert other_row.difference.estimate == pytest.approx(-0.05)
-    assert (other_row.levels, other_row.cells, other_row.cells_shown, other_row.families) == (28, 3, 3, ("stairs", "step"))
+    assert (other_row.levels, other_row.cells, other_row.cells_shown, other_row.families) == (
+        28,
+        3,
+        3,
+        ("stairs", "step"),
+    )
     # A third row that fails the easy step cell and wins the stairs: both cells now discriminate, and
     # neither the difference of `other` to `ref` nor its interval moves (counting only discriminating
     # cells, it moved from -0.20 to -0.05: the easy step cell and the stairs family came in).

@@ -29,10 +29,32 @@ LEVEL = "tests.fakes:level_policy"
 RAISE = "tests.fakes:raise_front_policy"
 SEED = 2**31 + 11
 ENTRIES = [
-    {"id": "low", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.2, "level_seed": SEED, "terrain": {"height_m": 0.10, "approach_deg": 30.0}},
-    {"id": "high", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.8, "level_seed": SEED + 1, "terrain": {"height_m": 0.30, "approach_deg": 0.0}},
-    {"id": "short", "env_id": QUALIFIED_FAKE_ENV_ID, "family": "step", "difficulty": 0.5, "level_seed": SEED + 2, "terrain": {"height_m": 0.20, "approach_deg": 60.0}, "max_episode_steps": 30},
-]  # fmt: skip
+    {
+        "id": "low",
+        "env_id": QUALIFIED_FAKE_ENV_ID,
+        "family": "step",
+        "difficulty": 0.2,
+        "level_seed": SEED,
+        "terrain": {"height_m": 0.10, "approach_deg": 30.0},
+    },
+    {
+        "id": "high",
+        "env_id": QUALIFIED_FAKE_ENV_ID,
+        "family": "step",
+        "difficulty": 0.8,
+        "level_seed": SEED + 1,
+        "terrain": {"height_m": 0.30, "approach_deg": 0.0},
+    },
+    {
+        "id": "short",
+        "env_id": QUALIFIED_FAKE_ENV_ID,
+        "family": "step",
+        "difficulty": 0.5,
+        "level_seed": SEED + 2,
+        "terrain": {"height_m": 0.20, "approach_deg": 60.0},
+        "max_episode_steps": 30,
+    },
+]
 # Policies that kill the Ray worker running them, as a crashed process or a lost node does. The
 # module lives in a folder only this module's Ray workers have on their path.
 DYING_POLICIES = '''
@@ -66,7 +88,9 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SimpleNamespac
     helpers = tmp_path_factory.mktemp("ray_policies")
     (helpers / "dying_policies.py").write_text(DYING_POLICIES.format(marker=str(helpers / "died_once")))
     pythonpath = os.pathsep.join(p for p in (str(helpers), os.environ.get("PYTHONPATH", "")) if p)
-    context = ray.init(address="local", num_cpus=2, logging_level="WARNING", runtime_env={"env_vars": {"PYTHONPATH": pythonpath}})
+    context = ray.init(
+        address="local", num_cpus=2, logging_level="WARNING", runtime_env={"env_vars": {"PYTHONPATH": pythonpath}}
+    )
     sys.path.insert(0, str(helpers))  # the driver too: it hashes a factory's source for the cache key
     try:
         yield SimpleNamespace(address=context.address_info["gcs_address"], marker=helpers / "died_once")
@@ -96,7 +120,9 @@ class WatchedRayBackend(RayBackend):
 
 def _cache_contents(cache_dir: Path) -> dict[str, Any]:
     """Every cache file, by its path below ``cache_dir`` (the cache key), with its JSON."""
-    return {str(p.relative_to(cache_dir)): json.loads(p.read_text()) for p in sorted(cache_dir.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(cache_dir)): json.loads(p.read_text()) for p in sorted(cache_dir.rglob("*")) if p.is_file()
+    }
 
 
 def test_ray_gives_the_local_pools_records_and_cache_files(cluster: SimpleNamespace, tmp_path: Path) -> None:
@@ -107,14 +133,21 @@ def test_ray_gives_the_local_pools_records_and_cache_files(cluster: SimpleNamesp
     assert len(records) == 6 and on_ray.job_counts == [6]
     assert [r.to_dict() for r in records] == [r.to_dict() for r in local]  # field by field (no wall-clock fields)
     assert [(r.entry_id, r.run, r.success) for r in records] == [
-        ("low", 0, True), ("high", 0, True), ("short", 0, False), ("low", 1, True), ("high", 1, False), ("short", 1, False),
-    ]  # fmt: skip
+        ("low", 0, True),
+        ("high", 0, True),
+        ("short", 0, False),
+        ("low", 1, True),
+        ("high", 1, False),
+        ("short", 1, False),
+    ]
     # The same keys and contents: either backend resumes the other's cache.
     assert _cache_contents(ray_cache) == _cache_contents(local_cache) and len(_cache_contents(local_cache)) == 6
     # The driver wrote each episode as it arrived, before the next one came.
     assert on_ray.cached_on_arrival == [True] * 6
     next(local_cache.rglob("high__*__r1.json")).unlink()
-    assert evaluate([RAISE, LEVEL], _suite(), progress=False, cache_dir=local_cache, name="fake", backend=on_ray) == local
+    assert (
+        evaluate([RAISE, LEVEL], _suite(), progress=False, cache_dir=local_cache, name="fake", backend=on_ray) == local
+    )
     assert on_ray.job_counts == [6, 1]  # only the missing episode ran
     assert _cache_contents(local_cache) == _cache_contents(ray_cache)
 
@@ -136,12 +169,21 @@ def test_a_worker_that_dies_is_retried_and_gives_the_same_record(cluster: Simple
     assert records == evaluate(RAISE, _suite(), n_workers=1, progress=False, name="raise", entries=high)
 
 
-def test_a_worker_that_keeps_dying_stops_the_evaluation_and_keeps_what_finished(cluster: SimpleNamespace, tmp_path: Path) -> None:
+def test_a_worker_that_keeps_dying_stops_the_evaluation_and_keeps_what_finished(
+    cluster: SimpleNamespace, tmp_path: Path
+) -> None:
     on_ray = WatchedRayBackend(tmp_path, max_in_flight=1)  # one at a time: the healthy episode first
     high = lambda e: e.entry_id == "high"  # noqa: E731
     message = rf"suite 'fake' entry 'high' \(run 1\) with policy 'dying_policies:always_die': Ray could not run it \(WorkerCrashedError: .*\), a lost worker retried {RAY_TASK_RETRIES} times.*run again to resume"
     with pytest.raises(BackendError, match=message):
-        evaluate([RAISE, "dying_policies:always_die"], _suite(), progress=False, cache_dir=tmp_path, entries=high, backend=on_ray)
+        evaluate(
+            [RAISE, "dying_policies:always_die"],
+            _suite(),
+            progress=False,
+            cache_dir=tmp_path,
+            entries=high,
+            backend=on_ray,
+        )
     # What finished before the failure is cached, whole, and nothing else is there.
     ((name, data),) = _cache_contents(tmp_path).items()
     assert name.endswith("__r0.json") and data["policy_spec"] == RAISE and data["record"]["success"]
@@ -154,11 +196,17 @@ def test_workers_refuse_episodes_where_their_code_or_model_is_not_the_drivers(
     real = protocol.code_fingerprint()
     with monkeypatch.context() as patch:  # the driver runs other code than the workers
         patch.setattr(protocol, "code_fingerprint", lambda: "0123456789ab")
-        with pytest.raises(EvaluationError, match=rf"crawler_gym on .* \(code {real}\) is not the driver's \(code 0123456789ab\): install the same version"):
+        with pytest.raises(
+            EvaluationError,
+            match=rf"crawler_gym on .* \(code {real}\) is not the driver's \(code 0123456789ab\): install the same version",
+        ):
             evaluate(RAISE, _suite(), progress=False, cache_dir=tmp_path, backend="ray")
     with monkeypatch.context() as patch:  # the driver's model file differs from the one the workers find
         patch.setattr(protocol, "policy_cache_id", lambda spec: "agent-0000000000000000")
-        with pytest.raises(PolicyError, match=r"on .* is not the driver's \(agent-0000000000000000\): every node must see the same model files"):
+        with pytest.raises(
+            PolicyError,
+            match=r"on .* is not the driver's \(agent-0000000000000000\): every node must see the same model files",
+        ):
             evaluate(RAISE, _suite(), progress=False, cache_dir=tmp_path, backend="ray")
     assert _cache_contents(tmp_path) == {}  # nothing cached under a key the episodes do not belong to
 
@@ -173,16 +221,41 @@ def test_a_job_that_the_workers_cannot_load_names_the_entry_and_the_remedy(
 
     message = r"entry 'low' \(run 0\).*: a Ray worker could not load it \(RaySystemError: .*driver_only_module.*\); its node runs other code"
     with pytest.raises(BackendError, match=message):
-        evaluate(RAISE, _suite(), progress=False, env_kwargs={"setting": driver_only_module.Setting()}, backend="ray",
-                 entries=lambda e: e.entry_id == "low")  # fmt: skip
+        evaluate(
+            RAISE,
+            _suite(),
+            progress=False,
+            env_kwargs={"setting": driver_only_module.Setting()},
+            backend="ray",
+            entries=lambda e: e.entry_id == "low",
+        )
 
 
 def test_the_command_line_joins_the_cluster_that_ray_address_names(cluster: SimpleNamespace, tmp_path: Path) -> None:
     suite_file = tmp_path / "fake.yaml"
     suite_file.write_text(json.dumps({"name": "fake", "split": "test", "entries": ENTRIES}))  # JSON is YAML
-    argv = ["eval", "--backend", "ray", "--policy", RAISE, "--name", "raise", "--suite", str(suite_file),
-            "--out", str(tmp_path / "out"), "--cache-dir", str(tmp_path / "cache"), "--no-plots"]  # fmt: skip
-    command = [sys.executable, "-c", "import sys; from crawler_gym.cli import main; sys.exit(main(sys.argv[1:]))", *argv]
+    argv = [
+        "eval",
+        "--backend",
+        "ray",
+        "--policy",
+        RAISE,
+        "--name",
+        "raise",
+        "--suite",
+        str(suite_file),
+        "--out",
+        str(tmp_path / "out"),
+        "--cache-dir",
+        str(tmp_path / "cache"),
+        "--no-plots",
+    ]
+    command = [
+        sys.executable,
+        "-c",
+        "import sys; from crawler_gym.cli import main; sys.exit(main(sys.argv[1:]))",
+        *argv,
+    ]
     env = {**os.environ, "RAY_ADDRESS": cluster.address}
     result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]

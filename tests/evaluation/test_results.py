@@ -44,18 +44,41 @@ def _records(policy: str, entries: Any = None, run: int = 0, succeed_every: int 
         ok = i % succeed_every == 0
         out.append(
             EpisodeRecord(
-                policy=policy, env_id=entry.env_id, family=entry.family if entry.family != "mixed" else "step",
-                difficulty=entry.difficulty, level_seed=entry.level_seed, terrain={}, success=ok,
-                termination_reason="goal" if ok else "stuck", truncated=False, progress=1.0 if ok else 0.5,
-                time_to_goal_s=10.0 if ok else None, max_abs_roll_rad=0.1, max_abs_pitch_rad=0.2, flipper_collisions=0,
-                energy_j=None, energy_source=None, episode_return=0.0, steps=100, duration_s=5.0,
-                suite="smoke", entry_id=entry.entry_id, run=run,
+                policy=policy,
+                env_id=entry.env_id,
+                family=entry.family if entry.family != "mixed" else "step",
+                difficulty=entry.difficulty,
+                level_seed=entry.level_seed,
+                terrain={},
+                success=ok,
+                termination_reason="goal" if ok else "stuck",
+                truncated=False,
+                progress=1.0 if ok else 0.5,
+                time_to_goal_s=10.0 if ok else None,
+                max_abs_roll_rad=0.1,
+                max_abs_pitch_rad=0.2,
+                flipper_collisions=0,
+                energy_j=None,
+                energy_source=None,
+                episode_return=0.0,
+                steps=100,
+                duration_s=5.0,
+                suite="smoke",
+                entry_id=entry.entry_id,
+                run=run,
             )
-        )  # fmt: skip
+        )
     return out
 
 
-def _write(folder: Path, policy: str, records: list[EpisodeRecord], kind: str = "agent", seeds: tuple[int, ...] = (0,), file_stem: str | None = None) -> Path:
+def _write(
+    folder: Path,
+    policy: str,
+    records: list[EpisodeRecord],
+    kind: str = "agent",
+    seeds: tuple[int, ...] = (0,),
+    file_stem: str | None = None,
+) -> Path:
     meta = make_metadata(policy, kind, "smoke", list(seeds), f"crawler-gym eval --policy {policy}", commit="abc1234")
     path = folder / f"{file_stem}.json" if file_stem else results_path(folder, policy, "smoke")
     return write_results(path, records, meta)
@@ -78,18 +101,30 @@ def _tampered(tmp_path: Path, change: Any, layout: str = "current") -> Path:
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda d: d["records"][3].update(success="yes"), r"record 3 \(entry '[^']+', run 0\): 'success' is 'yes' \(str\); expected bool"),
+        (
+            lambda d: d["records"][3].update(success="yes"),
+            r"record 3 \(entry '[^']+', run 0\): 'success' is 'yes' \(str\); expected bool",
+        ),
         (lambda d: d["records"][0].update(steps=10.5), r"record 0 .*'steps' is 10.5 \(float\); expected int"),
         (lambda d: d["records"][0].update(steps=True), r"'steps' is True \(bool\); expected int"),
-        (lambda d: d["records"][1].update(difficulty="hard"), r"'difficulty' is 'hard' \(str\); expected float \| None"),
+        (
+            lambda d: d["records"][1].update(difficulty="hard"),
+            r"'difficulty' is 'hard' \(str\); expected float \| None",
+        ),
         (lambda d: d["records"][1].update(terrain=[1, 2]), r"'terrain' is \[1, 2\] \(list\); expected dict"),
         (lambda d: d["records"][2].pop("progress"), r"record 2 \(entry '[^']+', run 0\) lacks \['progress'\]"),
         (lambda d: d["records"][2].update(speed=3), r"unknown episode record keys \['speed'\]"),
         (lambda d: d["records"][4].update(run=2), r"record 4 .*run 2, which is not one of the file's seeds \[0\]"),
         (lambda d: d["records"][4].update(policy="other"), r"record 4 .*policy 'other'.*metadata says 'agent'"),
-        (lambda d: d["metadata"].update(seeds=["0"]), r"metadata 'seeds' is \['0'\] \(list\); expected a list of distinct int"),
+        (
+            lambda d: d["metadata"].update(seeds=["0"]),
+            r"metadata 'seeds' is \['0'\] \(list\); expected a list of distinct int",
+        ),
         (lambda d: d["metadata"].update(policy=""), r"metadata 'policy' is '' \(str\); expected a non-empty str"),
-        (lambda d: d["metadata"].update(bucket_edges=[0.5, 0.1]), r"metadata 'bucket_edges' is \[0.5, 0.1\].*increasing"),
+        (
+            lambda d: d["metadata"].update(bucket_edges=[0.5, 0.1]),
+            r"metadata 'bucket_edges' is \[0.5, 0.1\].*increasing",
+        ),
         (lambda d: d["metadata"].update(command=None), r"metadata 'command' is None \(NoneType\); expected str"),
     ],
 )
@@ -110,18 +145,25 @@ def test_records_of_a_plain_file_must_be_a_list(tmp_path: Path) -> None:
 def test_an_episode_run_twice_is_an_error(tmp_path: Path) -> None:
     records = _records("agent")
     path = _write(tmp_path, "agent", records + [records[5]])
-    with pytest.raises(ResultsError, match=rf"record 24 \(entry '{records[5].entry_id}', run 0\): the same episode as record 5"):
+    with pytest.raises(
+        ResultsError, match=rf"record 24 \(entry '{records[5].entry_id}', run 0\): the same episode as record 5"
+    ):
         read_results(path)
 
 
 def test_records_must_be_of_the_suite_they_claim(tmp_path: Path) -> None:
     records = _records("agent")
     records[0].entry_id = "no-such-entry"
-    with pytest.raises(ResultsError, match=r"record 0 \(entry 'no-such-entry', run 0\): not an entry of the built-in suite 'smoke'"):
+    with pytest.raises(
+        ResultsError, match=r"record 0 \(entry 'no-such-entry', run 0\): not an entry of the built-in suite 'smoke'"
+    ):
         read_results(_write(tmp_path, "agent", records))
     records = _records("agent")
     records[1].level_seed += 1
-    with pytest.raises(ResultsError, match=rf"record 1 \(entry '{records[1].entry_id}', run 0\): level_seed {records[1].level_seed}, the suite's entry has {records[1].level_seed - 1}"):
+    with pytest.raises(
+        ResultsError,
+        match=rf"record 1 \(entry '{records[1].entry_id}', run 0\): level_seed {records[1].level_seed}, the suite's entry has {records[1].level_seed - 1}",
+    ):
         read_results(_write(tmp_path, "agent", records))
 
 
@@ -139,11 +181,17 @@ def test_partial_results_are_reported_and_left_out_of_the_ranking(tmp_path: Path
     assert by_name["one-seed-short"].coverage.missing == {1: tuple(e.entry_id for e in SMOKE.entries)}
 
     text = render_leaderboard(tmp_path, reps=200)
-    ranked = [line.split(" | ")[0].strip("| ") for line in text.splitlines() if " | agent | " in line or " | reference | " in line]
+    ranked = [
+        line.split(" | ")[0].strip("| ")
+        for line in text.splitlines()
+        if " | agent | " in line or " | reference | " in line
+    ]
     assert ranked == ["complete", "geometric"]  # the 100 % and 50 % rows; neither partial one
     assert "### Partial results, not ranked (`smoke`)" in text
     assert f"| partial | `partial__smoke.json` | 20 of 24 entries | {SMOKE.entries[20].entry_id}, " in text
-    assert "| one-seed-short | `one-seed-short__smoke.json` | run 0: 24 of 24 entries; run 1: 0 of 24 entries | " in text
+    assert (
+        "| one-seed-short | `one-seed-short__smoke.json` | run 0: 24 of 24 entries; run 1: 0 of 24 entries | " in text
+    )
     section = readme_section(tmp_path, suite="smoke")
     assert "| complete | agent |" in section and "partial" not in section
 
@@ -161,12 +209,17 @@ def test_a_partial_reference_gives_no_scores(tmp_path: Path) -> None:
     _write(tmp_path, "complete", _records("complete"))
     text = render_leaderboard(tmp_path, reps=200)
     assert "| complete | agent |" in text and "n/a" in text
-    assert "No normalised score: results for `geometric` on this suite are needed (its file is partial, see below)." in text
+    assert (
+        "No normalised score: results for `geometric` on this suite are needed (its file is partial, see below)."
+        in text
+    )
 
 
 def test_a_second_file_claiming_a_loaded_name_is_an_error_naming_both(tmp_path: Path) -> None:
     first = _write(tmp_path, "geometric", _records("geometric"), kind="reference")
-    second = _write(tmp_path, "geometric", _records("geometric", succeed_every=1), kind="reference", file_stem="zz-better-geometric")
+    second = _write(
+        tmp_path, "geometric", _records("geometric", succeed_every=1), kind="reference", file_stem="zz-better-geometric"
+    )
     with pytest.raises(ResultsError, match="policy 'geometric' on suite 'smoke'") as error:
         load_results_dir(tmp_path)
     assert str(first) in str(error.value) and str(second) in str(error.value)
@@ -280,8 +333,10 @@ def test_a_summary_that_disagrees_with_the_episodes_is_an_error(tmp_path: Path) 
     header = json.loads(path.read_text())
     header["summary"]["successes"] = 24
     path.write_text(json.dumps(header))
-    counts = (r"'summary' is \{'episodes': 24, 'successes': 24\}, "
-              r"but the episodes hold \{'episodes': 24, 'successes': 12\}")
+    counts = (
+        r"'summary' is \{'episodes': 24, 'successes': 24\}, "
+        r"but the episodes hold \{'episodes': 24, 'successes': 12\}"
+    )
     with pytest.raises(ResultsError, match=counts):
         read_results(path)
 

@@ -202,7 +202,9 @@ def test_probability_of_improvement_matches_rliable() -> None:
     expected = float(metrics.probability_of_improvement(x, y))
     assert stats.probability_of_improvement(x, y) == pytest.approx(expected, abs=1e-12)
     same = rng.random((3, 2))
-    assert stats.probability_of_improvement(same, same) == pytest.approx(float(metrics.probability_of_improvement(same, same)))
+    assert stats.probability_of_improvement(same, same) == pytest.approx(
+        float(metrics.probability_of_improvement(same, same))
+    )
 
 
 @pytest.mark.slow  # rliable loops over replicates in Python (~7-13 s)
@@ -258,7 +260,9 @@ def test_bootstrap_rng_is_the_default_seed_and_none_means_it() -> None:
     expected = np.random.default_rng(20240601).integers(0, 1000, size=8)
     assert np.array_equal(stats.bootstrap_rng().integers(0, 1000, size=8), expected)
     values = np.arange(10.0)
-    assert np.array_equal(stats.stratified_bootstrap(values, reps=50), stats.stratified_bootstrap(values, None, stats.bootstrap_rng(), 50))
+    assert np.array_equal(
+        stats.stratified_bootstrap(values, reps=50), stats.stratified_bootstrap(values, None, stats.bootstrap_rng(), 50)
+    )
 
 
 @pytest.mark.parametrize("seed", [-1, 1.5, True, "1"])

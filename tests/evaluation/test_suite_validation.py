@@ -19,12 +19,25 @@ OUT_OF_RANGE = "stairs.approach_deg=50 is outside the allowed range [0, 45] deg"
 def _suite(bad_entry: dict) -> dict:
     """27 good stairs episodes, then the bad entry (the 28th), as in the report that found it."""
     return {
-        "name": "mine", "split": "test",
-        "groups": [{"env_id": "CrawlerStairs-v0", "terrain": {"approach_deg": 30},
-                    "levels": [{"difficulty": 0.5, "level_seeds": [FIRST_TEST_SEED + k for k in range(27)]}]}],
-        "entries": [{"id": "steep", "env_id": "CrawlerStairs-v0", "difficulty": 0.5, "level_seed": FIRST_TEST_SEED + 99,
-                     **bad_entry}],
-    }  # fmt: skip
+        "name": "mine",
+        "split": "test",
+        "groups": [
+            {
+                "env_id": "CrawlerStairs-v0",
+                "terrain": {"approach_deg": 30},
+                "levels": [{"difficulty": 0.5, "level_seeds": [FIRST_TEST_SEED + k for k in range(27)]}],
+            }
+        ],
+        "entries": [
+            {
+                "id": "steep",
+                "env_id": "CrawlerStairs-v0",
+                "difficulty": 0.5,
+                "level_seed": FIRST_TEST_SEED + 99,
+                **bad_entry,
+            }
+        ],
+    }
 
 
 def test_an_out_of_range_entry_is_refused_at_load_naming_entry_value_and_range(tmp_path: Path) -> None:
@@ -40,13 +53,21 @@ def test_an_out_of_range_entry_is_refused_at_load_naming_entry_value_and_range(t
     ("env_id", "terrain", "fragment"),
     [
         ("CrawlerStairs-v0", {"bogus": 1}, "unknown stairs parameter(s) ['bogus']; allowed: ['rise_m', "),
-        ("CrawlerStairs-v0", {"direction": "sideways"}, "stairs.direction='sideways' is not allowed; choose one of ['up', 'down']"),
+        (
+            "CrawlerStairs-v0",
+            {"direction": "sideways"},
+            "stairs.direction='sideways' is not allowed; choose one of ['up', 'down']",
+        ),
         ("CrawlerStep-v0", {"height_m": 0.9}, "step.height_m=0.9 is outside the allowed range"),
-        ("CrawlerMixed-v0", {"stairs": {"approach_deg": 50}}, "stairs.approach_deg=50 is outside the allowed range [0, 45] deg"),
+        (
+            "CrawlerMixed-v0",
+            {"stairs": {"approach_deg": 50}},
+            "stairs.approach_deg=50 is outside the allowed range [0, 45] deg",
+        ),
         ("CrawlerMixed-v0", {"proportions": {"lava": 1}}, "mixed.proportions: unknown family ['lava']"),
         ("crawler_gym:CrawlerStairs-v0", {"num_steps": 2.5}, "stairs.num_steps must be an integer in [2, 8], got 2.5"),
     ],
-)  # fmt: skip
+)
 def test_every_kind_of_bad_terrain_parameter_is_one_line_at_load(env_id: str, terrain: dict, fragment: str) -> None:
     with pytest.raises(SuiteError) as caught:
         parse_suite(_suite({"env_id": env_id, "terrain": terrain}), source="mine.yaml")

@@ -60,7 +60,11 @@ def test_paper_suite_scenarios() -> None:
     irregular = [e for e in suite.entries if "irregular_side_steps" in e.tags]
     assert irregular and all(e.env_id == "CrawlerRandomSteps-v0" for e in irregular)
     options = steps[9].reset_options()
-    assert options == {"level_seed": steps[9].level_seed, "terrain": {"height_m": 0.3, "approach_deg": 45.0, "side": "right"}, "difficulty": 0.5}
+    assert options == {
+        "level_seed": steps[9].level_seed,
+        "terrain": {"height_m": 0.3, "approach_deg": 45.0, "side": "right"},
+        "difficulty": 0.5,
+    }
 
 
 SUITES_CHECKED = ("paper", "smoke", "standard", "validation", "robustness")
@@ -77,7 +81,13 @@ def test_suite_terrain_overrides_are_valid_generator_parameters() -> None:
     for name in SUITES_CHECKED:
         for entry in load_suite(name).entries:
             family = ENV_FAMILIES[entry.env_id]
-            resolve_params(family, PARAMETER_TABLES[family], np.random.default_rng(entry.level_seed), entry.difficulty, entry.terrain)
+            resolve_params(
+                family,
+                PARAMETER_TABLES[family],
+                np.random.default_rng(entry.level_seed),
+                entry.difficulty,
+                entry.terrain,
+            )
             checked += 1
     assert checked == sum(len(load_suite(name)) for name in SUITES_CHECKED)
 
@@ -112,10 +122,27 @@ def test_parse_minimal_suite_and_defaults() -> None:
         ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": -3}]}, "level_seed must be"),
         ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 5}]}, "belongs to the 'train' split"),
         ({"entries": [{"env_id": "Unknown-v0", "level_seed": 2**31}]}, "family"),
-        ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 2**31, "env_kwargs": {"split": "train"}}]}, "may not set"),
+        (
+            {"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 2**31, "env_kwargs": {"split": "train"}}]},
+            "may not set",
+        ),
         ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 2**31, "max_episode_steps": 0}]}, "max_episode_steps"),
-        ({"entries": [{"env_id": "CrawlerStep-v0", "level_seed": 2**31}, {"env_id": "CrawlerStep-v0", "level_seed": 2**31}]}, "appears twice"),
-        ({"entries": None, "groups": [{"env_id": "CrawlerStep-v0", "levels": [{"difficulty": 0.2, "level_seeds": []}]}]}, "non-empty"),
+        (
+            {
+                "entries": [
+                    {"env_id": "CrawlerStep-v0", "level_seed": 2**31},
+                    {"env_id": "CrawlerStep-v0", "level_seed": 2**31},
+                ]
+            },
+            "appears twice",
+        ),
+        (
+            {
+                "entries": None,
+                "groups": [{"env_id": "CrawlerStep-v0", "levels": [{"difficulty": 0.2, "level_seeds": []}]}],
+            },
+            "non-empty",
+        ),
     ],
 )
 def test_parse_errors_name_the_problem(change: dict[str, Any], message: str) -> None:
@@ -133,6 +160,8 @@ def test_load_suite_errors(tmp_path: Path) -> None:
     with pytest.raises(SuiteError, match="not valid YAML"):
         load_suite(broken)
     good = tmp_path / "good.yaml"
-    good.write_text("name: mine\nentries:\n  - {env_id: CrawlerSlope-v0, difficulty: 0.3, level_seed: 2147483650, terrain: {incline_deg: 20}}\n")
+    good.write_text(
+        "name: mine\nentries:\n  - {env_id: CrawlerSlope-v0, difficulty: 0.3, level_seed: 2147483650, terrain: {incline_deg: 20}}\n"
+    )
     suite = load_suite(good)
     assert suite.name == "mine" and suite.entries[0].terrain == {"incline_deg": 20}

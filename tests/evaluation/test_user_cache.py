@@ -55,8 +55,20 @@ def test_eval_from_an_empty_folder_writes_only_its_out_and_caches_in_the_user_ca
     suite.write_text(TINY_SUITE)
     env = {k: v for k, v in os.environ.items() if k not in (CACHE_ENV_VAR, "XDG_CACHE_HOME")}
     env.update(HOME=str(home), MPLBACKEND="Agg")
-    argv = [sys.executable, "-m", "crawler_gym.cli", "eval", "--suite", str(suite), "--out", "out", "--no-plots",
-            "--no-progress", "--workers", "1"]  # fmt: skip
+    argv = [
+        sys.executable,
+        "-m",
+        "crawler_gym.cli",
+        "eval",
+        "--suite",
+        str(suite),
+        "--out",
+        "out",
+        "--no-plots",
+        "--no-progress",
+        "--workers",
+        "1",
+    ]
     result = subprocess.run(argv, check=False, cwd=work, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     assert _files(work) == ["out/geometric__tiny.json"]

@@ -22,8 +22,9 @@ WINDOW_S = 1.0
 TOLERANCE = 0.10
 
 
-def _window_ratios(sim: Simulation, v_mps: float, yaw_rate: float, flipper_rad: float, closed_loop: bool,
-                   seconds: float = 6.0) -> np.ndarray:
+def _window_ratios(
+    sim: Simulation, v_mps: float, yaw_rate: float, flipper_rad: float, closed_loop: bool, seconds: float = 6.0
+) -> np.ndarray:
     """Measured / wanted yaw rate over consecutive 1 s windows after the settling time."""
     flippers = (flipper_rad,) * 4
     sim.load_terrain(np.zeros((0, 10)))
@@ -40,7 +41,7 @@ def _window_ratios(sim: Simulation, v_mps: float, yaw_rate: float, flipper_rad: 
         measured, previous = heading_rate_radps(previous, yaw, CONTROL_DT_S), yaw
         rates.append(measured)
     per_window = round(WINDOW_S / CONTROL_DT_S)
-    steady = np.array(rates[round(SETTLE_S / CONTROL_DT_S):])
+    steady = np.array(rates[round(SETTLE_S / CONTROL_DT_S) :])
     return steady.reshape(-1, per_window).mean(axis=1) / yaw_rate
 
 

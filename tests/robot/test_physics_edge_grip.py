@@ -22,7 +22,9 @@ from crawler_gym.sim.scenarios import CONTROL_DT_S, StairClimbSchedule, StepClim
 PAPER_STEP_SEED_BASE = 2**31 + 900_000  # evaluate.paper_study.suite: test split, task (a)
 
 
-def _paper_step(approach_deg: float, seed_index: int, **env_kwargs) -> tuple[str, int, dict[str, object], dict[str, object]]:
+def _paper_step(
+    approach_deg: float, seed_index: int, **env_kwargs
+) -> tuple[str, int, dict[str, object], dict[str, object]]:
     level = PAPER_STEP_SEED_BASE + 100 * seed_index + round(approach_deg / 5)
     terrain = {"height_m": 0.30, "approach_deg": approach_deg, "side": "right"}
     return "CrawlerStep-v0", level, {"split": "test", **env_kwargs}, {"difficulty": 0.5, "terrain": terrain}

@@ -29,7 +29,11 @@ def _drive_into_riser(friction_scale: float, seconds: float = 5.0) -> tuple[floa
         onset_y = slid = None
         for step in range(round(seconds / CONTROL_DT_S)):
             sim.step(round(CONTROL_DT_S / sim.physics_dt_s))
-            tips = [c.position_m[1] for c in sim.robot_contacts() if c.link.startswith("flipper_front") and c.normal[0] < -0.9]
+            tips = [
+                c.position_m[1]
+                for c in sim.robot_contacts()
+                if c.link.startswith("flipper_front") and c.normal[0] < -0.9
+            ]
             if tips and onset_y is None:
                 onset_y, onset_step = tips[0], step
             elif onset_y is not None and slid is None and step - onset_step == round(1.0 / CONTROL_DT_S):
@@ -102,7 +106,12 @@ def test_a_moved_centre_of_mass_does_not_move_the_reported_body_centre() -> None
             before = sim.robot_state().position_m
             sim.step(1)
             after = sim.robot_state()
-            return rest.position_m, rest.pitch_rad, after.linear_velocity_mps, (after.position_m - before) / sim.physics_dt_s
+            return (
+                rest.position_m,
+                rest.pitch_rad,
+                after.linear_velocity_mps,
+                (after.position_m - before) / sim.physics_dt_s,
+            )
 
     nominal, _, _, _ = rest_and_drive((0.0, 0.0, 0.0))
     position, pitch, velocity, moved_per_s = rest_and_drive((0.03, 0.01, 0.003))  # the bounds' corner

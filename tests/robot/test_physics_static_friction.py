@@ -16,8 +16,9 @@ from crawler_gym.sim import Simulation
 from crawler_gym.sim.scenarios import incline_boxes, pose_on_incline
 
 
-def _settled_on_incline(sim: Simulation, incline_deg: float, heading_deg: float, across_offset_m: float = 0.0,
-                        width_m: float = 6.0) -> None:  # fmt: skip
+def _settled_on_incline(
+    sim: Simulation, incline_deg: float, heading_deg: float, across_offset_m: float = 0.0, width_m: float = 6.0
+) -> None:
     incline = math.radians(incline_deg)
     sim.load_terrain(incline_boxes(incline, length_m=8.0, width_m=width_m))
     position, quaternion = pose_on_incline(incline, 3.0, math.radians(heading_deg))

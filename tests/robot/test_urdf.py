@@ -101,7 +101,9 @@ def test_pybullet_loads_the_urdf_with_the_spec_geometry(tmp_path: Path) -> None:
         for name, xy in zip(FLIPPER_JOINTS, DEFAULT_SPEC.flipper_joint_xy_m()):
             info = pb.getJointInfo(robot, joints[name], physicsClientId=cid)
             assert info[JOINT_INFO_TYPE] == pb.JOINT_REVOLUTE
-            assert info[JOINT_INFO_PARENT_FRAME_POSITION][:2] == pytest.approx(xy)  # joint position in the parent (body) frame
+            assert info[JOINT_INFO_PARENT_FRAME_POSITION][:2] == pytest.approx(
+                xy
+            )  # joint position in the parent (body) frame
             assert info[JOINT_INFO_MAX_FORCE] == pytest.approx(DEFAULT_SPEC.flipper_max_torque_nm)
             assert info[JOINT_INFO_MAX_VELOCITY] == pytest.approx(DEFAULT_SPEC.flipper_max_speed_radps)
         # flipper tips: at +angle every tip rises (eq. (5): z = L_F sin(theta))

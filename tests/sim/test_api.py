@@ -112,8 +112,17 @@ def _episode(sim: Simulation, heading: float) -> np.ndarray:
         state = sim.robot_state()
         sim.set_flipper_targets(schedule(state.position_m, state.pitch_rad))
         sim.step(6)
-        rows.append(np.concatenate([state.position_m, state.quaternion_xyzw, state.linear_velocity_mps,
-                                    state.angular_velocity_radps, state.flipper_angles_rad]))
+        rows.append(
+            np.concatenate(
+                [
+                    state.position_m,
+                    state.quaternion_xyzw,
+                    state.linear_velocity_mps,
+                    state.angular_velocity_radps,
+                    state.flipper_angles_rad,
+                ]
+            )
+        )
     return np.array(rows)
 
 
@@ -143,8 +152,15 @@ def test_eight_interleaved_instances_match_solo_runs() -> None:
                 state = s.robot_state()
                 s.set_flipper_targets(sch(state.position_m, state.pitch_rad))
                 s.step(6)
-                last[i] = np.concatenate([state.position_m, state.quaternion_xyzw, state.linear_velocity_mps,
-                                          state.angular_velocity_radps, state.flipper_angles_rad])
+                last[i] = np.concatenate(
+                    [
+                        state.position_m,
+                        state.quaternion_xyzw,
+                        state.linear_velocity_mps,
+                        state.angular_velocity_radps,
+                        state.flipper_angles_rad,
+                    ]
+                )
         for got, want in zip(last, expected):
             assert np.array_equal(got, want)
     finally:

@@ -147,11 +147,13 @@ def test_rasterised_slope_is_the_plane() -> None:
 
 
 def test_rasterise_tilted_box_agrees_with_direct_top() -> None:
-    boxes = np.stack([
-        box_row((0.3, -0.2, 0.1), (0.4, 0.25, 0.15), yaw_rad=0.7, pitch_rad=0.4),
-        box_row((-0.5, 0.4, 0.05), (0.203, 0.307, 0.2), yaw_rad=0.0),
-        box_row((0.0, 0.6, 0.3), (0.5, 0.05, 0.3), yaw_rad=1.1),
-    ])
+    boxes = np.stack(
+        [
+            box_row((0.3, -0.2, 0.1), (0.4, 0.25, 0.15), yaw_rad=0.7, pitch_rad=0.4),
+            box_row((-0.5, 0.4, 0.05), (0.203, 0.307, 0.2), yaw_rad=0.0),
+            box_row((0.0, 0.6, 0.3), (0.5, 0.05, 0.3), yaw_rad=1.1),
+        ]
+    )
     emap = rasterise_boxes(boxes, (-1.2, 1.2, -1.0, 1.0), 0.02)
     xs, ys = emap.cell_centres()
     pts = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
@@ -172,7 +174,6 @@ def test_course_helpers_on_a_straight_course() -> None:
     assert t.reached_goal(goal + [0.01, 0.5])
     both = t.reached_goal(np.array([goal - [0.01, 0], goal + [0.01, 0]]))
     assert both.tolist() == [False, True]
-
 
 
 def test_docs_parameter_tables_are_current() -> None:

@@ -161,7 +161,9 @@ def test_separable_median_is_the_exact_windowed_median(half_width: int, pad_mode
         windows = np.stack([np.take(padded, np.arange(s, s + n), axis=axis) for s in range(2 * half_width + 1)])
         expected = np.median(windows, axis=0)
     np.testing.assert_array_equal(separable_median(h, half_width, pad_mode), expected)
-    np.testing.assert_array_equal(separable_median(h.astype(np.float32), half_width, pad_mode), expected.astype(np.float32))
+    np.testing.assert_array_equal(
+        separable_median(h.astype(np.float32), half_width, pad_mode), expected.astype(np.float32)
+    )
 
 
 def test_smoothed_layer_linear_stages_match_scipy_filters() -> None:
@@ -171,7 +173,9 @@ def test_smoothed_layer_linear_stages_match_scipy_filters() -> None:
     h = rng.uniform(0.0, 0.3, size=(64, 48))
     p = GridMapParams()
     m = ndimage.maximum_filter(separable_median(h, p.k1), size=2 * p.k2 + 1, mode="nearest")
-    chain = ndimage.gaussian_filter(ndimage.uniform_filter(m, size=(2 * p.k3x + 1, 2 * p.k3y + 1), mode="nearest"), p.sigma, mode="nearest")
+    chain = ndimage.gaussian_filter(
+        ndimage.uniform_filter(m, size=(2 * p.k3x + 1, 2 * p.k3y + 1), mode="nearest"), p.sigma, mode="nearest"
+    )
     np.testing.assert_allclose(smoothed_layer(h, p), chain, atol=1e-12)
 
 
@@ -270,7 +274,9 @@ def test_unknown_layer() -> None:
         GridMap(np.zeros((8, 8))).height("roughness", np.zeros(2))
 
 
-def _patch_edge_leak(params: GridMapParams, levels_per_family: int = 10, poses_per_level: int = 6) -> dict[str, np.ndarray]:
+def _patch_edge_leak(
+    params: GridMapParams, levels_per_family: int = 10, poses_per_level: int = 6
+) -> dict[str, np.ndarray]:
     """Per family, (poses, 2): max |h_R(patch) - h_R(ample terrain)| (m) and max slope difference
     (deg) over where the controller reads h_R (body and flippers, x in [-0.6, 0.8] m, |y| <= 0.35 m),
     for poses along levels' courses; the patch's ``params.boundary`` stands in for the terrain beyond it."""
@@ -299,12 +305,16 @@ def _patch_edge_leak(params: GridMapParams, levels_per_family: int = 10, poses_p
                 xy = a + (b - a) * (s * (len(course) - 1) - k)
                 yaw = math.atan2(b[1] - a[1], b[0] - a[0]) + rng.uniform(-0.3, 0.3)
                 small = robot_centred_crop(t.elevation, xy, yaw, PATCH_SHAPE, res, PATCH_X_MIN_M, y_min)
-                big = robot_centred_crop(t.elevation, xy, yaw, big_shape, res, PATCH_X_MIN_M - pad * res, y_min - pad * res)
+                big = robot_centred_crop(
+                    t.elevation, xy, yaw, big_shape, res, PATCH_X_MIN_M - pad * res, y_min - pad * res
+                )
                 hr_small = smoothed_layer(small.astype(np.float64), params)
                 hr_big = smoothed_layer(big.astype(np.float64), GridMapParams())[pad:-pad, pad:-pad]
                 slope_small = np.arctan(np.stack(np.gradient(hr_small, res), -1)[region])
                 slope_big = np.arctan(np.stack(np.gradient(hr_big, res), -1)[region])
-                leaks.append((np.abs(hr_small - hr_big)[region].max(), np.degrees(np.abs(slope_small - slope_big)).max()))
+                leaks.append(
+                    (np.abs(hr_small - hr_big)[region].max(), np.degrees(np.abs(slope_small - slope_big)).max())
+                )
         out[family] = np.array(leaks)
     return out
 
@@ -319,4 +329,7 @@ def test_the_patch_edge_leaks_little_into_where_the_controller_reads_the_smoothe
         assert median_height_m < 0.01, family
         assert median_slope_deg < 2.0, family
     reflect = _patch_edge_leak(GridMapParams(boundary="reflect"))
-    assert np.median(np.concatenate(list(nearest.values())), axis=0)[0] < np.median(np.concatenate(list(reflect.values())), axis=0)[0]
+    assert (
+        np.median(np.concatenate(list(nearest.values())), axis=0)[0]
+        < np.median(np.concatenate(list(reflect.values())), axis=0)[0]
+    )

@@ -84,14 +84,23 @@ def check_level(t: Terrain, spec: RobotSpec = DEFAULT_SPEC, check_length: bool =
     assert np.all(t.in_bounds(foot)), where
     np.testing.assert_allclose(t.elevation.nearest(_footprint_points(t, 0.0, spec=spec)), z0, atol=1e-6, err_msg=where)
     corners = box_footprint_corners(t.boxes)
-    near = (corners[..., 0].min(1) <= foot[:, 0].max()) & (corners[..., 0].max(1) >= foot[:, 0].min()) & (
-        corners[..., 1].min(1) <= foot[:, 1].max()) & (corners[..., 1].max(1) >= foot[:, 1].min())
+    near = (
+        (corners[..., 0].min(1) <= foot[:, 0].max())
+        & (corners[..., 0].max(1) >= foot[:, 0].min())
+        & (corners[..., 1].min(1) <= foot[:, 1].max())
+        & (corners[..., 1].max(1) >= foot[:, 1].min())
+    )
     tops = box_top_z(t.boxes[near], foot) if near.any() else np.full((1, len(foot)), -np.inf)
     assert np.all(tops <= z0 + 1e-9), f"geometry overlaps the start pose: {where}"
     # and flat for the first start_distance_m - 5 cm ahead of the robot's front.
-    ahead = t.start_xy_m + np.stack(np.meshgrid(
-        np.arange(length_m / 2, length_m / 2 + t.params["start_distance_m"] - 0.05, 0.02),
-        np.linspace(-width_m / 2, width_m / 2, 15), indexing="ij"), axis=-1).reshape(-1, 2)
+    ahead = t.start_xy_m + np.stack(
+        np.meshgrid(
+            np.arange(length_m / 2, length_m / 2 + t.params["start_distance_m"] - 0.05, 0.02),
+            np.linspace(-width_m / 2, width_m / 2, 15),
+            indexing="ij",
+        ),
+        axis=-1,
+    ).reshape(-1, 2)
     np.testing.assert_allclose(t.elevation.nearest(ahead), z0, atol=1e-6, err_msg=where)
 
     # Goal reachable along the course: inside the bounds, no wall and no edge above the climbable
@@ -177,8 +186,10 @@ def test_corridors_are_wider_than_the_robot_and_its_turns() -> None:
 
 def test_mixed_follows_proportions_and_invariants() -> None:
     props = {"step": 3, "slope": 1, "corridor": 0, "stairs": 1, "random_steps": 1}
-    levels = [generate_terrain("mixed", level_seed=i, difficulty=DIFFICULTIES[i % 6],
-                               overrides={"proportions": props}) for i in range(N_LEVELS)]
+    levels = [
+        generate_terrain("mixed", level_seed=i, difficulty=DIFFICULTIES[i % 6], overrides={"proportions": props})
+        for i in range(N_LEVELS)
+    ]
     counts = Counter(t.family for t in levels)
     assert "corridor" not in counts
     assert 0.40 < counts["step"] / N_LEVELS < 0.60  # expected 0.5
@@ -197,7 +208,9 @@ def test_corridor_width_and_turn_are_made_passable() -> None:
     assert corner_min_width_m(DEFAULT_SPEC, 90.0) == pytest.approx((0.307 + 0.59) / math.sqrt(2), abs=1e-3)
 
 
-@pytest.mark.parametrize("changes", [{"body_width_m": 0.70, "flipper_length_m": 0.40}, {"body_length_m": 0.30, "flipper_length_m": 0.20}])
+@pytest.mark.parametrize(
+    "changes", [{"body_width_m": 0.70, "flipper_length_m": 0.40}, {"body_length_m": 0.30, "flipper_length_m": 0.20}]
+)
 def test_levels_follow_the_robot_spec(changes: dict) -> None:
     """Start clearance, corridor widths and limits come from the spec, not from the default robot."""
     spec = DEFAULT_SPEC.with_changes(**changes)

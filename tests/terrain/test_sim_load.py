@@ -11,7 +11,6 @@ from crawler_gym.terrain import FAMILIES, generate_terrain
 sim_module = pytest.importorskip("crawler_gym.sim")
 
 
-
 @pytest.fixture(scope="module")
 def sim():
     s = sim_module.Simulation()
@@ -43,8 +42,11 @@ def test_elevation_matches_bullet_ray_casts(sim, family: str) -> None:
 
 def test_robot_rests_at_the_start(sim) -> None:
     """Placed on the start pose, the robot settles at the start ground height, touching no wall."""
-    for family, overrides in (("step", {"height_m": -0.3}), ("corridor", {"width_m": 0.7, "num_turns": 2}),
-                              ("stairs", {"direction": "down"})):
+    for family, overrides in (
+        ("step", {"height_m": -0.3}),
+        ("corridor", {"width_m": 0.7, "num_turns": 2}),
+        ("stairs", {"direction": "down"}),
+    ):
         terrain = generate_terrain(family, level_seed=3, overrides=overrides)
         sim.load_terrain(terrain.boxes, terrain.is_wall)
         z0 = terrain.start_ground_z_m + sim.spec.pulley_radius_m + 0.005

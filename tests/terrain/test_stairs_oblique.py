@@ -56,7 +56,9 @@ def _old_params(level_seed: int, difficulty: float | None, overrides: dict[str, 
 LEVELS = [(seed, d) for seed in (0, 7, 123_456, 2**30 + 5, 2**31 + 100_000 + 400) for d in (None, 0.0, 0.5, 1.0)]
 
 
-@pytest.mark.parametrize("overrides", [{}, {"approach_deg": 0.0}, {"approach_deg": 0.0, "side": "left", "rise_m": 0.16}])
+@pytest.mark.parametrize(
+    "overrides", [{}, {"approach_deg": 0.0}, {"approach_deg": 0.0, "side": "left", "rise_m": 0.16}]
+)
 def test_head_on_flights_are_the_flights_of_before(overrides: dict[str, Any]) -> None:
     """Same level seed, same flight: the new parameters are drawn after the old ones, and approach 0
     takes the head-on builder (exactly the same boxes)."""
@@ -85,9 +87,18 @@ def _risers(xs: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("direction", ["up", "down"])
 @pytest.mark.parametrize("side", ["left", "right"])
 @pytest.mark.parametrize("approach_deg", [20.0, 40.0, 45.0])
-def test_oblique_risers_cross_the_course_one_rise_and_run_over_cos_apart(direction: str, side: str, approach_deg: float) -> None:
+def test_oblique_risers_cross_the_course_one_rise_and_run_over_cos_apart(
+    direction: str, side: str, approach_deg: float
+) -> None:
     rise, run, n = 0.16, 0.32, 5
-    overrides = {"rise_m": rise, "run_m": run, "num_steps": n, "direction": direction, "approach_deg": approach_deg, "side": side}
+    overrides = {
+        "rise_m": rise,
+        "run_m": run,
+        "num_steps": n,
+        "direction": direction,
+        "approach_deg": approach_deg,
+        "side": side,
+    }
     terrain = generate_terrain("stairs", level_seed=2**31 + 3, difficulty=0.5, overrides=overrides)
     assert terrain.params["approach_deg"] == approach_deg and terrain.params["side"] == side
     first = edge_crossing(DEFAULT_SPEC, approach_deg, side, terrain.params["start_distance_m"])
@@ -116,7 +127,14 @@ def test_oblique_risers_cross_the_course_one_rise_and_run_over_cos_apart(directi
 def test_oblique_treads_are_run_m_deep_along_the_fall_line(approach_deg: float) -> None:
     """Sampled on a line along the flight's fall line (the riser normal) the treads are run_m deep."""
     rise, run, n = 0.10, 0.40, 4
-    overrides = {"rise_m": rise, "run_m": run, "num_steps": n, "direction": "up", "approach_deg": approach_deg, "side": "right"}
+    overrides = {
+        "rise_m": rise,
+        "run_m": run,
+        "num_steps": n,
+        "direction": "up",
+        "approach_deg": approach_deg,
+        "side": "right",
+    }
     terrain = generate_terrain("stairs", level_seed=2**31 + 9, difficulty=0.5, overrides=overrides)
     first = edge_crossing(DEFAULT_SPEC, approach_deg, "right", terrain.params["start_distance_m"])
     s = np.arange(-1.0, n * run + 1.0, 1e-4)
@@ -126,7 +144,9 @@ def test_oblique_treads_are_run_m_deep_along_the_fall_line(approach_deg: float) 
     assert size == pytest.approx(np.full(n, rise)) and where == pytest.approx(run * np.arange(n), abs=2e-4)
 
 
-@pytest.mark.parametrize(("bad", "message"), [(-5.0, r"\[0, 45\]"), (45.5, r"\[0, 45\]"), (60.0, r"\[0, 45\]"), (float("nan"), "finite")])
+@pytest.mark.parametrize(
+    ("bad", "message"), [(-5.0, r"\[0, 45\]"), (45.5, r"\[0, 45\]"), (60.0, r"\[0, 45\]"), (float("nan"), "finite")]
+)
 def test_an_approach_out_of_range_raises(bad: float, message: str) -> None:
     with pytest.raises(ValueError, match=r"stairs\.approach_deg.*" + message):
         generate_terrain("stairs", level_seed=2**31, difficulty=0.5, overrides={"approach_deg": bad})

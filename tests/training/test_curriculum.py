@@ -88,12 +88,36 @@ def test_training_with_the_curriculum_logs_its_level(tmp_path) -> None:
     from crawler_gym.training.run import TrainArgs, train
 
     config = tmp_path / "ppo.yml"
-    config.write_text(yaml.safe_dump({"default": {
-        "policy": "MultiInputPolicy", "n_envs": 1, "n_steps": 64, "batch_size": 32, "n_epochs": 1,
-        "policy_kwargs": "dict(net_arch=[32])", "env_kwargs": {"max_episode_steps": 32}}}))  # fmt: skip
-    run_dir = train(TrainArgs(algo="ppo", env_id="CrawlerStep-v0", timesteps=192, run_dir=str(tmp_path / "run"),
-                              config_path=str(config), eval_freq=10_000, eval_episodes=1, checkpoint_freq=10_000,
-                              progress_bar=False, vec_env="dummy", curriculum=True))  # fmt: skip
+    config.write_text(
+        yaml.safe_dump(
+            {
+                "default": {
+                    "policy": "MultiInputPolicy",
+                    "n_envs": 1,
+                    "n_steps": 64,
+                    "batch_size": 32,
+                    "n_epochs": 1,
+                    "policy_kwargs": "dict(net_arch=[32])",
+                    "env_kwargs": {"max_episode_steps": 32},
+                }
+            }
+        )
+    )
+    run_dir = train(
+        TrainArgs(
+            algo="ppo",
+            env_id="CrawlerStep-v0",
+            timesteps=192,
+            run_dir=str(tmp_path / "run"),
+            config_path=str(config),
+            eval_freq=10_000,
+            eval_episodes=1,
+            checkpoint_freq=10_000,
+            progress_bar=False,
+            vec_env="dummy",
+            curriculum=True,
+        )
+    )
     assert yaml.safe_load((run_dir / "args.yml").read_text())["curriculum"] is True
     values = logged_scalars(run_dir).get("crawler/difficulty", [])
     # 32-step episodes end out of time, short of the goal: the level starts at 0 and stays there (without

@@ -70,7 +70,10 @@ def test_pooling_keeps_each_squares_mean_and_its_highest_cell(space) -> None:
     heightmap[1, :, : cols // 2] = 0.1  # the second map: a 0.1 m ledge over its left half
     proprio = torch.arange(2 * PROPRIO_SIZE, dtype=torch.float32).reshape(2, PROPRIO_SIZE)
     features = extractor({"heightmap": heightmap, "proprio": proprio})
-    mean, high = features[:, :squares].reshape(2, rows // 4, cols // 4), features[:, squares : 2 * squares].reshape(2, rows // 4, cols // 4)
+    mean, high = (
+        features[:, :squares].reshape(2, rows // 4, cols // 4),
+        features[:, squares : 2 * squares].reshape(2, rows // 4, cols // 4),
+    )
     assert mean[0, 1, 2].item() == pytest.approx(0.32 / 16) and high[0, 1, 2].item() == pytest.approx(0.32)
     assert mean[0].sum().item() == pytest.approx(0.32 / 16) and high[0].sum().item() == pytest.approx(0.32)
     torch.testing.assert_close(mean[1, :, : cols // 8], torch.full((rows // 4, cols // 8), 0.1))
@@ -84,9 +87,14 @@ def test_pooling_keeps_each_squares_mean_and_its_highest_cell(space) -> None:
 
 def _config(tmp_path: Path, policy_kwargs: str) -> Path:
     entry = {
-        "policy": "MultiInputPolicy", "n_envs": 1, "normalize": "{'norm_obs': True, 'norm_reward': False}",
-        "n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": policy_kwargs,
-    }  # fmt: skip
+        "policy": "MultiInputPolicy",
+        "n_envs": 1,
+        "normalize": "{'norm_obs': True, 'norm_reward': False}",
+        "n_steps": 64,
+        "batch_size": 32,
+        "n_epochs": 1,
+        "policy_kwargs": policy_kwargs,
+    }
     path = tmp_path / "ppo.yml"
     path.write_text(yaml.safe_dump({"default": entry}))
     return path
@@ -100,7 +108,9 @@ def test_the_yaml_names_the_extractor_and_an_unknown_name_is_a_clear_error(tmp_p
     with pytest.raises(ValueError, match=r"'HeightMapCNN' is not one of \['HeightmapCNN', 'HeightmapPool'\]"):
         load_config("ppo", "CrawlerStep-v0", _config(tmp_path, "dict(features_extractor_class='HeightMapCNN')"))
     bad_kwargs = "dict(features_extractor_class='HeightmapCNN', features_extractor_kwargs=dict(depth=3))"
-    with pytest.raises(ValueError, match=r"\['depth'\] are not arguments of HeightmapCNN; allowed: \['channels', 'features_dim'\]"):
+    with pytest.raises(
+        ValueError, match=r"\['depth'\] are not arguments of HeightmapCNN; allowed: \['channels', 'features_dim'\]"
+    ):
         load_config("ppo", "CrawlerStep-v0", _config(tmp_path, bad_kwargs))
 
 
@@ -112,11 +122,31 @@ def test_trains_through_crawler_gym_train_then_loads_and_predicts(tmp_path) -> N
     from crawler_gym.evaluation.policies import load_policy
 
     run_dir = tmp_path / "cnn"
-    argv = ["train", "--algo", "ppo", "--env", "CrawlerStep-v0", "--config", str(_config(tmp_path, CNN_KWARGS)),
-            "--timesteps", "256", "--run-dir", str(run_dir), "--eval-freq", "100000", "--eval-episodes", "1",
-            "--checkpoint-freq", "1000", "--no-progress-bar"]  # fmt: skip
+    argv = [
+        "train",
+        "--algo",
+        "ppo",
+        "--env",
+        "CrawlerStep-v0",
+        "--config",
+        str(_config(tmp_path, CNN_KWARGS)),
+        "--timesteps",
+        "256",
+        "--run-dir",
+        str(run_dir),
+        "--eval-freq",
+        "100000",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        "1000",
+        "--no-progress-bar",
+    ]
     assert main(argv) == 0
-    assert yaml.safe_load((run_dir / "config.yml").read_text())["policy_kwargs"]["features_extractor_class"] == "HeightmapCNN"
+    assert (
+        yaml.safe_load((run_dir / "config.yml").read_text())["policy_kwargs"]["features_extractor_class"]
+        == "HeightmapCNN"
+    )
     model = PPO.load(run_dir / "model.zip")
     assert model.num_timesteps == 256
     extractor = model.policy.features_extractor

@@ -18,7 +18,9 @@ from train import EXPERIMENTS  # noqa: E402
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("algo,mode", [("ppo", "absolute"), ("ppo", "residual"), ("sac", "absolute"), ("sac", "residual")])
+@pytest.mark.parametrize(
+    "algo,mode", [("ppo", "absolute"), ("ppo", "residual"), ("sac", "absolute"), ("sac", "residual")]
+)
 def test_short_run_writes_a_complete_run_folder(tmp_path, algo, mode):
     run_dir = train(short_run_args(tmp_path, algo, mode))
     for name in ("model.zip", "vecnormalize.pkl", "config.yml", "args.yml", "evaluations.npz", "summary.json"):
@@ -27,8 +29,14 @@ def test_short_run_writes_a_complete_run_folder(tmp_path, algo, mode):
     events = list((run_dir / "tb").rglob("events.out.tfevents.*"))
     assert events
     tags = set(logged_scalars(run_dir))
-    assert {"crawler/success_rate", "crawler/tip_over_rate", "crawler/progress", "crawler/flipper_collisions",
-            "reward_terms/progress", "reward_terms/tilt"} <= tags
+    assert {
+        "crawler/success_rate",
+        "crawler/tip_over_rate",
+        "crawler/progress",
+        "crawler/flipper_collisions",
+        "reward_terms/progress",
+        "reward_terms/tilt",
+    } <= tags
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
@@ -50,7 +58,15 @@ def test_updates_get_the_free_cores_and_collection_one_thread(monkeypatch, algo)
     if algo == "ppo":
         model = PPO("MultiInputPolicy", "CrawlerStep-v0", n_steps=32, batch_size=32, n_epochs=1, seed=0)
     else:
-        model = SAC("MultiInputPolicy", "CrawlerStep-v0", learning_starts=16, batch_size=16, buffer_size=200, train_freq=8, seed=0)
+        model = SAC(
+            "MultiInputPolicy",
+            "CrawlerStep-v0",
+            learning_starts=16,
+            batch_size=16,
+            buffer_size=200,
+            train_freq=8,
+            seed=0,
+        )
     train = model.train
     monkeypatch.setattr(model, "train", lambda *a, **k: (seen["update"].add(torch.get_num_threads()), train(*a, **k)))
     torch.set_num_threads(1)
@@ -93,10 +109,16 @@ def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_p
     # the first command's args.yml, and one segments.json entry per stretch that summary.json sums.
     import json
 
-    run_dir = train(short_run_args(tmp_path, "ppo", "absolute"))  # PPO's rollouts of 64: 192 steps, checkpoints at 64, 128, 192
+    run_dir = train(
+        short_run_args(tmp_path, "ppo", "absolute")
+    )  # PPO's rollouts of 64: 192 steps, checkpoints at 64, 128, 192
     first_curve = np.load(run_dir / "evaluations.npz")["timesteps"].tolist()
     assert first_curve == [64, 128, 192]
-    resumed = train(short_run_args(tmp_path, "ppo", "absolute", timesteps=128, resume=str(run_dir / "checkpoints" / "model_128_steps.zip")))
+    resumed = train(
+        short_run_args(
+            tmp_path, "ppo", "absolute", timesteps=128, resume=str(run_dir / "checkpoints" / "model_128_steps.zip")
+        )
+    )
     assert resumed == run_dir
     assert np.load(run_dir / "evaluations.npz")["timesteps"].tolist() == [64, 128, 192, 256]
     assert yaml.safe_load((run_dir / "args.yml").read_text())["resume"] is None
@@ -159,57 +181,118 @@ def test_committed_configs_parse():
 
     cnn = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-heightmap-cnn.yml"))
     default = load_config("ppo", "CrawlerMixed-v0")
-    assert cnn.hyperparams == default.hyperparams and cnn.n_envs == default.n_envs and cnn.normalize == default.normalize
+    assert (
+        cnn.hyperparams == default.hyperparams and cnn.n_envs == default.n_envs and cnn.normalize == default.normalize
+    )
     assert resolve_policy_kwargs(cnn.policy_kwargs)["features_extractor_class"] is HeightmapCNN
-    assert {k: v for k, v in cnn.policy_kwargs.items() if not k.startswith("features_extractor")} == default.policy_kwargs
+    assert {
+        k: v for k, v in cnn.policy_kwargs.items() if not k.startswith("features_extractor")
+    } == default.policy_kwargs
     cost_aware = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware.yml"))
     assert (cost_aware.hyperparams, cost_aware.policy_kwargs) == (default.hyperparams, default.policy_kwargs)
     assert cost_aware.env_kwargs == {"effort_weight": 0.1, "jerk_weight": 0.1, "roll_threshold_deg": 10.0}
     sac_cost_aware = load_config("sac", "CrawlerMixed-v0", str(EXPERIMENTS / "sac-cost-aware.yml"))
     sac = load_config("sac", "CrawlerMixed-v0")
-    assert (sac_cost_aware.hyperparams, sac_cost_aware.policy_kwargs, sac_cost_aware.normalize) == (sac.hyperparams, sac.policy_kwargs, sac.normalize)
+    assert (sac_cost_aware.hyperparams, sac_cost_aware.policy_kwargs, sac_cost_aware.normalize) == (
+        sac.hyperparams,
+        sac.policy_kwargs,
+        sac.normalize,
+    )
     assert sac_cost_aware.env_kwargs == cost_aware.env_kwargs
     cost_aware_cnn = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware-cnn.yml"))
-    assert (cost_aware_cnn.hyperparams, cost_aware_cnn.policy_kwargs, cost_aware_cnn.env_kwargs) == (default.hyperparams, cnn.policy_kwargs, cost_aware.env_kwargs)
+    assert (cost_aware_cnn.hyperparams, cost_aware_cnn.policy_kwargs, cost_aware_cnn.env_kwargs) == (
+        default.hyperparams,
+        cnn.policy_kwargs,
+        cost_aware.env_kwargs,
+    )
     small_std = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware-small-std.yml"))
     assert (small_std.hyperparams, small_std.env_kwargs) == (default.hyperparams, cost_aware.env_kwargs)
-    assert small_std.policy_kwargs == {**default.policy_kwargs, "log_std_init": -2.0} and default.policy_kwargs["log_std_init"] == -1.0
+    assert (
+        small_std.policy_kwargs == {**default.policy_kwargs, "log_std_init": -2.0}
+        and default.policy_kwargs["log_std_init"] == -1.0
+    )
     sac_sde = load_config("sac", "CrawlerMixed-v0", str(EXPERIMENTS / "sac-cost-aware-sde.yml"))
-    assert sac_sde.hyperparams == {**sac.hyperparams, "use_sde": True, "use_sde_at_warmup": True} and "use_sde" not in sac.hyperparams
-    assert (sac_sde.policy_kwargs, sac_sde.normalize, sac_sde.env_kwargs) == (sac.policy_kwargs, sac.normalize, cost_aware.env_kwargs)
+    assert (
+        sac_sde.hyperparams == {**sac.hyperparams, "use_sde": True, "use_sde_at_warmup": True}
+        and "use_sde" not in sac.hyperparams
+    )
+    assert (sac_sde.policy_kwargs, sac_sde.normalize, sac_sde.env_kwargs) == (
+        sac.policy_kwargs,
+        sac.normalize,
+        cost_aware.env_kwargs,
+    )
     penalty = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-residual-penalty.yml"))
-    assert (penalty.hyperparams, penalty.policy_kwargs, penalty.env_kwargs) == (default.hyperparams, small_std.policy_kwargs, cost_aware.env_kwargs)
-    assert penalty.env_wrapper == [("crawler_gym.training.wrappers.ResidualPenalty", {"weight": 2.0})] and default.env_wrapper == []
+    assert (penalty.hyperparams, penalty.policy_kwargs, penalty.env_kwargs) == (
+        default.hyperparams,
+        small_std.policy_kwargs,
+        cost_aware.env_kwargs,
+    )
+    assert (
+        penalty.env_wrapper == [("crawler_gym.training.wrappers.ResidualPenalty", {"weight": 2.0})]
+        and default.env_wrapper == []
+    )
     small_scale = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-residual-small-scale.yml"))
     assert (small_scale.hyperparams, small_scale.policy_kwargs) == (default.hyperparams, small_std.policy_kwargs)
     assert small_scale.env_kwargs == {**cost_aware.env_kwargs, "residual_scale": 0.1} and small_scale.env_wrapper == []
     corridors = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-residual-small-scale-corridors.yml"))
-    assert (corridors.hyperparams, corridors.policy_kwargs, corridors.normalize) == (small_scale.hyperparams, small_scale.policy_kwargs, small_scale.normalize)
+    assert (corridors.hyperparams, corridors.policy_kwargs, corridors.normalize) == (
+        small_scale.hyperparams,
+        small_scale.policy_kwargs,
+        small_scale.normalize,
+    )
     mix = {"step": 1.0, "random_steps": 1.0, "slope": 1.0, "stairs": 1.0, "corridor": 3.0}
     assert corridors.env_kwargs == {**small_scale.env_kwargs, "terrain": {"proportions": mix}}
     # the pooled layout: the same learning settings and rollout size, the map pooled and left unnormalised, 4 workers
-    for plain, pooled in (("ppo-cost-aware.yml", "ppo-cost-aware-pooled.yml"), ("ppo-residual-small-scale.yml", "ppo-residual-small-scale-pooled.yml")):
+    for plain, pooled in (
+        ("ppo-cost-aware.yml", "ppo-cost-aware-pooled.yml"),
+        ("ppo-residual-small-scale.yml", "ppo-residual-small-scale-pooled.yml"),
+    ):
         plain, pooled = (load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / name)) for name in (plain, pooled))
         assert pooled.hyperparams == {**plain.hyperparams, "n_steps": 512} and (pooled.n_envs, plain.n_envs) == (4, 2)
         assert pooled.n_envs * pooled.hyperparams["n_steps"] == plain.n_envs * plain.hyperparams["n_steps"]
-        assert pooled.policy_kwargs == {**plain.policy_kwargs, "features_extractor_class": "HeightmapPool"} and pooled.env_kwargs == plain.env_kwargs
+        assert (
+            pooled.policy_kwargs == {**plain.policy_kwargs, "features_extractor_class": "HeightmapPool"}
+            and pooled.env_kwargs == plain.env_kwargs
+        )
         assert pooled.normalize == {**plain.normalize, "norm_obs_keys": ["proprio"]}
     # its two halves without the pooling: 4 workers alone, and 4 workers with the raw map unnormalised
-    four, four_raw = (load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / f"ppo-cost-aware-{name}.yml"))
-                      for name in ("4-workers", "4-workers-raw-map"))  # fmt: skip
+    four, four_raw = (
+        load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / f"ppo-cost-aware-{name}.yml"))
+        for name in ("4-workers", "4-workers-raw-map")
+    )
     pooled = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware-pooled.yml"))
     for half in (four, four_raw):
-        assert (half.hyperparams, half.n_envs, half.policy_kwargs, half.env_kwargs) == (pooled.hyperparams, 4, cost_aware.policy_kwargs, cost_aware.env_kwargs)
+        assert (half.hyperparams, half.n_envs, half.policy_kwargs, half.env_kwargs) == (
+            pooled.hyperparams,
+            4,
+            cost_aware.policy_kwargs,
+            cost_aware.env_kwargs,
+        )
     assert four.normalize == cost_aware.normalize and four_raw.normalize == pooled.normalize
     pooled_normalised = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-cost-aware-pooled-normalised.yml"))
-    assert (pooled_normalised.hyperparams, pooled_normalised.n_envs, pooled_normalised.policy_kwargs) == (pooled.hyperparams, 4, pooled.policy_kwargs)
+    assert (pooled_normalised.hyperparams, pooled_normalised.n_envs, pooled_normalised.policy_kwargs) == (
+        pooled.hyperparams,
+        4,
+        pooled.policy_kwargs,
+    )
     assert pooled_normalised.normalize == cost_aware.normalize and pooled_normalised.env_kwargs == cost_aware.env_kwargs
     experiments = sorted(p.name for p in EXPERIMENTS.glob("*.yml"))
-    assert experiments == ["ppo-cost-aware-4-workers-raw-map.yml", "ppo-cost-aware-4-workers.yml", "ppo-cost-aware-cnn.yml",
-                           "ppo-cost-aware-pooled-normalised.yml", "ppo-cost-aware-pooled.yml", "ppo-cost-aware-small-std.yml", "ppo-cost-aware.yml",
-                           "ppo-heightmap-cnn.yml", "ppo-residual-penalty.yml", "ppo-residual-small-scale-corridors.yml", "ppo-residual-small-scale-pooled.yml",
-                           "ppo-residual-small-scale.yml", "sac-cost-aware-sde.yml", "sac-cost-aware.yml"]  # fmt: skip
-
+    assert experiments == [
+        "ppo-cost-aware-4-workers-raw-map.yml",
+        "ppo-cost-aware-4-workers.yml",
+        "ppo-cost-aware-cnn.yml",
+        "ppo-cost-aware-pooled-normalised.yml",
+        "ppo-cost-aware-pooled.yml",
+        "ppo-cost-aware-small-std.yml",
+        "ppo-cost-aware.yml",
+        "ppo-heightmap-cnn.yml",
+        "ppo-residual-penalty.yml",
+        "ppo-residual-small-scale-corridors.yml",
+        "ppo-residual-small-scale-pooled.yml",
+        "ppo-residual-small-scale.yml",
+        "sac-cost-aware-sde.yml",
+        "sac-cost-aware.yml",
+    ]
 
 
 def test_the_bench_times_the_pooled_experiment_from_the_wheel():
@@ -219,15 +302,38 @@ def test_the_bench_times_the_pooled_experiment_from_the_wheel():
     bench = load_config("ppo", "CrawlerMixed-v0", DATA_DIR / dict(LAYOUTS)["pooled"])
     pooled = load_config("ppo", "CrawlerMixed-v0", EXPERIMENTS / "ppo-cost-aware-pooled.yml")
     assert (bench.hyperparams, bench.n_envs, bench.normalize, bench.env_kwargs, bench.policy_kwargs) == (
-        pooled.hyperparams, 4, pooled.normalize, pooled.env_kwargs, pooled.policy_kwargs)
+        pooled.hyperparams,
+        4,
+        pooled.normalize,
+        pooled.env_kwargs,
+        pooled.policy_kwargs,
+    )
+
 
 @pytest.mark.slow
 def test_rl_zoo_trains_a_crawler_env(tmp_path):
     cmd = [
-        sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "CrawlerStep-v0",
-        "--gym-packages", "crawler_gym", "--conf-file", str(DEFAULT_CONFIG_DIR / "ppo.yml"),
-        "-n", "2000", "--log-folder", str(tmp_path), "--eval-freq", "-1", "--hyperparams", "n_steps:256", "n_envs:1",
-    ]  # fmt: skip
+        sys.executable,
+        "-m",
+        "rl_zoo3.train",
+        "--algo",
+        "ppo",
+        "--env",
+        "CrawlerStep-v0",
+        "--gym-packages",
+        "crawler_gym",
+        "--conf-file",
+        str(DEFAULT_CONFIG_DIR / "ppo.yml"),
+        "-n",
+        "2000",
+        "--log-folder",
+        str(tmp_path),
+        "--eval-freq",
+        "-1",
+        "--hyperparams",
+        "n_steps:256",
+        "n_envs:1",
+    ]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
     assert list(tmp_path.rglob("CrawlerStep-v0.zip"))

@@ -65,14 +65,36 @@ def test_a_training_with_the_penalty_logs_its_term(tmp_path):
     from crawler_gym.training.run import TrainArgs, train
 
     config = tmp_path / "ppo.yml"
-    config.write_text(yaml.safe_dump({"default": {
-        "n_envs": 1, "n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": "dict(net_arch=[32])",
-        "env_kwargs": {"max_episode_steps": 32}, "env_wrapper": [{PATH: {"weight": 1.0}}],
-    }}))  # fmt: skip
-    run_dir = train(TrainArgs(
-        algo="ppo", env_id="CrawlerStep-v0", timesteps=128, action_mode="residual", run_dir=str(tmp_path / "run"),
-        config_path=str(config), eval_freq=64, eval_episodes=1, progress_bar=False, vec_env="dummy", curriculum=True,
-    ))  # fmt: skip
+    config.write_text(
+        yaml.safe_dump(
+            {
+                "default": {
+                    "n_envs": 1,
+                    "n_steps": 64,
+                    "batch_size": 32,
+                    "n_epochs": 1,
+                    "policy_kwargs": "dict(net_arch=[32])",
+                    "env_kwargs": {"max_episode_steps": 32},
+                    "env_wrapper": [{PATH: {"weight": 1.0}}],
+                }
+            }
+        )
+    )
+    run_dir = train(
+        TrainArgs(
+            algo="ppo",
+            env_id="CrawlerStep-v0",
+            timesteps=128,
+            action_mode="residual",
+            run_dir=str(tmp_path / "run"),
+            config_path=str(config),
+            eval_freq=64,
+            eval_episodes=1,
+            progress_bar=False,
+            vec_env="dummy",
+            curriculum=True,
+        )
+    )
     values = logged_scalars(run_dir).get("reward_terms/residual", [])
     # a Gaussian policy's sampled residual is never exactly zero, so every episode pays something
     assert values and all(v < 0 for v in values)

@@ -22,7 +22,9 @@ def test_card_names_each_training_code_once_with_its_commits(tmp_path):
 
     for name, commits in (("s0", ["81ac0db", "916be91"]), ("s1", ["916be91"])):
         (tmp_path / name).mkdir()
-        segments = [{"from_steps": 0, "to_steps": 1, "code_fingerprint": "b9cee40fb2d5", "git_commit": c} for c in commits]
+        segments = [
+            {"from_steps": 0, "to_steps": 1, "code_fingerprint": "b9cee40fb2d5", "git_commit": c} for c in commits
+        ]
         (tmp_path / name / "segments.json").write_text(json.dumps(segments))
     line = training_code_lines([tmp_path / "s0", tmp_path / "s1"])[0]
     assert line.startswith("Trained on code fingerprint `b9cee40fb2d5` (commits 81ac0db, 916be91) (the hash")
@@ -61,7 +63,11 @@ def test_card_only_rewrites_the_card_and_leaves_the_models(tmp_path, monkeypatch
     for seed in (0, 1):
         folder = tmp_path / "ppo" / f"seed{seed}"
         folder.mkdir(parents=True)
-        args = {**vars(short_run_args(tmp_path, "ppo", "absolute", timesteps=1000)), "seed": seed, "run_dir": f"runs/v1/ppo-s{seed}"}
+        args = {
+            **vars(short_run_args(tmp_path, "ppo", "absolute", timesteps=1000)),
+            "seed": seed,
+            "run_dir": f"runs/v1/ppo-s{seed}",
+        }
         (folder / "args.yml").write_text(yaml.safe_dump(args))
         (folder / "summary.json").write_text(json.dumps({"timesteps": 1024, "wall_s": 60.0, "env_steps_per_s": 17.1}))
         (folder / "model.zip").write_bytes(b"stand-in model %d" % seed)
@@ -142,7 +148,9 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
 
     # Once the reference's code moves on, the variants are compared with its episodes from their code
     code = data["metadata"]["code_fingerprint"]
-    (tmp_path / f"geometric-code-{code}__validation.json").write_text((tmp_path / "geometric__validation.json").read_text())
+    (tmp_path / f"geometric-code-{code}__validation.json").write_text(
+        (tmp_path / "geometric__validation.json").read_text()
+    )
     moved_on = json.loads((tmp_path / "geometric__validation.json").read_text())
     moved_on["metadata"]["code_fingerprint"] = "0123456789ab"
     for record in moved_on["records"]:
@@ -155,7 +163,9 @@ def test_the_card_compares_training_variants_on_validation(tmp_path):
     with pytest.raises(ValueError, match="ran under different code fingerprints"):
         comparison_lines("Encoder", {"cnn-300k": "CNN", "mlp-300k": "MLP"}, tmp_path)
     (tmp_path / f"geometric-code-{code}__validation.json").unlink()
-    with pytest.raises(FileNotFoundError, match=f"no validation results of 'geometric' under code fingerprint '{code}'"):
+    with pytest.raises(
+        FileNotFoundError, match=f"no validation results of 'geometric' under code fingerprint '{code}'"
+    ):
         comparison_lines("Encoder", {"cnn-300k": "HeightmapCNN, 300k steps"}, tmp_path)
 
 
@@ -166,8 +176,15 @@ def test_the_card_repeats_the_update_threads_of_a_run():
     from crawler_gym.training import cli
     from train.cards import _train_command
 
-    a = {"algo": "sac", "env_id": "CrawlerMixed-v0", "action_mode": "absolute", "seed": 2, "timesteps": 300000,
-         "eval_freq": 50000, "eval_episodes": 10}  # fmt: skip
+    a = {
+        "algo": "sac",
+        "env_id": "CrawlerMixed-v0",
+        "action_mode": "absolute",
+        "seed": 2,
+        "timesteps": 300000,
+        "eval_freq": 50000,
+        "eval_episodes": 10,
+    }
     assert "--update-threads" not in _train_command(a) + _train_command({**a, "update_threads": 1})
     parser = argparse.ArgumentParser()
     cli.add_arguments(parser)
@@ -182,11 +199,21 @@ def test_the_cards_commands_run_from_the_repository_wherever_the_training_ran(mo
     from train.cards import _train_command
 
     monkeypatch.chdir(tmp_path)
-    a = {"algo": "ppo", "env_id": "CrawlerMixed-v0", "action_mode": "residual", "seed": 2, "timesteps": 300000,
-         "eval_freq": 50000, "eval_episodes": 10,
-         "config_path": "/elsewhere/frozen/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml",
-         "run_dir": str(tmp_path / "runs" / "v2" / "s2"), "resume": str(tmp_path / "runs" / "v2" / "s2" / "checkpoints" / "m.zip")}  # fmt: skip
+    a = {
+        "algo": "ppo",
+        "env_id": "CrawlerMixed-v0",
+        "action_mode": "residual",
+        "seed": 2,
+        "timesteps": 300000,
+        "eval_freq": 50000,
+        "eval_episodes": 10,
+        "config_path": "/elsewhere/frozen/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml",
+        "run_dir": str(tmp_path / "runs" / "v2" / "s2"),
+        "resume": str(tmp_path / "runs" / "v2" / "s2" / "checkpoints" / "m.zip"),
+    }
     command = _train_command(a)
     assert "--config crawler_gym/data/train/experiments/ppo-residual-small-scale.yml " in command
     assert command.endswith("--run-dir runs/v2/s2 --resume runs/v2/s2/checkpoints/m.zip")
-    assert "--run-dir /outside/run" in _train_command({**a, "run_dir": "/outside/run", "resume": None})  # kept as it was
+    assert "--run-dir /outside/run" in _train_command(
+        {**a, "run_dir": "/outside/run", "resume": None}
+    )  # kept as it was

@@ -12,17 +12,35 @@ from evaluate.board import cost_score
 WEIGHT_N = cost_score.ScoreConstants().weight_n
 
 
-def _record(family: str, level: int, success: bool, energy_j_per_m: float | None = 0.0, tilt_deg: float | None = 0.0) -> EpisodeRecord:
+def _record(
+    family: str, level: int, success: bool, energy_j_per_m: float | None = 0.0, tilt_deg: float | None = 0.0
+) -> EpisodeRecord:
     distance = 2.0
     return EpisodeRecord(
-        policy="p", env_id="CrawlerStep-v0", family=family, difficulty=0.5, level_seed=level, terrain={}, success=success,
-        termination_reason="goal" if success else "stuck", truncated=False, progress=1.0, time_to_goal_s=None,
-        max_abs_roll_rad=0.0, max_abs_pitch_rad=0.0, flipper_collisions=0,
-        energy_j=None if energy_j_per_m is None else energy_j_per_m * distance, energy_source=None, episode_return=0.0,
-        steps=100, duration_s=5.0, entry_id=f"{family}-{level}", distance_driven_m=distance,
+        policy="p",
+        env_id="CrawlerStep-v0",
+        family=family,
+        difficulty=0.5,
+        level_seed=level,
+        terrain={},
+        success=success,
+        termination_reason="goal" if success else "stuck",
+        truncated=False,
+        progress=1.0,
+        time_to_goal_s=None,
+        max_abs_roll_rad=0.0,
+        max_abs_pitch_rad=0.0,
+        flipper_collisions=0,
+        energy_j=None if energy_j_per_m is None else energy_j_per_m * distance,
+        energy_source=None,
+        episode_return=0.0,
+        steps=100,
+        duration_s=5.0,
+        entry_id=f"{family}-{level}",
+        distance_driven_m=distance,
         max_abs_roll_over_terrain_rad=None if tilt_deg is None else math.radians(tilt_deg),
         max_abs_pitch_over_terrain_rad=None if tilt_deg is None else math.radians(tilt_deg / 2),
-    )  # fmt: skip
+    )
 
 
 def test_episode_score_hand_computed_from_the_robots_weight_and_the_tip_over_limit() -> None:
@@ -56,8 +74,10 @@ def test_a_family_weighs_once_and_more_success_at_the_same_cost_scores_higher() 
 
 
 def test_sensitivity_halves_and_doubles_each_constant_and_renders_every_variant() -> None:
-    by_policy = {"cheap": [_record("step", i, i < 6) for i in range(10)],
-                 "dithering": [_record("step", i, i < 9, energy_j_per_m=2 * WEIGHT_N) for i in range(10)]}  # fmt: skip
+    by_policy = {
+        "cheap": [_record("step", i, i < 6) for i in range(10)],
+        "dithering": [_record("step", i, i < 9, energy_j_per_m=2 * WEIGHT_N) for i in range(10)],
+    }
     table = dict(cost_score.sensitivity(by_policy))
     assert [p for p, _ in table["as fixed"]] == ["cheap", "dithering"]  # 0.6 against 0.9 / 3 = 0.3
     assert dict(table["CoT scale x 2"])["dithering"] == pytest.approx(0.9 / 2)

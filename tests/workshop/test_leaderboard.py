@@ -25,26 +25,48 @@ from crawler_gym.evaluation.protocol import code_fingerprint
 from evaluate.board.render import render_leaderboard
 
 
-def _episodes(policy: str, family: str, difficulty: float, successes: int, total: int = 10, run: int = 0) -> list[EpisodeRecord]:
+def _episodes(
+    policy: str, family: str, difficulty: float, successes: int, total: int = 10, run: int = 0
+) -> list[EpisodeRecord]:
     out = []
     for i in range(total):
         ok = i < successes
         out.append(
             EpisodeRecord(
-                policy=policy, env_id=f"Crawler{family.title()}-v0", family=family, difficulty=difficulty,
-                level_seed=2**31 + i, terrain={}, success=ok, termination_reason="goal" if ok else ("tipped_over" if i % 2 else "stuck"),
-                truncated=False, progress=1.0 if ok else 0.5, time_to_goal_s=10.0 if ok else None, max_abs_roll_rad=0.1,
-                max_abs_pitch_rad=0.2, flipper_collisions=1 if i == 0 else 0, energy_j=None, energy_source=None,
-                episode_return=0.0, steps=100, duration_s=5.0, suite="unit", run=run,
+                policy=policy,
+                env_id=f"Crawler{family.title()}-v0",
+                family=family,
+                difficulty=difficulty,
+                level_seed=2**31 + i,
+                terrain={},
+                success=ok,
+                termination_reason="goal" if ok else ("tipped_over" if i % 2 else "stuck"),
+                truncated=False,
+                progress=1.0 if ok else 0.5,
+                time_to_goal_s=10.0 if ok else None,
+                max_abs_roll_rad=0.1,
+                max_abs_pitch_rad=0.2,
+                flipper_collisions=1 if i == 0 else 0,
+                energy_j=None,
+                energy_source=None,
+                episode_return=0.0,
+                steps=100,
+                duration_s=5.0,
+                suite="unit",
+                run=run,
             )
-        )  # fmt: skip
+        )
     return out
 
 
 # (step, 0.1) (step, 0.9) (slope, 0.5): successes of 10 episodes each
 RANDOM = {"step01": 2, "step09": 0, "slope05": 0}
 GEOMETRIC = {"step01": 10, "step09": 0, "slope05": 6}
-PPO_RUNS = [{"step01": 6, "step09": 0, "slope05": 3}, {"step01": 8, "step09": 0, "slope05": 6}, {"step01": 10, "step09": 0, "slope05": 9}]
+PPO_RUNS = [
+    {"step01": 6, "step09": 0, "slope05": 3},
+    {"step01": 8, "step09": 0, "slope05": 6},
+    {"step01": 10, "step09": 0, "slope05": 9},
+]
 FIXED = {"step01": 0, "step09": 0, "slope05": 0}
 
 
@@ -64,7 +86,15 @@ def _write_all(folder: Path) -> None:
         ("ppo", "agent", PPO_RUNS),
     ]:
         records = [r for run, counts in enumerate(runs) for r in _policy_records(policy, counts, run)]
-        meta = make_metadata(policy, kind, "unit", seeds=list(range(len(runs))), command=f"crawler-gym eval --policy {policy}", env="2 envs", commit="abc1234")
+        meta = make_metadata(
+            policy,
+            kind,
+            "unit",
+            seeds=list(range(len(runs))),
+            command=f"crawler-gym eval --policy {policy}",
+            env="2 envs",
+            commit="abc1234",
+        )
         write_results(results_path(folder, policy, "unit"), records, meta)
 
 
@@ -183,7 +213,11 @@ def test_rows_under_different_code_are_named(tmp_path: Path) -> None:
 
 def test_render_without_the_reference_has_no_score(tmp_path: Path) -> None:
     records = _policy_records("random", RANDOM)
-    write_results(results_path(tmp_path, "random", "unit"), records, make_metadata("random", "baseline", "unit", [0], "cmd", commit="x"))
+    write_results(
+        results_path(tmp_path, "random", "unit"),
+        records,
+        make_metadata("random", "baseline", "unit", [0], "cmd", commit="x"),
+    )
     text = render_leaderboard(tmp_path)
     assert "n/a" in text and "results for `geometric` on this suite are needed" in text
 

@@ -30,14 +30,28 @@ from evaluate.paper_study.trace import PARTS, Trace
 
 def _record(entry, success: bool, reason: str | None, roll_deg: float = 10.0, contacts: int = 0) -> EpisodeRecord:
     return EpisodeRecord(
-        policy="geometric", env_id=entry.env_id, family=entry.family, difficulty=entry.difficulty,
-        level_seed=entry.level_seed, terrain=dict(entry.terrain), success=success,
-        termination_reason="goal" if success else reason, truncated=reason is None and not success,
-        progress=1.0 if success else 0.6, time_to_goal_s=10.0 if success else None,
-        max_abs_roll_rad=math.radians(roll_deg), max_abs_pitch_rad=0.2, flipper_collisions=contacts,
-        energy_j=None, energy_source=None, episode_return=0.0, steps=200, duration_s=1.0, suite="paper",
+        policy="geometric",
+        env_id=entry.env_id,
+        family=entry.family,
+        difficulty=entry.difficulty,
+        level_seed=entry.level_seed,
+        terrain=dict(entry.terrain),
+        success=success,
+        termination_reason="goal" if success else reason,
+        truncated=reason is None and not success,
+        progress=1.0 if success else 0.6,
+        time_to_goal_s=10.0 if success else None,
+        max_abs_roll_rad=math.radians(roll_deg),
+        max_abs_pitch_rad=0.2,
+        flipper_collisions=contacts,
+        energy_j=None,
+        energy_source=None,
+        episode_return=0.0,
+        steps=200,
+        duration_s=1.0,
+        suite="paper",
         entry_id=entry.entry_id,
-    )  # fmt: skip
+    )
 
 
 # Seed-by-seed outcome per approach angle: True = goal; everything else succeeds.
@@ -97,8 +111,25 @@ def _trace(success: bool) -> Trace:
     roll = -np.radians(20) * np.sin(np.pi * ramp)
     angles = np.stack([np.radians(30) * ramp] * 4, axis=1)
     loads = {p: {"step": 50.0 if p == "hull" else 0.0, "floor": 0.0} for p in PARTS}
-    return Trace(45.0, 0, 1, 0.3, t, 0.08 + 0.3 * ramp, 0.08 + 0.28 * ramp, roll, 0.8 * roll, -0.2 * ramp, -0.18 * ramp,
-                       angles, angles + 0.01, on_step, "goal" if success else "stuck", success, loads)  # fmt: skip
+    return Trace(
+        45.0,
+        0,
+        1,
+        0.3,
+        t,
+        0.08 + 0.3 * ramp,
+        0.08 + 0.28 * ramp,
+        roll,
+        0.8 * roll,
+        -0.2 * ramp,
+        -0.18 * ramp,
+        angles,
+        angles + 0.01,
+        on_step,
+        "goal" if success else "stuck",
+        success,
+        loads,
+    )
 
 
 def test_trace_events_and_summary():
@@ -106,7 +137,9 @@ def test_trace_events_and_summary():
     assert trace.first_touch_s("front_right") == pytest.approx(3.05)
     assert trace.first_touch_s("rear_left") is None
     s = trace.summary()
-    assert s["roll_at_left_front_contact_deg"] == pytest.approx(math.degrees(np.interp(5.05, trace.time_s, trace.roll_rad)))
+    assert s["roll_at_left_front_contact_deg"] == pytest.approx(
+        math.degrees(np.interp(5.05, trace.time_s, trace.roll_rad))
+    )
     assert s["max_abs_roll_deg"] == pytest.approx(20.0, abs=0.1)
     labels = [label for label, _ in frame_events(trace)]
     assert labels[0] == "front right meets the step" and labels[-1] == "end: stuck"
@@ -116,7 +149,9 @@ def test_figures_render(tmp_path):
     summaries = summarize(_records())
     out = save_figure(figure_time_series(_trace(True)), tmp_path / "fig5.png")
     sweep = save_figure(figure_step_sweep({"geometric": summaries["step_approach"]}, {}), tmp_path / "sweep.png")
-    corridors = save_figure(figure_corridor_contacts({"geometric": summaries["corridor_wall"]}, {}), tmp_path / "corridors.png")
+    corridors = save_figure(
+        figure_corridor_contacts({"geometric": summaries["corridor_wall"]}, {}), tmp_path / "corridors.png"
+    )
     assert out.stat().st_size > 20_000 and sweep.stat().st_size > 10_000 and corridors.stat().st_size > 10_000
     with pytest.raises(ValueError, match="no frames"):
         figure_frames(_trace(True))
@@ -126,13 +161,19 @@ def test_report_puts_ours_beside_the_paper():
     records = _records()
     summaries = {"geometric": summarize(records)}
     results = {
-        "meta": {"command": "crawler-gym paper", "commit": "abc1234", "date_utc": "2025-01-01 00:00",
-                 "wall_s": 1.0, "quick": False, "seeds_per_case": {t: 3 for t in TASKS}},
+        "meta": {
+            "command": "crawler-gym paper",
+            "commit": "abc1234",
+            "date_utc": "2025-01-01 00:00",
+            "wall_s": 1.0,
+            "quick": False,
+            "seeds_per_case": {t: 3 for t in TASKS},
+        },
         "variants": {"geometric": {"label": "geometric controller (ours)", "group": "main", "records": []}},
         "boundary": {"geometric": failure_boundary(summaries["geometric"]["step_approach"])},
         "traces": {"fig5": _trace(True).summary(), "failure": _trace(False).summary()},
         "yaw_tracking": [],
-    }  # fmt: skip
+    }
     text = render_report(results, summaries)
     row45 = next(line for line in text.splitlines() if line.startswith("| (a) 0.30 m step, 45 deg"))
     assert "| climbed |" in row45 and "3/3" in row45
@@ -186,14 +227,28 @@ def test_corridor_widths_name_the_narrowest_contact_free_width_and_the_geometry(
         touches = task_of(e.tags) == "corridor_wall" and e.terrain["turn_deg"] == 90.0 and e.terrain["width_m"] < 0.9
         records.append(_record(e, not touches, None if not touches else "stuck", contacts=3 if touches else 0))
     results = {
-        "meta": {"command": "crawler-gym paper", "commit": "abc1234", "date_utc": "2025-01-01 00:00",
-                 "wall_s": 1.0, "quick": False, "seeds_per_case": {t: 3 for t in TASKS}},
+        "meta": {
+            "command": "crawler-gym paper",
+            "commit": "abc1234",
+            "date_utc": "2025-01-01 00:00",
+            "wall_s": 1.0,
+            "quick": False,
+            "seeds_per_case": {t: 3 for t in TASKS},
+        },
         "variants": {"geometric": {"label": "geometric controller (ours)", "group": "main", "records": []}},
         "boundary": {"geometric": failure_boundary(summarize(records)["step_approach"])},
         "traces": {"fig5": _trace(True).summary(), "failure": _trace(False).summary()},
-        "yaw_tracking": [{"flipper_deg": 0.0, "command_v_mps": 0.3, "command_omega_radps": -0.9, "yaw_rate_radps": -0.86,
-                          "fraction": 0.95, "fraction_open": 0.38}],
-    }  # fmt: skip
+        "yaw_tracking": [
+            {
+                "flipper_deg": 0.0,
+                "command_v_mps": 0.3,
+                "command_omega_radps": -0.9,
+                "yaw_rate_radps": -0.86,
+                "fraction": 0.95,
+                "fraction_open": 0.38,
+            }
+        ],
+    }
     text = render_report(results, {"geometric": summarize(records)})
     assert "0.70 m: 0/6 reached, contacts 3/3/3/3/3/3" in text
     assert "It touches no wall from 1.00 m (1.7 x its full width) up." in text

@@ -11,14 +11,31 @@ from crawler_gym.evaluation import plots
 from crawler_gym.evaluation.metrics import EpisodeRecord
 
 
-def _rec(policy: str, family: str, success: bool, height_m: float | None = None, approach_deg: float | None = None) -> EpisodeRecord:
+def _rec(
+    policy: str, family: str, success: bool, height_m: float | None = None, approach_deg: float | None = None
+) -> EpisodeRecord:
     terrain = {} if height_m is None else {"height_m": height_m, "approach_deg": approach_deg}
     return EpisodeRecord(
-        policy=policy, env_id="CrawlerStep-v0", family=family, difficulty=0.5, level_seed=0, terrain=terrain,
-        success=success, termination_reason="goal" if success else "tipped_over", truncated=False,
-        progress=1.0 if success else 0.3, time_to_goal_s=None, max_abs_roll_rad=0.0, max_abs_pitch_rad=0.0,
-        flipper_collisions=0, energy_j=None, energy_source=None, episode_return=0.0, steps=1, duration_s=0.05,
-    )  # fmt: skip
+        policy=policy,
+        env_id="CrawlerStep-v0",
+        family=family,
+        difficulty=0.5,
+        level_seed=0,
+        terrain=terrain,
+        success=success,
+        termination_reason="goal" if success else "tipped_over",
+        truncated=False,
+        progress=1.0 if success else 0.3,
+        time_to_goal_s=None,
+        max_abs_roll_rad=0.0,
+        max_abs_pitch_rad=0.0,
+        flipper_collisions=0,
+        energy_j=None,
+        energy_source=None,
+        episode_return=0.0,
+        steps=1,
+        duration_s=0.05,
+    )
 
 
 def test_success_grid_counts() -> None:

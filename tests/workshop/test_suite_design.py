@@ -27,8 +27,13 @@ AXES = {  # family: {terrain parameter: its levels}
     "random_steps": {"max_height_m": (0.1, 0.2, 0.3), "fill_fraction": (0.5, 0.7, 0.9)},
     "corridor_turns": {"width_m": (0.7, 0.8, 1.0, 1.2), "num_turns": (1, 2), "turn_deg": (45.0, 90.0)},
 }
-ENV_IDS = {"step": "CrawlerStep-v0", "stairs": "CrawlerStairs-v0", "slope": "CrawlerSlope-v0",
-           "random_steps": "CrawlerRandomSteps-v0", "corridor_turns": "CrawlerCorridor-v0"}  # fmt: skip
+ENV_IDS = {
+    "step": "CrawlerStep-v0",
+    "stairs": "CrawlerStairs-v0",
+    "slope": "CrawlerSlope-v0",
+    "random_steps": "CrawlerRandomSteps-v0",
+    "corridor_turns": "CrawlerCorridor-v0",
+}
 # The one-letter prefixes of a cell name's values, by family.
 LABELS = {
     "stairs": {"r": "rise_m", "a": "approach_deg"},
@@ -77,7 +82,11 @@ def test_factorial_suites_are_full_grids_of_cells_with_the_designed_seeds(name: 
     assert Counter(entries[0].family for entries in cells.values()) == CELLS_PER_FAMILY
     for family, axes in AXES.items():
         grid = [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
-        terrains = [{k: v for k, v in entries[0].terrain.items() if k in axes} for entries in cells.values() if entries[0].family == family]
+        terrains = [
+            {k: v for k, v in entries[0].terrain.items() if k in axes}
+            for entries in cells.values()
+            if entries[0].family == family
+        ]
         assert len(grid) == CELLS_PER_FAMILY[family]
         assert sorted(map(json.dumps, terrains)) == sorted(map(json.dumps, grid)), family  # every combination once
     for cell, entries in cells.items():
@@ -85,7 +94,10 @@ def test_factorial_suites_are_full_grids_of_cells_with_the_designed_seeds(name: 
         family = entries[0].family
         assert {(e.family, e.env_id, e.difficulty) for e in entries} == {(family, ENV_IDS[family], 0.5)}
         assert len({json.dumps(e.terrain, sort_keys=True) for e in entries}) == 1  # a cell's levels differ only by seed
-        assert all(e.entry_id == f"{cell}-s{e.level_seed}" and not e.env_kwargs and e.max_episode_steps is None for e in entries)
+        assert all(
+            e.entry_id == f"{cell}-s{e.level_seed}" and not e.env_kwargs and e.max_episode_steps is None
+            for e in entries
+        )
     corridors = [e for e in suite.entries if e.family == "corridor_turns"]
     assert all(e.terrain["step_height_m"] == 0.0 for e in corridors)  # task (b): turning, no step inside
 
@@ -101,7 +113,9 @@ def test_seeds_follow_the_seed_rule_in_their_split(name: str) -> None:
         family = entries[0].family
         cell_index[cell] = per_family[family]
         per_family[family] += 1
-        expected = [base + 100_000 * FAMILY_ORDER.index(family) + 100 * cell_index[cell] + k for k in range(SEEDS_PER_CELL)]
+        expected = [
+            base + 100_000 * FAMILY_ORDER.index(family) + 100 * cell_index[cell] + k for k in range(SEEDS_PER_CELL)
+        ]
         assert [e.level_seed for e in entries] == expected, cell
         assert all(lo <= e.level_seed < hi for e in entries)
 
@@ -144,7 +158,12 @@ def test_robustness_levels_are_standard_levels_under_every_condition() -> None:
         (tag,) = [t for t in entry.tags if t.startswith("condition:")]
         condition = tag.split(":", 1)[1]
         base = standard[entry.level_seed]  # a standard level ...
-        assert (entry.env_id, entry.family, entry.difficulty, entry.terrain) == (base.env_id, base.family, base.difficulty, base.terrain)
+        assert (entry.env_id, entry.family, entry.difficulty, entry.terrain) == (
+            base.env_id,
+            base.family,
+            base.difficulty,
+            base.terrain,
+        )
         assert (entry.level_seed - 2**31) % 100 == 0  # seed k = 0 of its cell
         assert entry.cell == f"{base.cell}.{condition}"
         assert entry.env_kwargs == dict(ROBUSTNESS_CONDITIONS[conditions.index(condition)][1])

@@ -195,10 +195,11 @@ class BeltModel:
         such link's: per link, its frame origin's coordinate along the common x axis, relative to
         the first one's (constant: the links are one rigid body)."""
         fixed = [
-            link for link in self._belt_links
+            link
+            for link in self._belt_links
             if pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[JOINT_INFO_TYPE] == pybullet.JOINT_FIXED
             and pybullet.getJointInfo(robot_id, link, physicsClientId=cid)[JOINT_INFO_PARENT_INDEX] == -1
-        ]  # fmt: skip
+        ]
         if len(fixed) < 2:
             return {}
         states = pybullet.getLinkStates(robot_id, fixed, computeForwardKinematics=1, physicsClientId=cid)
@@ -259,14 +260,37 @@ class BeltModel:
         call this; the control step's substeps share it)."""
         p = self._params
         self._hot = (
-            self._robot, self._cid, self._side_table, self._link_bits, self._links_of_mask, self._derived_of_mask, self._kin,
-            self._run_offsets, self._pb_contacts, self._pb_link_states, self._pb_force, self._world_frame,
-            p.lateral_friction, p.friction - p.lateral_friction, p.static_friction,
-            self._edge_mu_static, self._edge_mu_kinetic, self._terrain_body, self._edges,
-            self._stick_k_per_n, self._stick_c_per_n, self._dt, self._match2, p.side_contact_cutoff,
-            self._speeds[0], self._speeds[1], self._braked[0], self._braked[1], self._run_pull_in,
+            self._robot,
+            self._cid,
+            self._side_table,
+            self._link_bits,
+            self._links_of_mask,
+            self._derived_of_mask,
+            self._kin,
+            self._run_offsets,
+            self._pb_contacts,
+            self._pb_link_states,
+            self._pb_force,
+            self._world_frame,
+            p.lateral_friction,
+            p.friction - p.lateral_friction,
+            p.static_friction,
+            self._edge_mu_static,
+            self._edge_mu_kinetic,
+            self._terrain_body,
+            self._edges,
+            self._stick_k_per_n,
+            self._stick_c_per_n,
+            self._dt,
+            self._match2,
+            p.side_contact_cutoff,
+            self._speeds[0],
+            self._speeds[1],
+            self._braked[0],
+            self._braked[1],
+            self._run_pull_in,
             p.max_force_n,
-        )  # fmt: skip
+        )
 
     def forget_contacts(self) -> None:
         """Drop every contact's deflection (the robot was placed anew)."""
@@ -280,9 +304,38 @@ class BeltModel:
         array operation costs about as much as the whole scalar update of a contact (the traction
         guide, "Cost").
         """
-        (robot, cid, side_table, link_bits, links_of_mask, derived_of_mask, kin, offsets, contacts, link_states, force, frame,
-         mu_l, mu_d, mu_s, edge_static, edge_kinetic, terrain, edges, k_per_n, c_per_n, dt, match2, cutoff,
-         speed0, speed1, braked0, braked1, pull_in, limit) = self._hot  # fmt: skip
+        (
+            robot,
+            cid,
+            side_table,
+            link_bits,
+            links_of_mask,
+            derived_of_mask,
+            kin,
+            offsets,
+            contacts,
+            link_states,
+            force,
+            frame,
+            mu_l,
+            mu_d,
+            mu_s,
+            edge_static,
+            edge_kinetic,
+            terrain,
+            edges,
+            k_per_n,
+            c_per_n,
+            dt,
+            match2,
+            cutoff,
+            speed0,
+            speed1,
+            braked0,
+            braked1,
+            pull_in,
+            limit,
+        ) = self._hot
         # One pass over Bullet's contacts: the belt links' ones, whether each lies on a terrain edge,
         # the links touching (as a bit mask) and per side the most along-belt friction its contacts
         # can give (mu_s N, the edge's mu_s on an edge), for the motor-limit test below.
@@ -320,8 +373,19 @@ class BeltModel:
             rx = 1.0 - 2.0 * (qy * qy + qz * qz)
             ry = 2.0 * (qx * qy + qw * qz)
             rz = 2.0 * (qx * qz - qw * qy)
-            kin[link] = (side_table[link + 1], vx - wy * cz + wz * cy, vy - wz * cx + wx * cz, vz - wx * cy + wy * cx,
-                         wx, wy, wz, rx, ry, rz, cx * rx + cy * ry + cz * rz + offsets[link])  # fmt: skip
+            kin[link] = (
+                side_table[link + 1],
+                vx - wy * cz + wz * cy,
+                vy - wz * cx + wx * cz,
+                vz - wx * cy + wy * cx,
+                wx,
+                wy,
+                wz,
+                rx,
+                ry,
+                rz,
+                cx * rx + cy * ry + cz * rz + offsets[link],
+            )
         for link, ref, side, shift in derived_of_mask[mask]:
             # rigid with `ref`: the same velocity field a + w x p and run axis, its run centre shifted
             _, ax, ay, az, wx, wy, wz, rx, ry, rz, centre = kin[ref]

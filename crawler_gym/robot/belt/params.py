@@ -36,7 +36,9 @@ class BeltParams:
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"BeltParams.{name} must be a finite number > 0, got {value!r}")
         if not self.brake_speed_threshold_mps >= 0:
-            raise ValueError(f"BeltParams.brake_speed_threshold_mps must be >= 0, got {self.brake_speed_threshold_mps!r}")
+            raise ValueError(
+                f"BeltParams.brake_speed_threshold_mps must be >= 0, got {self.brake_speed_threshold_mps!r}"
+            )
         if not 0 < self.side_contact_cutoff <= 1:
             raise ValueError(f"BeltParams.side_contact_cutoff must be in (0, 1], got {self.side_contact_cutoff!r}")
 

@@ -39,24 +39,45 @@ def min_width_m(spec: RobotSpec) -> float:
 
 _DEFAULT_MIN_W = min_width_m(DEFAULT_SPEC)
 PARAMS = (
-    Param("width_m", "m", f"free width between the walls, from spec.full_width_m + {WIDTH_MARGIN_M} "
-          f"({_DEFAULT_MIN_W:.3f} m for the default robot) to {MAX_WIDTH_M}",
-          low=round(_DEFAULT_MIN_W, 6), high=MAX_WIDTH_M, easy=MAX_WIDTH_M, hard=round(_DEFAULT_MIN_W, 6)),
+    Param(
+        "width_m",
+        "m",
+        f"free width between the walls, from spec.full_width_m + {WIDTH_MARGIN_M} "
+        f"({_DEFAULT_MIN_W:.3f} m for the default robot) to {MAX_WIDTH_M}",
+        low=round(_DEFAULT_MIN_W, 6),
+        high=MAX_WIDTH_M,
+        easy=MAX_WIDTH_M,
+        hard=round(_DEFAULT_MIN_W, 6),
+    ),
     Param("num_turns", "-", "number of turns", kind="int", low=0, high=3, easy=0, hard=3),
-    Param("turn_deg", "deg", "heading change at each turn (direction random)", low=30.0, high=90.0,
-          easy=30.0, hard=90.0),
-    Param("segment_length_m", "m", "centre-line length of each straight after a turn (lengthened when "
-          "the corners need it)", low=1.2, high=3.0, sample_range=(1.5, 2.0)),
-    Param("step_height_m", "m", "height of a step up inside the last straight (< 0.03 = none)",
-          low=0.0, high=0.20, easy=0.0, hard=0.20),
-    Param("wall_height_m", "m", "wall height above the floor beside it", low=0.5, high=1.5,
-          sample_range=(0.6, 0.6)),
+    Param(
+        "turn_deg", "deg", "heading change at each turn (direction random)", low=30.0, high=90.0, easy=30.0, hard=90.0
+    ),
+    Param(
+        "segment_length_m",
+        "m",
+        "centre-line length of each straight after a turn (lengthened when the corners need it)",
+        low=1.2,
+        high=3.0,
+        sample_range=(1.5, 2.0),
+    ),
+    Param(
+        "step_height_m",
+        "m",
+        "height of a step up inside the last straight (< 0.03 = none)",
+        low=0.0,
+        high=0.20,
+        easy=0.0,
+        hard=0.20,
+    ),
+    Param("wall_height_m", "m", "wall height above the floor beside it", low=0.5, high=1.5, sample_range=(0.6, 0.6)),
     START_DISTANCE,
 )
 
 
-def _finalize(values: dict[str, Any], overrides: Mapping[str, Any], rng: np.random.Generator,
-              spec: RobotSpec) -> dict[str, Any]:
+def _finalize(
+    values: dict[str, Any], overrides: Mapping[str, Any], rng: np.random.Generator, spec: RobotSpec
+) -> dict[str, Any]:
     lo = min_width_m(spec)
     if "width_m" not in overrides:
         # The table's range is for the default robot: map the sampled value onto this robot's range.
@@ -136,8 +157,9 @@ def _wall_boxes(face: np.ndarray, outward: float, turns: list[int], left: bool, 
         a, b = p - ext0 * d, q + ext1 * d
         centre = (a + b) / 2 + n * t / 2
         half_len = float(np.linalg.norm(b - a)) / 2
-        boxes.append(box_row((centre[0], centre[1], height / 2), (half_len, t / 2, height / 2),
-                             yaw_rad=math.atan2(d[1], d[0])))
+        boxes.append(
+            box_row((centre[0], centre[1], height / 2), (half_len, t / 2, height / 2), yaw_rad=math.atan2(d[1], d[0]))
+        )
     return boxes
 
 
@@ -186,8 +208,11 @@ def _build(params: dict[str, Any], rng: np.random.Generator, spec: RobotSpec) ->
     if step_h:
         s_end = float(np.linalg.norm(wall_line[-1] - course[-2]))
         mid = course[-2] + d_last * (step_s + s_end) / 2
-        boxes.append(box_row((mid[0], mid[1], step_h / 2), ((s_end - step_s) / 2, w / 2 + t / 2, step_h / 2),
-                             yaw_rad=headings[-1]))
+        boxes.append(
+            box_row(
+                (mid[0], mid[1], step_h / 2), ((s_end - step_s) / 2, w / 2 + t / 2, step_h / 2), yaw_rad=headings[-1]
+            )
+        )
         is_wall.append(False)
     corners = np.concatenate([_offset_polyline(wall_line, s * (w / 2 + t)) for s in (1, -1)])
     lo, hi = corners.min(axis=0) - 0.2, corners.max(axis=0) + 0.2

@@ -21,11 +21,14 @@ from crawler_gym.terrain.params import Param
 MIXABLE = ("step", "random_steps", "slope", "stairs", "corridor")
 DEFAULT_PROPORTIONS = {name: 1.0 for name in MIXABLE}
 PARAMS = (
-    Param("proportions", "-", f"relative weight of each family among {list(MIXABLE)} (missing = 0)",
-          kind="dict", default=DEFAULT_PROPORTIONS),
-) + tuple(
-    Param(name, "-", f"overrides for {name} when it is drawn", kind="dict", default={}) for name in MIXABLE
-)
+    Param(
+        "proportions",
+        "-",
+        f"relative weight of each family among {list(MIXABLE)} (missing = 0)",
+        kind="dict",
+        default=DEFAULT_PROPORTIONS,
+    ),
+) + tuple(Param(name, "-", f"overrides for {name} when it is drawn", kind="dict", default={}) for name in MIXABLE)
 
 
 def check_proportions(proportions: Mapping[str, Any]) -> dict[str, float]:
@@ -34,8 +37,12 @@ def check_proportions(proportions: Mapping[str, Any]) -> dict[str, float]:
         raise ValueError(f"mixed.proportions: unknown family {unknown}; allowed: {list(MIXABLE)}")
     out: dict[str, float] = {}
     for name, weight in proportions.items():
-        if isinstance(weight, bool) or not isinstance(weight, (int, float, np.integer, np.floating)) \
-                or not math.isfinite(float(weight)) or float(weight) < 0:
+        if (
+            isinstance(weight, bool)
+            or not isinstance(weight, (int, float, np.integer, np.floating))
+            or not math.isfinite(float(weight))
+            or float(weight) < 0
+        ):
             raise ValueError(f"mixed.proportions[{name!r}]={weight!r} must be a finite number >= 0")
         out[name] = float(weight)
     if sum(out.values()) <= 0:
@@ -49,8 +56,9 @@ def draw_family(proportions: Mapping[str, float], rng: np.random.Generator) -> s
     return names[int(rng.choice(len(names), p=weights / weights.sum()))]
 
 
-def _finalize(values: dict[str, Any], overrides: Mapping[str, Any], rng: np.random.Generator,
-              spec: RobotSpec) -> dict[str, Any]:
+def _finalize(
+    values: dict[str, Any], overrides: Mapping[str, Any], rng: np.random.Generator, spec: RobotSpec
+) -> dict[str, Any]:
     values["proportions"] = check_proportions(values["proportions"])
     for name, family in _families().items():
         table = {p.name: p for p in family.params}

@@ -22,15 +22,23 @@ from crawler_gym.terrain.params import Param
 BURY_M = 0.1  # the ramp's top face starts this far below ground so its lower end stays hidden
 PARAMS = (
     Param("incline_deg", "deg", "inclination of the ramp", low=0.0, high=35.0, easy=0.0, hard=35.0),
-    Param("approach_deg", "deg", "angle between the heading and the ramp's fall line, 0 = straight up it",
-          low=0.0, high=80.0, easy=0.0, hard=80.0),
+    Param(
+        "approach_deg",
+        "deg",
+        "angle between the heading and the ramp's fall line, 0 = straight up it",
+        low=0.0,
+        high=80.0,
+        easy=0.0,
+        hard=80.0,
+    ),
     SIDE,
     START_DISTANCE,
 )
 
 
-def ramp_box(foot_xy: tuple[float, float], normal_rad: float, incline_rad: float,
-             cover: tuple[float, float, float, float]) -> np.ndarray:
+def ramp_box(
+    foot_xy: tuple[float, float], normal_rad: float, incline_rad: float, cover: tuple[float, float, float, float]
+) -> np.ndarray:
     """A tilted box whose top face is the plane through the foot line rising along the normal.
 
     Thick enough that its underside stays below ground over ``cover``, and wide enough to span it.

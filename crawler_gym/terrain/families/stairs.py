@@ -26,19 +26,33 @@ from crawler_gym.terrain.params import Param
 MAX_PITCH_DEG = 35.0  # the slope family's top incline, below the friction angle atan(mu)
 PARAMS = (
     Param("rise_m", "m", "height of each step", low=0.10, high=0.22, easy=0.10, hard=0.22),
-    Param("run_m", "m", "depth of each tread (sampled runs are lengthened to keep the pitch <= 35 deg)",
-          low=0.25, high=0.50, easy=0.50, hard=0.25),
+    Param(
+        "run_m",
+        "m",
+        "depth of each tread (sampled runs are lengthened to keep the pitch <= 35 deg)",
+        low=0.25,
+        high=0.50,
+        easy=0.50,
+        hard=0.25,
+    ),
     Param("num_steps", "-", "number of steps", kind="int", low=2, high=8, easy=2, hard=8),
     Param("direction", "-", "up or down the flight", kind="choice", choices=("up", "down")),
     START_DISTANCE,
-    Param("approach_deg", "deg", "angle between the heading and the flight's fall line, 0 = head-on",
-          low=0.0, high=45.0, sample_range=(0.0, 0.0)),
+    Param(
+        "approach_deg",
+        "deg",
+        "angle between the heading and the flight's fall line, 0 = head-on",
+        low=0.0,
+        high=45.0,
+        sample_range=(0.0, 0.0),
+    ),
     SIDE,
 )
 
 
-def _finalize(values: dict[str, Any], overrides: Mapping[str, Any], rng: np.random.Generator,
-              spec: RobotSpec) -> dict[str, Any]:
+def _finalize(
+    values: dict[str, Any], overrides: Mapping[str, Any], rng: np.random.Generator, spec: RobotSpec
+) -> dict[str, Any]:
     if "run_m" not in overrides:
         limit = math.tan(math.radians(min(MAX_PITCH_DEG, max_incline_deg(spec))))
         values["run_m"] = float(min(0.50, max(values["run_m"], values["rise_m"] / limit)))
@@ -86,9 +100,13 @@ def _build_oblique(params: dict[str, Any], spec: RobotSpec) -> Layout:
         start_z = 0.0
     else:  # the landing behind riser 0, then tread k behind riser k + 1, each one rise lower
         boxes = [half_plane_box(edges[0], first.normal_rad + np.pi, 0.0, n * rise, cover)]
-        boxes += [half_plane_box(edges[k + 1], first.normal_rad + np.pi, 0.0, (n - 1 - k) * rise, cover) for k in range(n - 1)]
+        boxes += [
+            half_plane_box(edges[k + 1], first.normal_rad + np.pi, 0.0, (n - 1 - k) * rise, cover) for k in range(n - 1)
+        ]
         start_z = n * rise
-    return Layout(boxes=boxes, is_wall=[False] * len(boxes), course_xy_m=course, bounds_xy_m=bounds, start_ground_z_m=start_z)
+    return Layout(
+        boxes=boxes, is_wall=[False] * len(boxes), course_xy_m=course, bounds_xy_m=bounds, start_ground_z_m=start_z
+    )
 
 
 def _box(x0: float, x1: float, y0: float, y1: float, top: float) -> np.ndarray:

@@ -19,20 +19,41 @@ from crawler_gym.terrain.params import Param
 
 MIN_HEIGHT_M = 0.05
 PARAMS = (
-    Param("height_m", "m", "step height, positive up, negative down; |height| in [0.05, 0.40] "
-          "(difficulty sets |height|; the sign is down with probability down_fraction)",
-          low=-0.40, high=0.40, easy=0.05, hard=0.40),
-    Param("approach_deg", "deg", "angle between the robot's heading and the step's normal, 0 = head-on",
-          low=0.0, high=75.0, easy=0.0, hard=75.0),
+    Param(
+        "height_m",
+        "m",
+        "step height, positive up, negative down; |height| in [0.05, 0.40] "
+        "(difficulty sets |height|; the sign is down with probability down_fraction)",
+        low=-0.40,
+        high=0.40,
+        easy=0.05,
+        hard=0.40,
+    ),
+    Param(
+        "approach_deg",
+        "deg",
+        "angle between the robot's heading and the step's normal, 0 = head-on",
+        low=0.0,
+        high=75.0,
+        easy=0.0,
+        hard=75.0,
+    ),
     SIDE,
-    Param("down_fraction", "-", "probability that a sampled step goes down (ignored when height_m is given)",
-          low=0.0, high=1.0, sample_range=(0.5, 0.5)),
+    Param(
+        "down_fraction",
+        "-",
+        "probability that a sampled step goes down (ignored when height_m is given)",
+        low=0.0,
+        high=1.0,
+        sample_range=(0.5, 0.5),
+    ),
     START_DISTANCE,
 )
 
 
-def _finalize(values: dict[str, Any], overrides: Mapping[str, Any], rng: np.random.Generator,
-              spec: RobotSpec) -> dict[str, Any]:
+def _finalize(
+    values: dict[str, Any], overrides: Mapping[str, Any], rng: np.random.Generator, spec: RobotSpec
+) -> dict[str, Any]:
     coin = float(rng.uniform())  # always drawn: overriding height_m must not shift later draws
     if "height_m" not in overrides and coin < values["down_fraction"]:
         values["height_m"] = -values["height_m"]
