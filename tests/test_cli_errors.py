@@ -124,13 +124,13 @@ def test_train_mistakes(
 
 
 def test_leaderboard_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    _fails(capsys, ["leaderboard", "--results-dir", str(tmp_path / "nothing")], "nothing")
+    _fails(capsys, ["leaderboard", str(tmp_path / "nothing")], "nothing")
     (tmp_path / "results").mkdir()
     (tmp_path / "results" / "broken.json").write_text("{")
-    _fails(capsys, ["leaderboard", "--results-dir", str(tmp_path / "results")], "broken.json")
+    _fails(capsys, ["leaderboard", str(tmp_path / "results")], "broken.json")
 
 
-@pytest.mark.parametrize("command", ["bench", "paper"])
+@pytest.mark.parametrize("command", ["bench", "suites"])
 def test_argument_mistakes_of_every_subcommand(command: str, capsys: pytest.CaptureFixture[str]) -> None:
     _fails(capsys, [command, "--no-such-option"], "--no-such-option")
 

@@ -153,8 +153,11 @@ def test_eval_then_leaderboard(tmp_path: Path, capsys: pytest.CaptureFixture[str
     capsys.readouterr()
     assert cli_leaderboard.run(_parse(cli_leaderboard, [files[0], str(results)])) == 0  # a file given twice: one row
     assert capsys.readouterr().out == out
-    copy = tmp_path / "copy__fakecli.json"
-    copy.write_text(Path(files[0]).read_text())
+    elsewhere = tmp_path / "elsewhere"  # a copy of the same row (its header and its episodes) in another folder
+    elsewhere.mkdir()
+    for stored in results.glob("level__fakecli.*"):
+        (elsewhere / stored.name).write_bytes(stored.read_bytes())
+    copy = elsewhere / "level__fakecli.json"
     with pytest.raises(ValueError, match="both hold policy 'level' on suite 'fakecli'"):
         cli_leaderboard.run(_parse(cli_leaderboard, [str(copy), str(results)]))
 

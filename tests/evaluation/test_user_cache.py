@@ -71,6 +71,6 @@ def test_eval_from_an_empty_folder_writes_only_its_out_and_caches_in_the_user_ca
     ]
     result = subprocess.run(argv, check=False, cwd=work, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
-    assert _files(work) == ["out/geometric__tiny.json"]
+    assert _files(work) == ["out/geometric__tiny.episodes.jsonl.xz", "out/geometric__tiny.json"]
     cached = _files(home / ".cache" / "crawler_gym" / "episodes")
     assert len(cached) == 1 and cached[0].startswith("geometric/code-") and cached[0].endswith("__r0.json")

@@ -176,15 +176,8 @@ def test_the_card_repeats_the_update_threads_of_a_run():
     from crawler_gym.training import cli
     from train.cards import _train_command
 
-    a = {
-        "algo": "sac",
-        "env_id": "CrawlerMixed-v0",
-        "action_mode": "absolute",
-        "seed": 2,
-        "timesteps": 300000,
-        "eval_freq": 50000,
-        "eval_episodes": 10,
-    }
+    a = {"algo": "sac", "env_id": "CrawlerMixed-v0", "action_mode": "absolute", "seed": 2, "timesteps": 300000,
+         "eval_freq": 50000, "eval_episodes": 10}  # fmt: skip
     assert "--update-threads" not in _train_command(a) + _train_command({**a, "update_threads": 1})
     parser = argparse.ArgumentParser()
     cli.add_arguments(parser)
@@ -199,20 +192,17 @@ def test_the_cards_commands_run_from_the_repository_wherever_the_training_ran(mo
     from train.cards import _train_command
 
     monkeypatch.chdir(tmp_path)
-    a = {
-        "algo": "ppo",
-        "env_id": "CrawlerMixed-v0",
-        "action_mode": "residual",
-        "seed": 2,
-        "timesteps": 300000,
-        "eval_freq": 50000,
-        "eval_episodes": 10,
-        "config_path": "/elsewhere/frozen/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml",
-        "run_dir": str(tmp_path / "runs" / "v2" / "s2"),
-        "resume": str(tmp_path / "runs" / "v2" / "s2" / "checkpoints" / "m.zip"),
-    }
+    a = {"algo": "ppo", "env_id": "CrawlerMixed-v0", "action_mode": "residual", "seed": 2, "timesteps": 300000,
+         "eval_freq": 50000, "eval_episodes": 10,
+         "config_path": "/elsewhere/frozen/crawler_gym/data/train/experiments/ppo-residual-small-scale.yml",
+         "run_dir": str(tmp_path / "runs" / "v2" / "s2"), "resume": str(tmp_path / "runs" / "v2" / "s2" / "checkpoints" / "m.zip")}  # fmt: skip
     command = _train_command(a)
-    assert "--config crawler_gym/data/train/experiments/ppo-residual-small-scale.yml " in command
+    # recorded before the experiment configs moved out of the package: shown where they are now
+    assert "--config train/experiments/ppo-residual-small-scale.yml " in command
+    moved = {**a, "config_path": "/elsewhere/frozen/train/experiments/ppo-residual-small-scale.yml"}
+    assert "--config train/experiments/ppo-residual-small-scale.yml " in _train_command(moved)
+    default = {**a, "config_path": "/elsewhere/frozen/crawler_gym/data/train/ppo.yml"}
+    assert "--config crawler_gym/data/train/ppo.yml " in _train_command(default)
     assert command.endswith("--run-dir runs/v2/s2 --resume runs/v2/s2/checkpoints/m.zip")
     assert "--run-dir /outside/run" in _train_command(
         {**a, "run_dir": "/outside/run", "resume": None}
