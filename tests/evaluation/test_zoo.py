@@ -4,7 +4,6 @@ crawler-gym train run folders, through evaluate() and `crawler-gym eval`."""
 from __future__ import annotations
 
 import argparse
-import os
 import pickle
 import shutil
 import subprocess
@@ -22,6 +21,7 @@ from crawler_gym.evaluation.protocol import evaluate
 from crawler_gym.evaluation.results import read_stored
 from crawler_gym.training.config import DEFAULT_CONFIG_DIR
 from tests.fakes import QUALIFIED_FAKE_ENV_ID
+from tests.paths import with_repo_on_path
 
 pytestmark = pytest.mark.slow  # one rl-zoo training (~5 s) and SB3 models (torch)
 
@@ -86,7 +86,7 @@ def zoo_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
         text=True,
         timeout=600,
         cwd=root,
-        env={**os.environ, "OMP_NUM_THREADS": "1"},
+        env={**with_repo_on_path(), "OMP_NUM_THREADS": "1"},
     )
     assert result.returncode == 0, result.stderr[-3000:]
     model = root / "logs" / "ppo" / "FakeCrawler-v0_1" / "FakeCrawler-v0.zip"
