@@ -15,7 +15,7 @@ _SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "eval": ("crawler_gym.evaluation.cli_eval", "score a policy on a suite of held-out levels"),
     "train": (
         "crawler_gym.training.cli",
-        "train a PPO or SAC agent (hyperparameters: crawler_gym/data/train/<algo>.yml)",
+        "train a PPO or SAC agent (hyperparameters: crawler-gym config <algo>)",
     ),
     "config": ("crawler_gym.training.cli_config", "print a built-in training config's path, or write a copy to edit"),
     "bench": ("crawler_gym.bench", "measure the speed of the physics, terrain, envs and controller"),

@@ -27,8 +27,9 @@ def test_no_package_attribute_shadows_its_submodule() -> None:
     shadowed = []
     for name in MODULE_NAMES:
         parent, _, leaf = name.rpartition(".")
-        bound = getattr(importlib.import_module(parent), leaf)
-        if bound is not importlib.import_module(name):
+        module = importlib.import_module(name)  # first: a fresh process binds the attribute only on import
+        bound = getattr(importlib.import_module(parent), leaf, None)
+        if bound is not module:
             shadowed.append(f"{parent}.{leaf} is {bound!r}, not the module")
     assert not shadowed, shadowed
 
