@@ -65,7 +65,6 @@ import lzma
 import os
 import re
 import subprocess
-import tempfile
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -118,30 +117,18 @@ def episodes_path(header: str | Path) -> Path:
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` so that a reader sees the old file or the new one, never half of one.
-
-    The text goes to a temporary file of a name no other writer uses, in the same folder (a rename
-    across file systems is not atomic), which then replaces ``path``. Concurrent writers of one
-    path each finish; the last rename wins.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as out:
-            out.write(text)
-        _publish(tmp_name, path)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
-    return path
+    """Write ``text`` (UTF-8) as :func:`atomic_write_bytes` writes bytes."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` as :func:`atomic_write_text` writes text, the new file's mode from the umask.
+    """Write ``data`` so that a reader sees the old file or the new one, never half of one.
 
-    The temporary file is created by ``os.open`` with mode 0o666, which the umask trims as for any
-    file a user creates (``tempfile.mkstemp`` would make it 0600, unreadable by a colleague or CI).
+    The data goes to a temporary file of a name no other writer uses, in the same folder (a rename
+    across file systems is not atomic), which then replaces ``path``; concurrent writers of one path
+    each finish, the last rename wins. The temporary file is created by ``os.open`` with mode 0o666,
+    which the umask trims as for any file a user creates (``tempfile.mkstemp`` would make it 0600,
+    unreadable by a CI user or a colleague sharing the folder).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -155,29 +142,6 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
         tmp.unlink(missing_ok=True)
         raise
     return path
-
-
-def _publish(tmp_path: str | Path, path: str | Path) -> None:
-    """Rename a finished temporary file onto ``path`` with the mode ``open()`` would have given it.
-
-    Why: ``mkstemp`` creates its file 0600, so a results or cache file would be unreadable by a CI
-    user or a colleague sharing the folder; ``0o666 & ~umask`` is what a plain ``open(path, "w")`` makes.
-    """
-    os.chmod(tmp_path, 0o666 & ~_umask())
-    os.replace(tmp_path, path)
-
-
-def _umask() -> int:
-    """The process's umask. Linux reports it in /proc; elsewhere ``os.umask`` must set one to read it."""
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("Umask:"):
-                return int(line.split()[1], 8)
-    except (OSError, ValueError, IndexError):
-        pass
-    mask = os.umask(0o077)  # the briefest restrictive one, not 0, should a thread create a file meanwhile
-    os.umask(mask)
-    return mask
 
 
 def git_commit(repo_dir: str | Path | None = None) -> str:

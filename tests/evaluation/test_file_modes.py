@@ -26,9 +26,9 @@ def test_atomic_write_text_honours_the_umask(tmp_path, umask, mask, mode):
     assert [p.name for p in path.parent.iterdir()] == ["results.json"]  # no temporary file left
 
 
-def test_the_umask_is_read_without_changing_it(umask):
+def test_writing_leaves_the_umask_as_it_was(tmp_path, umask):
     umask(0o027)
-    assert results._umask() == 0o027
+    results.atomic_write_text(tmp_path / "results.json", "{}")
     assert os.umask(0o027) == 0o027  # still set
 
 
