@@ -171,6 +171,39 @@ def level_policy(env: gym.Env) -> ConstantPolicy:
     return ConstantPolicy(np.zeros(env.action_space.shape, dtype=np.float32))
 
 
+# Three test-split levels of the fake env whose outcomes the protocol tests compute by hand: a
+# 0.10 m step (level flippers climb it), a 0.30 m one (only raised ones do) and a 0.20 m one cut
+# by the entry's own 30-step limit.
+FAKE_LEVEL_SEED = 2**31 + 11
+FAKE_SUITE_ENTRIES: tuple[dict[str, Any], ...] = (
+    {
+        "id": "low",
+        "env_id": QUALIFIED_FAKE_ENV_ID,
+        "family": "step",
+        "difficulty": 0.2,
+        "level_seed": FAKE_LEVEL_SEED,
+        "terrain": {"height_m": 0.10, "approach_deg": 30.0},
+    },
+    {
+        "id": "high",
+        "env_id": QUALIFIED_FAKE_ENV_ID,
+        "family": "step",
+        "difficulty": 0.8,
+        "level_seed": FAKE_LEVEL_SEED + 1,
+        "terrain": {"height_m": 0.30, "approach_deg": 0.0},
+    },
+    {
+        "id": "short",
+        "env_id": QUALIFIED_FAKE_ENV_ID,
+        "family": "step",
+        "difficulty": 0.5,
+        "level_seed": FAKE_LEVEL_SEED + 2,
+        "terrain": {"height_m": 0.20, "approach_deg": 60.0},
+        "max_episode_steps": 30,
+    },
+)
+
+
 def register_fake_env() -> None:
     """Register ``FakeCrawler-v0`` (idempotent)."""
     if FAKE_ENV_ID not in gym.registry:

@@ -21,42 +21,15 @@ from crawler_gym.evaluation.protocol import (
     sb3_algorithm,
 )
 from crawler_gym.evaluation.suites import parse_suite
-from tests.fakes import QUALIFIED_FAKE_ENV_ID, FakeCrawlerEnv
+from tests.fakes import FAKE_LEVEL_SEED, FAKE_SUITE_ENTRIES, QUALIFIED_FAKE_ENV_ID, FakeCrawlerEnv
 
 LEVEL = "tests.fakes:level_policy"
 RAISE = "tests.fakes:raise_front_policy"
-SEED = 2**31 + 11
+SEED = FAKE_LEVEL_SEED
 
 
 def _suite(**extra: Any):
-    entries = [
-        {
-            "id": "low",
-            "env_id": QUALIFIED_FAKE_ENV_ID,
-            "family": "step",
-            "difficulty": 0.2,
-            "level_seed": SEED,
-            "terrain": {"height_m": 0.10, "approach_deg": 30.0},
-        },
-        {
-            "id": "high",
-            "env_id": QUALIFIED_FAKE_ENV_ID,
-            "family": "step",
-            "difficulty": 0.8,
-            "level_seed": SEED + 1,
-            "terrain": {"height_m": 0.30, "approach_deg": 0.0},
-        },
-        {
-            "id": "short",
-            "env_id": QUALIFIED_FAKE_ENV_ID,
-            "family": "step",
-            "difficulty": 0.5,
-            "level_seed": SEED + 2,
-            "terrain": {"height_m": 0.20, "approach_deg": 60.0},
-            "max_episode_steps": 30,
-        },
-    ]
-    return parse_suite({"name": "fake", "split": "test", "entries": entries, **extra})
+    return parse_suite({"name": "fake", "split": "test", "entries": list(FAKE_SUITE_ENTRIES), **extra})
 
 
 def test_level_policy_hand_computed() -> None:

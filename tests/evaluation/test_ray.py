@@ -20,41 +20,14 @@ from crawler_gym.evaluation.backends import RAY_TASK_RETRIES, BackendError, RayB
 from crawler_gym.evaluation.leaderboard import read_results
 from crawler_gym.evaluation.protocol import EvaluationError, PolicyError, evaluate
 from crawler_gym.evaluation.suites import load_suite, parse_suite
-from tests.fakes import QUALIFIED_FAKE_ENV_ID
+from tests.fakes import FAKE_SUITE_ENTRIES
 
 ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.slow  # starts Ray (~7 s) and Ray workers (~1.5 s each): ~40 s in all on 2 busy cores
 
 LEVEL = "tests.fakes:level_policy"
 RAISE = "tests.fakes:raise_front_policy"
-SEED = 2**31 + 11
-ENTRIES = [
-    {
-        "id": "low",
-        "env_id": QUALIFIED_FAKE_ENV_ID,
-        "family": "step",
-        "difficulty": 0.2,
-        "level_seed": SEED,
-        "terrain": {"height_m": 0.10, "approach_deg": 30.0},
-    },
-    {
-        "id": "high",
-        "env_id": QUALIFIED_FAKE_ENV_ID,
-        "family": "step",
-        "difficulty": 0.8,
-        "level_seed": SEED + 1,
-        "terrain": {"height_m": 0.30, "approach_deg": 0.0},
-    },
-    {
-        "id": "short",
-        "env_id": QUALIFIED_FAKE_ENV_ID,
-        "family": "step",
-        "difficulty": 0.5,
-        "level_seed": SEED + 2,
-        "terrain": {"height_m": 0.20, "approach_deg": 60.0},
-        "max_episode_steps": 30,
-    },
-]
+ENTRIES = list(FAKE_SUITE_ENTRIES)
 # Policies that kill the Ray worker running them, as a crashed process or a lost node does. The
 # module lives in a folder only this module's Ray workers have on their path.
 DYING_POLICIES = '''
