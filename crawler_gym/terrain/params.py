@@ -150,13 +150,27 @@ def resolve_params(
     Every parameter is drawn (even when overridden) so that overriding one parameter leaves the
     random stream, and therefore the others, unchanged.
     """
+    checked = validate_overrides(family, table, overrides)
+    values: dict[str, Any] = {}
+    for p in table:
+        sampled = p.sample(rng, difficulty)
+        values[p.name] = checked[p.name] if p.name in checked else sampled
+    return values
+
+
+def validate_overrides(
+    family: str, table: Sequence[Param], overrides: Mapping[str, Any] | None, one_line: bool = False
+) -> dict[str, Any]:
+    """``overrides`` checked against ``table`` (in its order): an unknown name or a value out of its
+    range raises ValueError naming it and what is allowed; returns the validated values.
+
+    An unknown name is answered with the family's whole parameter table, or with the allowed names
+    alone when ``one_line`` (a suite file's error names its entry on one line).
+    """
     by_name = {p.name: p for p in table}
     overrides = dict(overrides or {})
     unknown = sorted(set(overrides) - set(by_name))
     if unknown:
-        raise ValueError(f"unknown {family} parameter(s) {unknown}; allowed:\n{format_table(family, table)}")
-    values: dict[str, Any] = {}
-    for p in table:
-        sampled = p.sample(rng, difficulty)
-        values[p.name] = p.validate(overrides[p.name], family) if p.name in overrides else sampled
-    return values
+        allowed = f" {list(by_name)}" if one_line else "\n" + format_table(family, table)
+        raise ValueError(f"unknown {family} parameter(s) {unknown}; allowed:{allowed}")
+    return {p.name: p.validate(overrides[p.name], family) for p in table if p.name in overrides}

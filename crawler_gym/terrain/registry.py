@@ -12,7 +12,7 @@ from crawler_gym.terrain.common import map_extent
 from crawler_gym.terrain.elevation import DEFAULT_RESOLUTION_M, rasterise_boxes
 from crawler_gym.terrain.families.base import Family
 from crawler_gym.terrain.families.mixed import MIXABLE, check_proportions, draw_family
-from crawler_gym.terrain.params import Param, check_difficulty, resolve_params
+from crawler_gym.terrain.params import Param, check_difficulty, resolve_params, validate_overrides
 from crawler_gym.terrain.seeds import sample_level_seed, split_of
 from crawler_gym.terrain.terrain import Terrain
 
@@ -106,11 +106,7 @@ def check_overrides(family: str, overrides: Mapping[str, Any]) -> dict[str, Any]
     :func:`generate_terrain`; this check is cheap enough for every entry of a suite at load.
     """
     fam = get_family(family)
-    by_name = {p.name: p for p in fam.params}
-    unknown = sorted(set(overrides) - set(by_name))
-    if unknown:
-        raise ValueError(f"unknown {fam.name} parameter(s) {unknown}; allowed: {list(by_name)}")
-    checked = {name: by_name[name].validate(value, fam.name) for name, value in overrides.items()}
+    checked = validate_overrides(fam.name, fam.params, overrides, one_line=True)
     if fam.name == "mixed":
         if "proportions" in checked:
             check_proportions(checked["proportions"])
