@@ -8,11 +8,15 @@ controller's angles (``residual``) and, with ``control="full"``, standing still.
 
 from __future__ import annotations
 
+import functools
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from crawler_gym.contract import ACTION_MODES, CONTROL_MODES, DEFAULT_RESIDUAL_SCALE
+from crawler_gym.floats import clip
 from crawler_gym.robot.spec import RobotSpec
 
 
@@ -42,43 +46,69 @@ class ActionMapper:
     def size(self) -> int:
         return 4 if self.control == "flippers" else 6
 
-    @property
+    @functools.cached_property
     def half_range_rad(self) -> float:
         return 0.5 * (self.spec.flipper_max_rad - self.spec.flipper_min_rad)
 
-    @property
+    @functools.cached_property
     def max_delta_rad(self) -> float:
         """The most a flipper can move in one control period at its speed limit."""
         return self.spec.flipper_max_speed_radps * self.control_dt_s
 
+    @functools.cached_property
+    def _joint_range(self) -> tuple[float, float, float]:
+        """(lowest, centre, highest) flipper angle (rad)."""
+        low, high = self.spec.flipper_min_rad, self.spec.flipper_max_rad
+        return low, 0.5 * (high + low), high
+
     def validate(self, action: np.ndarray) -> np.ndarray:
         """Shape-check, reject NaN/inf (naming the index), clip to [-1, 1]; returns float64."""
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (self.size,):
-            raise ValueError(f"action must have shape ({self.size},), got {a.shape}")
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
+        return np.array(self.clipped(action))
+
+    def clipped(self, action: np.ndarray) -> list[float]:
+        """:meth:`validate`'s values as a list of floats (what the env's step computes with)."""
+        if type(action) is np.ndarray and action.dtype.char in "fd" and action.shape == (self.size,):
+            values = action.tolist()  # exact: a float32 becomes the float64 of the same value
+        else:
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != (self.size,):
+                raise ValueError(f"action must have shape ({self.size},), got {a.shape}")
+            values = a.tolist()
+        if not all(map(math.isfinite, values)):
+            a = np.asarray(values, dtype=np.float64)
+            bad = np.flatnonzero(~np.isfinite(a))
             raise ValueError(
                 f"action has non-finite value {a[bad[0]]!r} at index {int(bad[0])}; "
                 "actions must be finite floats in [-1, 1] (values outside are clipped)"
             )
-        return np.clip(a, -1.0, 1.0)
+        return [clip(v, -1.0, 1.0) for v in values]
 
     def flipper_targets(
         self, action: np.ndarray, previous_targets_rad: np.ndarray, reference_rad: np.ndarray | None
     ) -> np.ndarray:
         """Flipper joint targets (rad) for a validated action."""
-        flippers = action[:4]
+        reference = None if reference_rad is None else np.asarray(reference_rad, dtype=np.float64).tolist()
+        previous = np.asarray(previous_targets_rad, dtype=np.float64).tolist()
+        return np.array(self.flipper_target_values(np.asarray(action).tolist(), previous, reference))
+
+    def flipper_target_values(
+        self, action: Sequence[float], previous_targets_rad: Sequence[float], reference_rad: Sequence[float] | None
+    ) -> list[float]:
+        """:meth:`flipper_targets` on floats: a validated action's first four values, the previous
+        targets and the reference's angles (rad) as sequences of floats; returns a list."""
+        low, centre, high = self._joint_range
         if self.action_mode == "absolute":
-            centre = 0.5 * (self.spec.flipper_max_rad + self.spec.flipper_min_rad)
-            targets = centre + flippers * self.half_range_rad
+            half = self.half_range_rad
+            targets = [centre + f * half for f in action[:4]]
         elif self.action_mode == "delta":
-            targets = previous_targets_rad + flippers * self.max_delta_rad
+            step = self.max_delta_rad
+            targets = [p + f * step for p, f in zip(previous_targets_rad, action[:4])]
         else:
             if reference_rad is None:
                 raise RuntimeError("residual action mode needs the reference controller's angles")
-            targets = reference_rad + self.residual_scale * self.half_range_rad * flippers
-        return np.clip(targets, self.spec.flipper_min_rad, self.spec.flipper_max_rad)
+            scale = self.residual_scale * self.half_range_rad
+            targets = [r + scale * f for r, f in zip(reference_rad, action[:4])]
+        return [clip(t, low, high) for t in targets]
 
     def drive(self, action: np.ndarray, task_command: tuple[float, float]) -> tuple[float, float]:
         """(v_mps, omega_radps): the task's command, or the policy's with ``control="full"``."""

@@ -32,7 +32,7 @@ from crawler_gym.envs.actions import ActionMapper
 from crawler_gym.envs.command import PathFollower
 from crawler_gym.envs.costs import EpisodeCosts
 from crawler_gym.envs.episode_guard import BEFORE_FIRST_RESET, reset_needed
-from crawler_gym.envs.observation import PROPRIO_HIGH, base_frame_velocity, observation_space
+from crawler_gym.envs.observation import PROPRIO_HIGH, observation_space
 from crawler_gym.envs.randomization import DomainRandomization
 from crawler_gym.envs.reward import RewardWeights, reward_terms, zero_terms
 from crawler_gym.envs.termination import (
@@ -43,11 +43,13 @@ from crawler_gym.envs.termination import (
     tilt_rad,
     time_budget_s,
 )
+from crawler_gym.floats import clip
 from crawler_gym.robot.drive import YawRateLoop, heading_rate_radps
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 
 SETTLE_TIME_S = 0.25  # let the robot come to rest on its tracks before the first observation
 MAP_NOISE_STREAM = 0x6D6170  # seeds the map's noise with the level seed (see CrawlerEnv.level_map)
+_PROPRIO_BOUNDS = [(-high, high) for high in PROPRIO_HIGH.astype(np.float64).tolist()]  # as floats, for the step
 
 
 class CrawlerEnv(gym.Env, EzPickle):
@@ -157,7 +159,8 @@ class CrawlerEnv(gym.Env, EzPickle):
 
         self.grid = PatchGrid()
         cells = self.grid.cell_centres_base()
-        self._patch_xs, self._patch_ys = cells[:, 0, 0], cells[0, :, 1]
+        self._patch_xs, self._patch_ys = cells[:, 0, 0].copy(), cells[0, :, 1].copy()  # contiguous, for the kernel
+        self._raw_heights = np.empty(self.grid.shape, np.float32)
         self.observation_space = observation_space(self.grid)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.actions.size,), dtype=np.float32)
         self._follower = PathFollower()
@@ -209,6 +212,8 @@ class CrawlerEnv(gym.Env, EzPickle):
         self.terrain = terrain
         self._episode_difficulty = float(difficulty)
         self._course_length_m = self.terrain.course_length_m
+        self._terrain_info = {"family": self.terrain.family, **self.terrain.params}  # info's, copied each step
+        self._level_seed = int(self.terrain.level_seed)
 
         sim = self._simulation()
         if self.randomization is not None:  # off: np_random draws nothing here
@@ -217,7 +222,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         sim.load_terrain(self.terrain.boxes, self.terrain.is_wall)
         start_xy = np.asarray(self.terrain.start_xy_m, dtype=np.float64)
         body_z = self.terrain.start_ground_z_m + self.robot_spec.pulley_radius_m + 0.005
-        self._targets = np.zeros(4)
+        self._targets = [0.0, 0.0, 0.0, 0.0]  # floats: a step's arithmetic on four values costs less than NumPy's calls
         sim.reset_robot((start_xy[0], start_xy[1], body_z), self.terrain.start_yaw_rad, self._targets)
         sim.set_flipper_targets(self._targets)
         sim.set_drive(0.0, 0.0)
@@ -235,14 +240,14 @@ class CrawlerEnv(gym.Env, EzPickle):
             self._yaw_loop.reset()
         self._measured_yaw_rate = 0.0
         self._on_obstacle = False
-        self._delta_targets = np.zeros(4)
+        self._delta_targets = [0.0, 0.0, 0.0, 0.0]
         self._steps = 0
         self._observed_map = self.terrain.elevation
         if self.heightmap_noise_m > 0:  # its own generator: the episode's draws stay those of an env without a map
             rng = np.random.default_rng((MAP_NOISE_STREAM, int(level_seed)))
             self._observed_map = self.terrain.elevation.with_noise(self.heightmap_noise_m, rng)
-        self._state = sim.robot_state()
-        self._progress_m = self._course_progress_m(self._state.position_m)
+        self._set_state(sim.robot_state())
+        self._progress_m = self._course_progress_m(self._position)
         self._stuck.reset(self._progress_m)
         self._update_command()
         obs = self._observe()
@@ -253,10 +258,11 @@ class CrawlerEnv(gym.Env, EzPickle):
     def step(self, action):
         if self._refused_step is not None:
             raise reset_needed(self._refused_step)
-        a = self.actions.validate(action)
-        reference = self._reference_angles() if self.action_mode == "residual" else None
-        targets = self.actions.flipper_targets(a, self._targets, reference)
-        delta = targets - self._targets
+        # Floats from here on: the action is checked once, and every later value is one of a handful.
+        a = self.actions.clipped(action)
+        reference = self._reference_angles().tolist() if self.action_mode == "residual" else None
+        targets = self.actions.flipper_target_values(a, self._targets, reference)
+        delta = [t - p for t, p in zip(targets, self._targets)]
         previous_delta, self._delta_targets, self._targets = self._delta_targets, delta, targets
         v, omega = self.actions.drive(a, self._command)
 
@@ -264,10 +270,11 @@ class CrawlerEnv(gym.Env, EzPickle):
         sim.set_flipper_targets(targets)
         if self._yaw_loop is not None:
             s = self._state
+            a0, a1, a2, a3 = s.flipper_angles_rad.tolist()
             omega = self._yaw_loop.belt_yaw_rate(
                 omega,
                 self._measured_yaw_rate,
-                float(np.mean(s.flipper_angles_rad)),
+                (0.0 + a0 + a1 + a2 + a3) / 4,  # np.mean's sum: from 0.0, left to right
                 tilt_rad(s.roll_rad, s.pitch_rad),
                 self._on_obstacle,
             )
@@ -276,17 +283,20 @@ class CrawlerEnv(gym.Env, EzPickle):
         state = sim.robot_state()
         self._measured_yaw_rate = heading_rate_radps(self._state.yaw_rad, state.yaw_rad, CONTROL_DT_S)
 
-        if physics_broken(state.position_m, state.linear_velocity_mps, self.termination):
+        position = state.position_m.tolist()
+        if physics_broken(position, state.linear_velocity_mps.tolist(), self.termination):
             # Keep the last valid observation so the returned obs stays finite and inside the space.
             terms = zero_terms()
             self._refused_step = "step() was called after the episode terminated (physics_error)"
             return self._last_obs, 0.0, True, False, self._info("physics_error", terms)
-        self._state = state
+        self._set_state(state, position)
         self._steps += 1
         flippers_on_walls, self._on_obstacle = sim.terrain_contacts()
         new_contacts = self._costs.update(state, flippers_on_walls)
 
-        progress_m = self._course_progress_m(state.position_m)
+        x, y, _ = position
+        arc_length_m, _, _, self._course_segment = self.terrain.project_xy(x, y)
+        progress_m = min(max(arc_length_m, 0.0), self._course_length_m)
         delta_progress_m, self._progress_m = progress_m - self._progress_m, progress_m
         reason = self._termination_reason(state, progress_m)
         terms = reward_terms(
@@ -294,7 +304,7 @@ class CrawlerEnv(gym.Env, EzPickle):
             delta_progress_m=delta_progress_m,
             roll_rad=state.roll_rad,
             pitch_rad=state.pitch_rad,
-            angular_velocity=np.asarray(state.angular_velocity_radps),
+            angular_velocity=state.angular_velocity_radps.tolist(),
             delta_targets_rad=delta,
             previous_delta_targets_rad=previous_delta,
             max_delta_rad=self.actions.max_delta_rad,
@@ -363,8 +373,7 @@ class CrawlerEnv(gym.Env, EzPickle):
         return (self._observed_map if observed else self.terrain.elevation, *self._pose())
 
     def _pose(self) -> tuple[tuple[float, float, float], float]:
-        s = self._state
-        return tuple(float(v) for v in s.position_m), float(s.yaw_rad)
+        return self._position, self._state.yaw_rad
 
     @property
     def task_command(self) -> tuple[float, float]:
@@ -373,7 +382,7 @@ class CrawlerEnv(gym.Env, EzPickle):
 
     @property
     def flipper_targets_rad(self) -> np.ndarray:
-        return self._targets.copy()
+        return np.array(self._targets)
 
     @property
     def sim(self) -> Any:
@@ -401,24 +410,29 @@ class CrawlerEnv(gym.Env, EzPickle):
             spec=self.robot_spec,
         )
 
+    def _set_state(self, state: Any, position: list[float] | None = None) -> None:
+        """The state of this step, read once: ``_position`` holds its body centre as floats."""
+        self._state = state
+        self._position = tuple(state.position_m.tolist() if position is None else position)
+
     def _course_progress_m(self, position_m) -> float:
         """Arc length of the robot's projection on the course (m), clipped to the course."""
-        s = float(self.terrain.project(np.asarray(position_m[:2])).arc_length_m)
+        s = self.terrain.project_xy(float(position_m[0]), float(position_m[1]))[0]
         return min(max(s, 0.0), self._course_length_m)
 
     def _update_command(self) -> None:
-        s = self._state
-        x, y = float(s.position_m[0]), float(s.position_m[1])
-        omega = self._follower.yaw_rate(self.terrain, self._progress_m, x, y, s.yaw_rad, self._speed_mps)
+        x, y, _ = self._position
+        omega = self._follower.yaw_rate(self.terrain, self._progress_m, x, y, self._state.yaw_rad, self._speed_mps)
         self._command = (self._speed_mps, omega)
 
     def _termination_reason(self, state, progress_m: float) -> str | None:
-        position = np.asarray(state.position_m)
-        if self.terrain.reached_goal(position[:2]):
+        """Why the episode ends at ``state``, the step's (None: it goes on)."""
+        x, y, _ = self._position
+        if self.terrain.reached_goal_xy(x, y, self._course_segment):  # the step's projection
             return "goal"
         if tilt_rad(state.roll_rad, state.pitch_rad) > math.radians(self.termination.tip_over_deg):
             return "tipped_over"
-        if out_of_bounds(position, self.terrain.bounds_xy_m, self.termination):
+        if out_of_bounds(self._position, self.terrain.bounds_xy_m, self.termination):
             return "out_of_bounds"
         if self._stuck.update(progress_m, CONTROL_DT_S):
             return "stuck"
@@ -426,34 +440,43 @@ class CrawlerEnv(gym.Env, EzPickle):
 
     def _observe(self) -> dict[str, np.ndarray]:
         s = self._state
-        position = np.asarray(s.position_m)
-        heights = self.terrain.elevation.sample_rotated_grid(position[:2], s.yaw_rad, self._patch_xs, self._patch_ys)
-        heights -= np.float32(position[2])
-        proprio = np.concatenate(
-            [
-                [s.roll_rad, s.pitch_rad],
-                base_frame_velocity(np.asarray(s.angular_velocity_radps), s.yaw_rad),
-                base_frame_velocity(np.asarray(s.linear_velocity_mps), s.yaw_rad),
-                s.flipper_angles_rad,
-                s.flipper_speeds_radps,
-                self._command,
-            ]
+        x, y, z = self._position
+        yaw = s.yaw_rad
+        c, si = math.cos(yaw), math.sin(yaw)
+        heightmap = np.empty(self.grid.shape, np.float32)  # a new array each step: the caller may keep it
+        raw = self._raw_heights  # unclipped, for the noise below; overwritten each step
+        self.terrain.elevation.sample_patch(
+            x, y, c, si, self._patch_xs, self._patch_ys, z, HEIGHTMAP_CLIP_M, raw, heightmap
         )
-        assert proprio.shape == (PROPRIO_SIZE,)
-        proprio = np.clip(proprio, -PROPRIO_HIGH, PROPRIO_HIGH)
-        self._clean_obs = {
-            "proprio": proprio.astype(np.float32),
-            "heightmap": np.clip(heights, -HEIGHTMAP_CLIP_M, HEIGHTMAP_CLIP_M).astype(np.float32),
-        }
+        wx, wy, wz = s.angular_velocity_radps.tolist()
+        vx, vy, vz = s.linear_velocity_mps.tolist()
+        values = [
+            s.roll_rad,
+            s.pitch_rad,
+            c * wx + si * wy,  # the base frame: rotated by -yaw
+            -si * wx + c * wy,
+            wz,
+            c * vx + si * vy,
+            -si * vx + c * vy,
+            vz,
+            *s.flipper_angles_rad.tolist(),
+            *s.flipper_speeds_radps.tolist(),
+            *self._command,
+        ]
+        assert len(values) == PROPRIO_SIZE
+        # floats.clip inlined (a NaN stays NaN): 18 calls would cost more than the rest of the proprio
+        clipped = [low if low > v else (high if high < v else v) for v, (low, high) in zip(values, _PROPRIO_BOUNDS)]
+        self._clean_obs = {"proprio": np.array(clipped, dtype=np.float32), "heightmap": heightmap}
         obs = self._clean_obs
         if self.heightmap_noise_m > 0 or self.proprio_noise_std > 0:
             rng = self.np_random
+            proprio = np.array(clipped)
             obs = {
                 "proprio": np.clip(
                     proprio + rng.normal(0.0, self.proprio_noise_std, proprio.shape), -PROPRIO_HIGH, PROPRIO_HIGH
                 ).astype(np.float32),
                 "heightmap": np.clip(
-                    heights + rng.normal(0.0, self.heightmap_noise_m, heights.shape),
+                    raw + rng.normal(0.0, self.heightmap_noise_m, raw.shape),
                     -HEIGHTMAP_CLIP_M,
                     HEIGHTMAP_CLIP_M,
                 ).astype(np.float32),
@@ -466,18 +489,18 @@ class CrawlerEnv(gym.Env, EzPickle):
         return {
             "success": reason == "goal",
             "termination_reason": reason,
-            "progress": float(np.clip(self._progress_m / max(self._course_length_m, 1e-9), 0.0, 1.0)),
-            "roll_rad": float(s.roll_rad),
-            "pitch_rad": float(s.pitch_rad),
-            "flipper_collisions": int(costs.flipper_collisions),
+            "progress": clip(self._progress_m / max(self._course_length_m, 1e-9), 0.0, 1.0),
+            "roll_rad": s.roll_rad,
+            "pitch_rad": s.pitch_rad,
+            "flipper_collisions": costs.flipper_collisions,
             "reward_terms": dict(terms),
-            "terrain": {"family": self.terrain.family, **self.terrain.params},
-            "level_seed": int(self.terrain.level_seed),
+            "terrain": self._terrain_info.copy(),
+            "level_seed": self._level_seed,
             "difficulty": self._episode_difficulty,
-            "base_position_m": tuple(float(v) for v in s.position_m),
-            "yaw_rad": float(s.yaw_rad),
-            "command": tuple(float(v) for v in self._command),
-            "flipper_targets_rad": tuple(float(v) for v in self._targets),
+            "base_position_m": self._position,
+            "yaw_rad": s.yaw_rad,
+            "command": self._command,
+            "flipper_targets_rad": tuple(self._targets),
             "time_s": self._steps * CONTROL_DT_S,
             "time_budget_s": self._time_budget_s,
             "stall_time_s": self._stuck.stall_time_s,

@@ -1,4 +1,6 @@
-"""The env's side of the observation: its space, and the frame changes that fill it.
+"""The env's side of the observation: its space and the proprio's bounds (``CrawlerEnv._observe``
+fills it: the patch from :meth:`ElevationMap.sample_patch`, the velocities rotated into the base
+frame in plain floats).
 
 The layout itself (proprio fields, the heightmap patch grid) is in :mod:`crawler_gym.contract`.
 """
@@ -31,10 +33,3 @@ def observation_space(grid: PatchGrid) -> spaces.Dict:
             "heightmap": spaces.Box(-HEIGHTMAP_CLIP_M, HEIGHTMAP_CLIP_M, shape=grid.shape, dtype=np.float32),
         }
     )
-
-
-def base_frame_velocity(world_vector: np.ndarray, yaw_rad: float) -> np.ndarray:
-    """Rotate a world vector into the yaw-only base frame."""
-    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    x, y, z = world_vector
-    return np.array([c * x + s * y, -s * x + c * y, z])

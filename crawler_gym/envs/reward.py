@@ -14,9 +14,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
-
-import numpy as np
 
 TERM_NAMES = ("progress", "tilt", "angular_speed", "flipper_effort", "flipper_jerk", "wall_contact", "goal", "tip_over")
 
@@ -51,32 +50,40 @@ def reward_terms(
     delta_progress_m: float,
     roll_rad: float,
     pitch_rad: float,
-    angular_velocity: np.ndarray,
-    delta_targets_rad: np.ndarray,
-    previous_delta_targets_rad: np.ndarray,
+    angular_velocity: Sequence[float],
+    delta_targets_rad: Sequence[float],
+    previous_delta_targets_rad: Sequence[float],
     max_delta_rad: float,
     new_wall_contacts: int,
     reached_goal: bool,
     tipped_over: bool,
     dt_s: float,
 ) -> dict[str, float]:
-    """All reward terms of one step, signed (penalties negative)."""
+    """All reward terms of one step, signed (penalties negative). The vectors are sequences of floats
+    (lists or arrays): a handful of values, summed in plain Python in NumPy's order (its sums of four
+    and its dot products of three or four add left to right), as NumPy's calls cost more than the
+    arithmetic."""
     roll_excess = max(0.0, abs(roll_rad) - math.radians(w.roll_threshold_deg))
     pitch_excess = max(0.0, abs(pitch_rad) - math.radians(w.pitch_threshold_deg))
     scale = 1.0 / max_delta_rad**2
+    jerk = [d - p for d, p in zip(delta_targets_rad, previous_delta_targets_rad)]
     return {
         "progress": w.progress_weight * delta_progress_m,
         "tilt": -w.tilt_weight * (roll_excess + pitch_excess),
-        "angular_speed": -w.angular_speed_weight * float(angular_velocity @ angular_velocity) * dt_s,
-        "flipper_effort": -w.effort_weight * float(delta_targets_rad @ delta_targets_rad) * scale * dt_s,
-        "flipper_jerk": -w.jerk_weight
-        * float(np.sum((delta_targets_rad - previous_delta_targets_rad) ** 2))
-        * scale
-        * dt_s,
+        "angular_speed": -w.angular_speed_weight * _sum_of_squares(angular_velocity) * dt_s,
+        "flipper_effort": -w.effort_weight * _sum_of_squares(delta_targets_rad) * scale * dt_s,
+        "flipper_jerk": -w.jerk_weight * _sum_of_squares(jerk) * scale * dt_s,
         "wall_contact": -w.collision_weight * new_wall_contacts,
         "goal": w.goal_bonus if reached_goal else 0.0,
         "tip_over": -w.tip_over_penalty if tipped_over else 0.0,
     }
+
+
+def _sum_of_squares(values: Sequence[float]) -> float:
+    total = 0.0
+    for v in values:
+        total += v * v
+    return float(total)
 
 
 def zero_terms() -> dict[str, float]:

@@ -40,8 +40,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from crawler_gym.robot.spec import RobotSpec
 
 # Share of the no-slip yaw rate reached on flat ground, open-loop, by the mean flipper angle (rad,
@@ -79,10 +77,32 @@ class YawLoopGains:
                 raise ValueError(f"YawLoopGains.{name} must be a finite number >= 0, got {value!r}")
 
 
+_ANGLES, _SHARES = zip(*TURNING_SHARE)
+
+
 def turning_share(mean_flipper_rad: float) -> float:
-    """The slip model: share of the no-slip yaw rate reached on flat ground (:data:`TURNING_SHARE`)."""
-    angles, shares = zip(*TURNING_SHARE)
-    return float(np.interp(mean_flipper_rad, angles, shares))
+    """The slip model: share of the no-slip yaw rate reached on flat ground (:data:`TURNING_SHARE`).
+
+    ``np.interp(mean_flipper_rad, angles, shares)`` in plain floats (the env asks once a step, where
+    NumPy's call costs ten times the arithmetic): the same segment, the same formula, so the same
+    bits (``tests/robot/test_drive_yaw_loop.py`` compares them), the end values outside the table.
+    """
+    x = float(mean_flipper_rad)
+    if x != x:
+        return x
+    angles, shares = _ANGLES, _SHARES
+    if x < angles[0]:
+        return shares[0]
+    last = len(angles) - 1
+    if x >= angles[last]:
+        return shares[last]
+    j = 0
+    while angles[j + 1] <= x:  # the last angle <= x: the segment np.interp takes
+        j += 1
+    if angles[j] == x:
+        return shares[j]
+    slope = (shares[j + 1] - shares[j]) / (angles[j + 1] - angles[j])
+    return slope * (x - angles[j]) + shares[j]
 
 
 class YawRateLoop:

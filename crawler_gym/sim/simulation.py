@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from crawler_gym.floats import clip
 from crawler_gym.robot import bullet_fields as field
 from crawler_gym.robot.belt import BeltModel, BeltParams, skid_steer
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
@@ -129,7 +130,7 @@ class Simulation:
             (0.0, 0.0, 0.0, 0.0),
         )
         self._belt_speeds = (0.0, 0.0)
-        self._flipper_targets = np.zeros(4)
+        self._flipper_targets = (0.0, 0.0, 0.0, 0.0)  # floats: see _apply_flipper_targets
         self._dirty = False
         self._nominal_robot, self._dynamics = (spec, belt), None  # see set_robot_dynamics
         self._build_world()
@@ -231,7 +232,7 @@ class Simulation:
         p.resetBaseVelocity(self._robot, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
         for joint, angle in zip(self._flipper_joints, angles):
             p.resetJointState(self._robot, joint, angle, 0.0)
-        self._flipper_targets = np.asarray(angles, dtype=float)
+        self._flipper_targets = tuple(float(a) for a in angles)
         self._apply_flipper_targets()
         self._belt.forget_contacts()
 
@@ -324,18 +325,22 @@ class Simulation:
         """Flipper position targets (FLIPPER_NAMES order), clipped to the joint range; the joints
         move there at most at the spec's speed with at most its torque."""
         self._check_open()
-        self._flipper_targets = np.clip(
-            self._checked_flipper_angles(angles_rad), self.spec.flipper_min_rad, self.spec.flipper_max_rad
-        )
+        low, high = self.spec.flipper_min_rad, self.spec.flipper_max_rad
+        self._flipper_targets = tuple([clip(a, low, high) for a in self._checked_flipper_angles(angles_rad)])
         self._apply_flipper_targets()
 
     @property
     def flipper_targets_rad(self) -> np.ndarray:
-        return self._flipper_targets.copy()
+        return np.array(self._flipper_targets)
 
-    def _checked_flipper_angles(self, angles_rad: Any) -> np.ndarray:
-        angles = np.asarray(angles_rad, dtype=float).reshape(-1)
-        if angles.shape != (4,) or not np.all(np.isfinite(angles)):
+    def _checked_flipper_angles(self, angles_rad: Any) -> list[float]:
+        # A list of four floats (what the env passes every step) skips NumPy's conversion.
+        if type(angles_rad) is list and len(angles_rad) == 4 and all(type(a) is float for a in angles_rad):
+            angles = angles_rad
+        else:
+            array = np.asarray(angles_rad, dtype=float).reshape(-1)
+            angles = array.tolist() if array.shape == (4,) else []
+        if len(angles) != 4 or not all(map(math.isfinite, angles)):
             raise ValueError(f"flipper angles must be 4 finite values (rad), got {angles_rad!r}")
         return angles
 
@@ -348,7 +353,7 @@ class Simulation:
         control = self._pb.setJointMotorControl2
         robot, mode, cid = self._robot, self._pb.POSITION_CONTROL, self._cid
         torque, speed = self.spec.flipper_max_torque_nm, self.spec.flipper_max_speed_radps
-        for joint, target in zip(self._flipper_joints, self._flipper_targets.tolist()):
+        for joint, target in zip(self._flipper_joints, self._flipper_targets):
             control(robot, joint, mode, target, 0.0, torque, FLIPPER_POSITION_GAIN, 1.0, speed, cid)
 
     def step(self, n_substeps: int = 1) -> None:
@@ -379,33 +384,28 @@ class Simulation:
     def robot_state(self) -> RobotState:
         """The robot's pose, velocities and flipper joints (a few batched queries)."""
         self._check_open()
-        pb, cid = self._pb, self._cid  # pybullet directly: see _apply_flipper_targets
-        com, q = pb.getBasePositionAndOrientation(self._robot, physicsClientId=cid)
-        lin, ang = pb.getBaseVelocity(self._robot, physicsClientId=cid)
-        off = _quat_rotate(q, self._com_offset)
-        position = np.array([com[0] - off[0], com[1] - off[1], com[2] - off[2]])
+        pb, cid, robot = self._pb, self._cid, self._robot  # pybullet directly, positionally: see _apply_flipper_targets
+        com, q = pb.getBasePositionAndOrientation(robot, cid)
+        lin, ang = pb.getBaseVelocity(robot, cid)
+        ox, oy, oz = _quat_rotate(q, self._com_offset)
         # velocity of the body centre = v_com + w x (centre - com)
-        r = (-off[0], -off[1], -off[2])
-        velocity = np.array(
-            [
-                lin[0] + ang[1] * r[2] - ang[2] * r[1],
-                lin[1] + ang[2] * r[0] - ang[0] * r[2],
-                lin[2] + ang[0] * r[1] - ang[1] * r[0],
-            ]
-        )
-        roll, pitch, yaw = pb.getEulerFromQuaternion(q)
-        joints = pb.getJointStates(self._robot, self._flipper_joints, physicsClientId=cid)
+        rx, ry, rz = -ox, -oy, -oz
+        wx, wy, wz = ang
+        roll, pitch, yaw = pb.getEulerFromQuaternion(q, cid)
+        joints = tuple(zip(*pb.getJointStates(robot, self._flipper_joints, cid)))  # field by field
         return RobotState(
-            position_m=position,
+            position_m=np.array((com[0] - ox, com[1] - oy, com[2] - oz)),
             quaternion_xyzw=np.array(q),
-            roll_rad=float(roll),
-            pitch_rad=float(pitch),
-            yaw_rad=float(yaw),
-            linear_velocity_mps=velocity,
+            roll_rad=roll,
+            pitch_rad=pitch,
+            yaw_rad=yaw,
+            linear_velocity_mps=np.array(
+                (lin[0] + wy * rz - wz * ry, lin[1] + wz * rx - wx * rz, lin[2] + wx * ry - wy * rx)
+            ),
             angular_velocity_radps=np.array(ang),
-            flipper_angles_rad=np.array([j[field.JOINT_POSITION] for j in joints]),
-            flipper_speeds_radps=np.array([j[field.JOINT_VELOCITY] for j in joints]),
-            flipper_torques_nm=np.array([j[field.JOINT_APPLIED_MOTOR_TORQUE] for j in joints]),
+            flipper_angles_rad=np.array(joints[field.JOINT_POSITION]),
+            flipper_speeds_radps=np.array(joints[field.JOINT_VELOCITY]),
+            flipper_torques_nm=np.array(joints[field.JOINT_APPLIED_MOTOR_TORQUE]),
         )
 
     def _contacts(self) -> tuple:
@@ -422,7 +422,8 @@ class Simulation:
         self._check_open()
         if self._terrain_id is None:
             return 0, False
-        contacts = self._client.getContactPoints(bodyA=self._robot, bodyB=self._terrain_id)
+        # pybullet directly, positionally (see _apply_flipper_targets); -2: any link of either body
+        contacts = self._pb.getContactPoints(self._robot, self._terrain_id, -2, -2, self._cid)
         walls = self._wall_links
         # Bullet reports points up to its breaking threshold (2 cm) apart; touching is penetrating.
         on_obstacle = any(c[field.CONTACT_DISTANCE] <= 0.0 and c[field.CONTACT_LINK_B] not in walls for c in contacts)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from crawler_gym.terrain.geometry import box_footprint_corners, quat_to_matrix
+from crawler_gym.terrain.patch_kernel import sample_patch
 
 DEFAULT_RESOLUTION_M = 0.02
 
@@ -70,13 +72,63 @@ class ElevationMap:
         outer sums of two vectors, which saves building the (H, W, 2) point array (the env's
         observation patch, every step).
         """
-        c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+        return self._rotated_grid(centre_xy_m, np.cos(yaw_rad), np.sin(yaw_rad), xs_m, ys_m)
+
+    def _rotated_grid(
+        self, centre_xy_m: np.ndarray, c: float, s: float, xs_m: np.ndarray, ys_m: np.ndarray
+    ) -> np.ndarray:
         inv = 1.0 / self.resolution_m
         u0 = (centre_xy_m[0] - self.origin_xy_m[0]) * inv
         v0 = (centre_xy_m[1] - self.origin_xy_m[1]) * inv
         u = np.add.outer(u0 + xs_m * (c * inv), ys_m * (-s * inv))
         v = np.add.outer(v0 + xs_m * (s * inv), ys_m * (c * inv))
         return self._bilinear(u, v)
+
+    def sample_patch(
+        self,
+        centre_x_m: float,
+        centre_y_m: float,
+        cos_yaw: float,
+        sin_yaw: float,
+        xs_m: np.ndarray,
+        ys_m: np.ndarray,
+        offset_m: float,
+        clip_m: float,
+        raw_out: np.ndarray,
+        clipped_out: np.ndarray,
+    ) -> None:
+        """:meth:`sample_rotated_grid` less ``offset_m`` into ``raw_out`` (float32), and that clipped
+        to +-``clip_m`` into ``clipped_out``: the env's observation patch, in one compiled pass
+        (:mod:`crawler_gym.terrain.patch_kernel`) that gives the same bits. The frame's heading comes
+        as its cosine and sine; the outputs are float32 arrays of shape (len(xs_m), len(ys_m)).
+        """
+        if self.heights_m.dtype != np.float32:  # the kernel's arithmetic is the float32 map's
+            heights = self._rotated_grid(np.array([centre_x_m, centre_y_m]), cos_yaw, sin_yaw, xs_m, ys_m)
+            heights -= np.float32(offset_m)
+            raw_out[...] = heights
+            clipped_out[...] = np.clip(heights, -clip_m, clip_m)
+            return
+        inv = 1.0 / self.resolution_m
+        ox, oy = self._origin
+        sample_patch(
+            self.heights_m,
+            (centre_x_m - ox) * inv,
+            (centre_y_m - oy) * inv,
+            cos_yaw * inv,
+            -sin_yaw * inv,
+            sin_yaw * inv,
+            cos_yaw * inv,
+            xs_m,
+            ys_m,
+            np.float32(offset_m),
+            np.float32(clip_m),
+            raw_out,
+            clipped_out,
+        )
+
+    @functools.cached_property
+    def _origin(self) -> tuple[float, float]:
+        return float(self.origin_xy_m[0]), float(self.origin_xy_m[1])
 
     def _bilinear(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Bilinear interpolation at fractional cell coordinates (u along x, v along y), clamped."""

@@ -88,8 +88,13 @@ class Terrain:
         return [(*map(float, a[i]), *map(float, u[i]), float(seg_len[i]), float(cum[i])) for i in range(len(a))]
 
     def _project_point(self, x: float, y: float) -> CourseProjection:
-        """:meth:`project` for one point in plain Python: the env calls it every step, and for a
-        few segments per-element NumPy calls cost ten times the arithmetic."""
+        s, heading, lateral, seg = self.project_xy(x, y)
+        return CourseProjection(np.float64(s), np.float64(heading), np.float64(lateral), np.int64(seg))
+
+    def project_xy(self, x: float, y: float) -> tuple[float, float, float, int]:
+        """:meth:`project` for one point in plain Python, as (arc length, heading, lateral offset,
+        segment) floats and an int: the env calls it every step, and for a few segments
+        per-element NumPy calls cost ten times the arithmetic."""
         best = None
         for i, (ax, ay, ux, uy, length, cum) in enumerate(self._segment_tuples):
             rx, ry = x - ax, y - ay
@@ -99,7 +104,7 @@ class Terrain:
             if best is None or d2 < best[0]:  # first minimum wins, as np.argmin
                 best = (d2, i, cum + t, math.atan2(uy, ux), ry * ux - rx * uy)
         _, seg, s, heading, lateral = best
-        return CourseProjection(np.float64(s), np.float64(heading), np.float64(lateral), np.int64(seg))
+        return s, heading, lateral, seg
 
     def point_at(self, arc_length_m: float) -> tuple[float, float]:
         """The course point at ``arc_length_m`` from the start; beyond the goal the last segment goes on."""
@@ -119,6 +124,8 @@ class Terrain:
     def reached_goal(self, xy: np.ndarray) -> bool | np.ndarray:
         """True once the point is past the goal line while nearest to the last course segment."""
         xy = np.asarray(xy, dtype=np.float64)
+        if xy.shape == (2,):
+            return self.reached_goal_xy(float(xy[0]), float(xy[1]))
         u = self._segments[1][-1]
         beyond = (xy - self.course_xy_m[-1]) @ u >= 0.0
         if len(self.course_xy_m) == 2:
@@ -126,6 +133,25 @@ class Terrain:
         else:
             out = beyond & (self.project(xy).segment == len(self.course_xy_m) - 2)
         return bool(out) if np.ndim(out) == 0 else out
+
+    def reached_goal_xy(self, x: float, y: float, segment: int | None = None) -> bool:
+        """:meth:`reached_goal` for one point in plain Python; ``segment``: its projection's
+        (:meth:`project_xy`), when the caller has it already."""
+        gx, gy, ux, uy = self._goal_line
+        if not (x - gx) * ux + (y - gy) * uy >= 0.0:
+            return False
+        if len(self.course_xy_m) == 2:
+            return True
+        if segment is None:
+            segment = self.project_xy(x, y)[3]
+        return segment == len(self.course_xy_m) - 2
+
+    @functools.cached_property
+    def _goal_line(self) -> tuple[float, float, float, float]:
+        """The goal point and the last segment's direction (the goal line's normal)."""
+        gx, gy = (float(v) for v in np.asarray(self.course_xy_m[-1], dtype=np.float64))
+        ux, uy = (float(v) for v in self._segments[1][-1])
+        return gx, gy, ux, uy
 
     def course_heading(self, xy: np.ndarray, lookahead_m: float = 0.0) -> float | np.ndarray:
         """Heading (rad) of the course at the projection of ``xy``, optionally ``lookahead_m`` further on."""

@@ -103,3 +103,17 @@ def test_bad_gains_are_refused_naming_the_gain(bad) -> None:
 
 def test_heading_rate_wraps_through_180_degrees() -> None:
     assert heading_rate_radps(math.pi - 0.01, -math.pi + 0.01, 0.1) == pytest.approx(0.2)
+
+
+def test_the_slip_model_is_numpys_interpolation_bit_for_bit() -> None:
+    """turning_share interpolates in plain floats: the same numbers as np.interp over the table,
+    at its angles, between them, beyond both ends and for a NaN."""
+    from crawler_gym.robot.drive import TURNING_SHARE
+
+    angles, shares = zip(*TURNING_SHARE)
+    rng = np.random.default_rng(0)
+    points = [*angles, *(math.nextafter(a, -math.inf) for a in angles), *(math.nextafter(a, math.inf) for a in angles)]
+    points += [-0.0, 0.0, -10.0, 10.0, math.inf, -math.inf, *rng.uniform(-2.0, 2.0, 2000).tolist()]
+    for x in points:
+        assert turning_share(x).hex() == float(np.interp(x, angles, shares)).hex(), x
+    assert math.isnan(turning_share(math.nan)) and math.isnan(float(np.interp(math.nan, angles, shares)))
