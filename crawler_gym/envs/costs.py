@@ -83,10 +83,13 @@ class FootprintPlane:
         # The cells are fixed in the base frame, so the fit is one constant (2, cells) matrix applied
         # to their heights: its rows give the slopes b (forward) and c (left).
         self._slopes = np.linalg.pinv(design)[1:]
+        # The footprint's cells as flat indices of the patch: one take, then NumPy's dot of float64s
+        # (the same BLAS product the matrix product of the slice ran, without its casting loop).
+        self._cells = np.arange(grid.shape[0] * grid.shape[1]).reshape(grid.shape)[self.rows, self.columns].ravel()
 
     def roll_pitch_rad(self, heightmap: np.ndarray) -> tuple[float, float]:
         """(roll, pitch) of the plane through ``heightmap``'s footprint cells (a (64, 48) patch)."""
-        forward, left = (self._slopes @ heightmap[self.rows, self.columns].ravel()).tolist()
+        forward, left = np.dot(self._slopes, heightmap.take(self._cells).astype(np.float64)).tolist()
         return math.atan(left / math.sqrt(1.0 + forward * forward)), -math.atan(forward)
 
 
