@@ -25,6 +25,7 @@ EXTRA_OF_MODULE: dict[str, str] = {
     "tqdm": "train",
     "rich": "train",
     "ray": "ray",
+    "panda_gym": "bench",
 }
 
 

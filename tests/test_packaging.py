@@ -19,7 +19,7 @@ import pytest
 from crawler_gym.usage import EXTRA_OF_MODULE, MissingExtraError, import_extra
 
 REPO = Path(__file__).resolve().parents[1]
-EXTRAS = ("matplotlib", "imageio", "torch", "stable_baselines3", "tensorboard")
+EXTRAS = ("matplotlib", "imageio", "torch", "stable_baselines3", "tensorboard", "panda_gym")
 TINY_SUITE = """
 name: tiny
 split: test

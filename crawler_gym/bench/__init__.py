@@ -9,6 +9,9 @@ Sections (each case measured for ``--seconds``):
 * ``scaling``: two processes stepping an env at once against one;
 * ``control``: the geometric controller's geometry and ``predict`` (one observation, a batch of 8)
   as a share of an env step;
+* ``panda`` (needs the bench extra, panda-gym; skipped with a line on stderr without it):
+  CrawlerStep-v0 and panda-gym's PandaPush-v3 stepped in one process in alternating windows, each
+  rate and their ratio (:mod:`crawler_gym.bench.panda`);
 * ``training`` (needs the training extra; about two minutes, so only when named): CrawlerMixed-v0's
   own step rate with the training config's worker processes, PPO's and residual PPO's training rate
   with the same workers, their ratios, and the reference ``predict`` as a share of an env step.
@@ -28,7 +31,7 @@ import platform
 from dataclasses import asdict
 from typing import Any
 
-from crawler_gym.bench import control, envs, physics, terrain, training
+from crawler_gym.bench import control, envs, panda, physics, terrain, training
 from crawler_gym.bench.timing import Row, Section
 from crawler_gym.usage import UsageError, output_file
 
@@ -38,6 +41,7 @@ SECTIONS: dict[str, Section] = {
     "envs": envs.section,
     "scaling": envs.scaling_section,
     "control": control.section,
+    "panda": panda.section,
     "training": training.section,
 }
 

@@ -174,3 +174,30 @@ def test_training_section_reports_rates_and_consistent_ratios() -> None:
         assert row.details["cpu_ms_per_step"] > 0  # this process and the workers (Linux /proc)
     share = by_case["CrawlerStep-v0: reference predict, share of an env step"].details
     assert share["fraction_of_env_step"] == pytest.approx(share["us_per_predict"] / share["us_per_env_step"])
+
+
+def test_the_panda_section_steps_both_envs_in_turn(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("panda_gym")
+    out = tmp_path / "panda.json"
+    assert main(["bench", "--sections", "panda", "--seconds", "0.3", "--out", str(out)]) == 0
+    printed = capfd.readouterr().out  # fd-level: pybullet prints from C
+    assert "argv[0]" not in printed  # pybullet's connect line for panda-gym stays off the table
+    (row,) = json.loads(out.read_text())["rows"]
+    assert row["section"] == "panda" and row["case"] == "CrawlerStep-v0 / PandaPush-v3" and row["unit"] == "env steps/s"
+    d = row["details"]
+    assert d["rounds"] == 3 and d["crawler_steps"] >= 3 and d["panda_steps"] >= 3
+    assert d["ratio"] == pytest.approx(row["rate"] / d["panda_steps_per_s"], rel=1e-9)
+    assert 0 < d["ratio_min"] <= d["ratio_max"] and d["cpu_ratio"] > 0
+
+
+def test_the_panda_section_is_skipped_without_panda_gym(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "panda_gym", None)  # importing it now fails as if it were not installed
+    assert main(["bench", "--sections", "panda", "--out", "-"]) == 0
+    captured = capsys.readouterr()
+    assert (
+        'bench: panda skipped: the panda section of crawler-gym bench needs panda_gym, which is not installed: pip install "crawler-gym[bench]"'
+        in captured.err
+    )
+    assert "CrawlerStep-v0 / PandaPush-v3" not in captured.out
