@@ -76,21 +76,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from crawler_gym.robot.belt.edges import edge_tables, on_edge
+import numpy as np
+
+from crawler_gym.robot.belt.edges import edge_rows
 from crawler_gym.robot.belt.params import BeltParams
 from crawler_gym.robot.bullet_fields import (
-    CONTACT_BODY_B,
-    CONTACT_LINK_A,
-    CONTACT_LINK_B,
-    CONTACT_NORMAL_FORCE,
-    CONTACT_NORMAL_ON_B,
-    CONTACT_PAIR,
-    CONTACT_POSITION_ON_A,
-    CONTACT_POSITION_ON_B,
     JOINT_INFO_PARENT_INDEX,
     JOINT_INFO_TYPE,
-    LINK_WORLD_ANGULAR_VELOCITY,
-    LINK_WORLD_LINEAR_VELOCITY,
     LINK_WORLD_ORIENTATION,
     LINK_WORLD_POSITION,
     SHAPE_GEOMETRY_TYPE,
@@ -106,6 +98,9 @@ _RUN_TILT_END = math.sin(math.radians(5.0))
 # A side whose contacts' most friction, times this, stays within the motor limit cannot reach it:
 # each force is within its mu N up to a few roundings (1e-16 each), far inside this margin.
 _GRIP_MARGIN = 1.0 + 1e-9
+# Rows of the per-contact arrays to start with (a substep has 4-12 belt contacts on boxes; the
+# arrays grow when a query returns more).
+_START_CAPACITY = 64
 
 
 class BeltModel:
@@ -121,74 +116,114 @@ class BeltModel:
         params: BeltParams,
         dt_s: float,
     ) -> None:
-        self._p = client
-        self._robot = robot_id
+        # numba loads with the first model, not with the package (its import costs about 0.4 s)
+        from crawler_gym.robot.belt import kernel
+        from crawler_gym.robot.belt.workspace import Workspace
+
+        self._kernel = kernel
         self._params = params.resolved(spec)
         self._dt = float(dt_s)
         self._belt_links = tuple(belt_links)
+        if len(self._belt_links) > kernel.SHIFT_WIDTH:
+            raise ValueError(f"at most {kernel.SHIFT_WIDTH} belt links, got {self._belt_links}")
         self._speeds = [0.0, 0.0]
         self._braked = [True, True]
-        # Hot-path calls take the client id positionally: PyBullet's keyword parsing costs as much
-        # as the call itself.
         import pybullet
 
+        self._pb = pybullet
         cid = int(client._client)
-        self._cid = cid
-        self._pb_contacts = pybullet.getContactPoints
-        self._pb_link_states = pybullet.getLinkStates
-        self._pb_force = pybullet.applyExternalForce
-        self._world_frame = pybullet.WORLD_FRAME
-        # side by link index + 1 (index 0 is the hull, link -1), for every link of the robot, so
-        # that the per-contact lookup needs no bounds check: -1 means no belt
+        self._robot, self._cid = int(robot_id), cid
         side_of = dict(zip(belt_links, link_sides))
-        n_links = max(max(self._belt_links) + 1, pybullet.getNumJoints(robot_id, physicsClientId=cid)) + 1
-        self._side_table = tuple(side_of.get(i - 1, -1) for i in range(n_links))
-        # The links in contact as a bit mask (a bit per belt link, by link index + 1), and per mask
-        # the sorted links whose states are fetched: no set or sort per substep.
+        n_links = max(max(self._belt_links) + 1, pybullet.getNumJoints(robot_id, physicsClientId=cid))
+        # The links in contact as a bit mask (a bit per belt link); per mask the sorted links whose
+        # states are fetched. Belt links rigid with the hull (fixed joints to the base, the main
+        # tracks) share one velocity field and run axis: of those in contact only the first is
+        # fetched, the others' kinematics are derived from it (only float rounding differs from
+        # Bullet's own).
         bit_of = {link: 1 << i for i, link in enumerate(self._belt_links)}
-        self._link_bits = tuple(bit_of.get(i - 1, 0) for i in range(n_links))
-        # Belt links rigid with the hull (fixed joints to the base, the main tracks) share one
-        # velocity field and run axis: of those in contact only the first is fetched, the others'
-        # kinematics are derived from it (only float rounding differs from Bullet's own).
-        self._run_offsets = offsets = self._run_centre_offsets(pybullet, robot_id, cid)
+        offsets = self._run_centre_offsets(pybullet, robot_id, cid)
         rigid = self._rigid_shifts(pybullet, robot_id, cid)
-        fetch_of, derived_of = [], []
-        for mask in range(1 << len(bit_of)):
+        n_masks = 1 << len(bit_of)
+        fetched = np.zeros((n_masks, kernel.FETCHED_WIDTH), dtype=np.int64)
+        derived = np.zeros((n_masks, kernel.DERIVED_WIDTH), dtype=np.int64)
+        shifts = np.zeros((n_masks, kernel.SHIFT_WIDTH))
+        self._state_args = []  # per mask: getLinkStates' arguments, a tuple the kernel passes as it is
+        for mask in range(n_masks):
             touching = sorted(link for link, bit in bit_of.items() if mask & bit)
             ref = next((link for link in touching if link in rigid), None)
-            derived = tuple(
-                (link, ref, side_of[link], rigid[link] - rigid[ref] + offsets[link] - offsets[ref])
-                for link in touching
-                if link in rigid and link != ref
-            )
-            fetch_of.append(tuple(link for link in touching if link not in {d[0] for d in derived}))
-            derived_of.append(derived)
-        self._links_of_mask = tuple(fetch_of)
-        self._derived_of_mask = tuple(derived_of)
-        # per link index: this substep's velocity field and run axis (reused, see apply)
-        self._kin: list[tuple[float, ...] | None] = [None] * n_links
-        # Deflection state of last substep's contacts: (body, link, terrain link) -> anchors.
-        self._anchors: dict[tuple[int, int, int], list[list[float]]] = {}
+            rigid_with_ref = [link for link in touching if link in rigid and link != ref]
+            fetch = tuple(link for link in touching if link not in rigid_with_ref)
+            fetched[mask, : 1 + len(fetch)] = (len(fetch), *fetch)
+            derived[mask, 0] = len(rigid_with_ref)
+            for d, link in enumerate(rigid_with_ref):
+                derived[mask, 1 + 2 * d : 3 + 2 * d] = (link, ref)
+                shifts[mask, d] = rigid[link] - rigid[ref] + offsets[link] - offsets[ref]
+            self._state_args.append((self._robot, fetch, 1, 0, cid))
         # Edge grip (grousers, see RobotSpec.edge_grip_angle_rad): along-belt mu on a terrain edge.
         grip = spec.edge_grip_angle_rad
         self._edge_mu_static = math.tan(min(math.atan(self._params.static_friction) + grip, 1.5))
         self._edge_mu_kinetic = math.tan(min(math.atan(self._params.friction) + grip, 1.5))
         self._edge_engagement = spec.edge_engagement_m
-        self._terrain_body = -2
-        self._edges: tuple[tuple[float, ...], ...] = ()
-        # The substep's constants, resolved once (attribute and method lookups cost per substep).
-        p = self._params
-        self._stick_k_per_n = p.stick_stiffness_per_n()
-        self._stick_c_per_n = p.stick_damping_per_n()
-        self._match2 = p.contact_match_m * p.contact_match_m
         # Load along the run (see the module docstring): a contact on a straight run is moved
         # towards the run's centre by this share of its distance from it.
         self._run_pull_in = 1.0 - spec.run_pressure_gyration_ratio
         for link in self._belt_links:
             # All belt friction is computed here (see the module docstring).
             pybullet.changeDynamics(robot_id, link, lateralFriction=0.0, physicsClientId=cid)
-        self._hot: tuple = ()
+        # What the kernel calls, by address (see kernel.py): kept alive here.
+        self._contacts_args = (self._robot, -1, -2, -2, cid)
+        self._call_objects = (
+            pybullet.getContactPoints,
+            self._contacts_args,
+            pybullet.getLinkStates,
+            pybullet.applyExternalForce,
+            self._robot,
+            pybullet.WORLD_FRAME,
+            cid,
+            self._state_args,
+        )
+        blocks = {
+            kernel.I_SCALARS: np.zeros(kernel.N_SCALARS, dtype=np.int64),
+            kernel.I_SIDE_OF: np.array([side_of.get(i - 1, -1) for i in range(n_links + 1)], dtype=np.int64),
+            kernel.I_BIT_OF: np.array([bit_of.get(i - 1, 0) for i in range(n_links + 1)], dtype=np.int64),
+            kernel.I_STATE_ARGS: np.array([id(args) for args in self._state_args], dtype=np.int64),
+            kernel.I_FETCHED: fetched.ravel(),
+            kernel.I_DERIVED: derived.ravel(),
+            kernel.F_PARAMS: np.zeros(kernel.N_PARAMS),
+            kernel.F_RUN_CENTRES: np.array([offsets.get(i, 0.0) for i in range(n_links)]),
+            kernel.F_SHIFTS: shifts.ravel(),
+            kernel.F_EDGES: np.zeros(0),
+            kernel.F_KINEMATICS: np.zeros(n_links * kernel.KIN_WIDTH),
+        }
+        self._work = Workspace(blocks, _START_CAPACITY)
+        scalars = self._work.scalars
+        scalars[kernel.S_TERRAIN] = -2
+        slots = (kernel.S_CONTACTS_CALL, kernel.S_CONTACTS_ARGS, kernel.S_STATES_CALL, kernel.S_FORCE_CALL)
+        for slot, obj in zip(slots + (kernel.S_ROBOT, kernel.S_FRAME, kernel.S_CLIENT), self._call_objects):
+            scalars[slot] = id(obj)
+        self._write_params()
         self.set_speeds(0.0, 0.0)
+
+    def _write_params(self) -> None:
+        k, p = self._kernel, self._params
+        values = self._work.params
+        values[k.P_MU_LATERAL] = p.lateral_friction
+        values[k.P_MU_ALONG_MINUS_LATERAL] = p.friction - p.lateral_friction
+        values[k.P_MU_STATIC] = p.static_friction
+        values[k.P_EDGE_MU_STATIC] = self._edge_mu_static
+        values[k.P_EDGE_MU_KINETIC] = self._edge_mu_kinetic
+        values[k.P_STIFFNESS_PER_N] = p.stick_stiffness_per_n()
+        values[k.P_DAMPING_PER_N] = p.stick_damping_per_n()
+        values[k.P_DT] = self._dt
+        values[k.P_MATCH2] = p.contact_match_m * p.contact_match_m
+        values[k.P_SIDE_CUTOFF] = p.side_contact_cutoff
+        values[k.P_RUN_PULL_IN] = self._run_pull_in
+        values[k.P_MAX_FORCE] = p.max_force_n
+        values[k.P_TILT_START] = _RUN_TILT_START
+        values[k.P_TILT_END] = _RUN_TILT_END
+        values[k.P_TILT_SPAN] = _RUN_TILT_END - _RUN_TILT_START
+        values[k.P_GRIP_MARGIN] = _GRIP_MARGIN
+        values[k.P_TWO] = 2.0  # see kernel.py on pow
 
     def _rigid_shifts(self, pybullet: object, robot_id: int, cid: int) -> dict[int, float]:
         """The belt links fixed to the base whose centre-of-mass frames are parallel to the first
@@ -239,312 +274,51 @@ class BeltModel:
 
     def set_speeds(self, left_mps: float, right_mps: float) -> None:
         """Command the belts' surface speeds; a side below the brake threshold is braked."""
+        k = self._kernel
         for side, speed in enumerate((left_mps, right_mps)):
             if not math.isfinite(speed):
                 raise ValueError(f"belt speed must be finite, got {speed!r}")
             brake = self._params.brake_when_stopped and abs(speed) < self._params.brake_speed_threshold_mps
             self._braked[side] = brake
             self._speeds[side] = 0.0 if brake else float(speed)
-        self._resolve_hot()
+        self._work.params[[k.P_SPEED0, k.P_SPEED1]] = self._speeds
+        self._work.scalars[[k.S_BRAKED0, k.S_BRAKED1]] = self._braked
 
     def set_terrain(self, body_id: int | None, boxes: Sequence[Sequence[float]]) -> None:
         """The terrain body (a link per box, rows: centre xyz, half-extents xyz, quaternion xyzw),
         whose box edges the grousers grip. A face resting on the ground (z = 0) is no edge's side."""
-        self._terrain_body = -2 if body_id is None else int(body_id)
-        self._edges = edge_tables(boxes, self._edge_engagement)
-        self._resolve_hot()
-
-    def _resolve_hot(self) -> None:
-        """Everything ``apply`` reads that stays fixed between commands, as one tuple: a substep
-        then unpacks it in one go instead of some 30 attribute lookups (set_speeds and set_terrain
-        call this; the control step's substeps share it)."""
-        p = self._params
-        self._hot = (
-            self._robot,
-            self._cid,
-            self._side_table,
-            self._link_bits,
-            self._links_of_mask,
-            self._derived_of_mask,
-            self._kin,
-            self._run_offsets,
-            self._pb_contacts,
-            self._pb_link_states,
-            self._pb_force,
-            self._world_frame,
-            p.lateral_friction,
-            p.friction - p.lateral_friction,
-            p.static_friction,
-            self._edge_mu_static,
-            self._edge_mu_kinetic,
-            self._terrain_body,
-            self._edges,
-            self._stick_k_per_n,
-            self._stick_c_per_n,
-            self._dt,
-            self._match2,
-            p.side_contact_cutoff,
-            self._speeds[0],
-            self._speeds[1],
-            self._braked[0],
-            self._braked[1],
-            self._run_pull_in,
-            p.max_force_n,
-        )
+        self._work.repack({self._kernel.F_EDGES: edge_rows(boxes, self._edge_engagement)})
+        self._work.scalars[self._kernel.S_TERRAIN] = -2 if body_id is None else int(body_id)
 
     def forget_contacts(self) -> None:
         """Drop every contact's deflection (the robot was placed anew)."""
-        self._anchors = {}
+        self._work.scalars[self._kernel.S_ANCHORS] = 0
 
     def apply(self) -> None:
-        """Compute and apply this substep's belt forces.
+        """Compute and apply this substep's belt forces: one compiled pass (``kernel.py`` says why
+        and how) that queries PyBullet, computes every contact's force and applies it."""
+        status = self._kernel.belt_substep(self._work.ints, self._work.floats)
+        if status:
+            self._recover(status)
 
-        The hot path of the simulation (every substep, every belt contact): plain floats in local
-        variables, one pass over the contacts. NumPy does not pay at 4-12 contacts a substep: one
-        array operation costs about as much as the whole scalar update of a contact (the traction
-        guide, "Cost").
-        """
-        (
-            robot,
-            cid,
-            side_table,
-            link_bits,
-            links_of_mask,
-            derived_of_mask,
-            kin,
-            offsets,
-            contacts,
-            link_states,
-            force,
-            frame,
-            mu_l,
-            mu_d,
-            mu_s,
-            edge_static,
-            edge_kinetic,
-            terrain,
-            edges,
-            k_per_n,
-            c_per_n,
-            dt,
-            match2,
-            cutoff,
-            speed0,
-            speed1,
-            braked0,
-            braked1,
-            pull_in,
-            limit,
-        ) = self._hot
-        # One pass over Bullet's contacts: the belt links' ones, whether each lies on a terrain edge,
-        # the links touching (as a bit mask) and per side the most along-belt friction its contacts
-        # can give (mu_s N, the edge's mu_s on an edge), for the motor-limit test below.
-        active = []
-        on_edges = []
-        mask = 0
-        grip0 = grip1 = 0.0
-        for c in contacts(robot, -1, -2, -2, cid):
-            link1 = c[CONTACT_LINK_A] + 1
-            side = side_table[link1]
-            if side < 0:
-                continue
-            edge = c[CONTACT_BODY_B] == terrain and on_edge(edges[c[CONTACT_LINK_B]], c[CONTACT_POSITION_ON_B])
-            active.append(c)
-            on_edges.append(edge)
-            mask |= link_bits[link1]
-            if side:
-                grip1 += (edge_static if edge else mu_s) * c[CONTACT_NORMAL_FORCE]
-            else:
-                grip0 += (edge_static if edge else mu_s) * c[CONTACT_NORMAL_FORCE]
-        previous = self._anchors
-        anchors: dict[tuple[int, int, int], list[list[float]]] = {}
-        self._anchors = anchors
-        if not active:
+    def _recover(self, status: int) -> None:
+        """The pass's rare outcomes: more contacts than its arrays hold (grow them and run it
+        again), or a PyBullet call that failed (make it again from Python, for PyBullet's error)."""
+        k = self._kernel
+        scalars = self._work.scalars
+        if status == k.GROW:
+            self._work.repack({}, capacity=2 * int(scalars[k.S_NEEDED]))
+            self.apply()
             return
-        links = links_of_mask[mask]
-        states = link_states(robot, links, 1, 0, cid)
-        # per link: its side, the velocity field v(p) = a + w x p with a = v_com - w x com
-        # and the run's axis r (the link's x axis) with the run centre's coordinate along it
-        for link, st in zip(links, states):
-            cx, cy, cz = st[LINK_WORLD_POSITION]
-            vx, vy, vz = st[LINK_WORLD_LINEAR_VELOCITY]
-            wx, wy, wz = st[LINK_WORLD_ANGULAR_VELOCITY]
-            qx, qy, qz, qw = st[LINK_WORLD_ORIENTATION]
-            rx = 1.0 - 2.0 * (qy * qy + qz * qz)
-            ry = 2.0 * (qx * qy + qw * qz)
-            rz = 2.0 * (qx * qz - qw * qy)
-            kin[link] = (
-                side_table[link + 1],
-                vx - wy * cz + wz * cy,
-                vy - wz * cx + wx * cz,
-                vz - wx * cy + wy * cx,
-                wx,
-                wy,
-                wz,
-                rx,
-                ry,
-                rz,
-                cx * rx + cy * ry + cz * rz + offsets[link],
+        pb, robot, cid = self._pb, self._robot, self._cid
+        if status == k.FAILED_CONTACTS:
+            pb.getContactPoints(*self._contacts_args)
+        elif status == k.FAILED_STATES:
+            pb.getLinkStates(robot, self._belt_links, 1, 0, cid)
+        elif status == k.FAILED_FORCE:
+            pb.applyExternalForce(
+                robot, int(scalars[k.S_FAILED_LINK]), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), pb.WORLD_FRAME, cid
             )
-        for link, ref, side, shift in derived_of_mask[mask]:
-            # rigid with `ref`: the same velocity field a + w x p and run axis, its run centre shifted
-            _, ax, ay, az, wx, wy, wz, rx, ry, rz, centre = kin[ref]
-            kin[link] = (side, ax, ay, az, wx, wy, wz, rx, ry, rz, centre + shift)
-        sqrt = math.sqrt
-        inf = math.inf
-        tilt_start, tilt_end, tilt_span = _RUN_TILT_START, _RUN_TILT_END, _RUN_TILT_END - _RUN_TILT_START
-        # Every link's y axis is the body's (the flipper joints turn about y).
-        qx, qy, qz, qw = states[0][LINK_WORLD_ORIENTATION]
-        yx = 2.0 * (qx * qy - qw * qz)
-        yy = 1.0 - 2.0 * (qx * qx + qz * qz)
-        yz = 2.0 * (qy * qz + qw * qx)
-        # When the friction available to a running side cannot reach its motor limit, forces go
-        # straight out; otherwise they wait for the side's total (the motor-stall scaling). Either
-        # way a side's forces are the same while it is below its limit: the test only picks the
-        # path (the margin covers the rounding of the forces' own sums).
-        direct0 = braked0 or grip0 * _GRIP_MARGIN <= limit
-        direct1 = braked1 or grip1 * _GRIP_MARGIN <= limit
-        pending = []
-        side_abs = [0.0, 0.0]
-        last_link = -2
-        for c, edge in zip(active, on_edges):
-            link = c[CONTACT_LINK_A]
-            if link != last_link:  # a link's contacts mostly come in a row (a manifold per pair)
-                side, ax, ay, az, wx, wy, wz, rx, ry, rz, centre = kin[link]
-                last_link = link
-            px, py, pz = point = c[CONTACT_POSITION_ON_A]
-            nx, ny, nz = c[CONTACT_NORMAL_ON_B]  # normal on the terrain, pointing into the robot
-            key = c[CONTACT_PAIR]  # (other body, link, its link): one slice, no tuple built
-            zx = zy = zz = 0.0
-            stuck = True
-            candidates = previous.get(key)
-            if candidates:
-                # The same contact if one is close enough and not taken (a link moves less than
-                # 8 mm a substep); else Bullet moved the link's contact (capsule contacts hop
-                # between its pulley ends): the nearest one's deflection carries over, as the patch
-                # of a rigid belt run deflects as a whole.
-                # One pass finds the nearest; when it is close enough and not taken it is also the
-                # closest free one (the common case); only when it is taken is there a second pass.
-                best = None
-                best_d2 = inf
-                for anchor in candidates:
-                    ex = anchor[0] - px
-                    ey = anchor[1] - py
-                    ez = anchor[2] - pz
-                    d2 = ex * ex + ey * ey + ez * ez
-                    if d2 < best_d2:
-                        best = anchor
-                        best_d2 = d2
-                if best_d2 < match2:
-                    if best[7]:
-                        best_d2 = match2
-                        for anchor in candidates:
-                            ex = anchor[0] - px
-                            ey = anchor[1] - py
-                            ez = anchor[2] - pz
-                            d2 = ex * ex + ey * ey + ez * ez
-                            if d2 < best_d2 and not anchor[7]:
-                                best = anchor
-                                best_d2 = d2
-                    best[7] = True  # one contact inherits an anchor, not two
-                zx, zy, zz, stuck = best[3], best[4], best[5], best[6]
-                zn = zx * nx + zy * ny + zz * nz  # keep it in this substep's contact plane
-                zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
-            normal = c[CONTACT_NORMAL_FORCE]
-            anchor = [px, py, pz, zx, zy, zz, stuck, False]  # last slot: inherited this substep
-            listed = anchors.get(key)
-            if listed is None:
-                anchors[key] = [anchor]
-            else:
-                listed.append(anchor)
-            if normal <= 0.0:
-                continue
-            if pull_in and not edge:
-                # A contact on a straight run (normal across the run's axis) stands for the run's
-                # pressure: moved towards the run's centre, to the radius of gyration of the load
-                # (faded out over 2-5 deg of tilt, where the contact is on a pulley's arc).
-                tilt = nx * rx + ny * ry + nz * rz
-                if -tilt_end < tilt < tilt_end:
-                    share = pull_in * (px * rx + py * ry + pz * rz - centre)
-                    if tilt > tilt_start or tilt < -tilt_start:
-                        share *= (tilt_end - abs(tilt)) / tilt_span
-                    px -= share * rx
-                    py -= share * ry
-                    pz -= share * rz
-                    point = (px, py, pz)
-            vx = ax + wy * pz - wz * py
-            vy = ay + wz * px - wx * pz
-            vz = az + wx * py - wy * px
-            vn = vx * nx + vy * ny + vz * nz
-            # belt direction t = y x (outward normal) = n x y; |t| = sin(angle to the axle)
-            tx = ny * yz - nz * yy
-            ty = nz * yx - nx * yz
-            tz = nx * yy - ny * yx
-            t_len = sqrt(tx * tx + ty * ty + tz * tz)
-            k = (speed1 if side else speed0) / (t_len if t_len > cutoff else cutoff)
-            ux = vx - vn * nx + k * tx
-            uy = vy - vn * ny + k * ty
-            uz = vz - vn * nz + k * tz
-            zx += ux * dt
-            zy += uy * dt
-            zz += uz * dt
-            stiffness = k_per_n * normal
-            damping = c_per_n * normal
-            fx = stiffness * zx + damping * ux
-            fy = stiffness * zy + damping * uy
-            fz = stiffness * zz + damping * uz
-            f2 = fx * fx + fy * fy + fz * fz
-            if f2 < 1e-18:
-                continue
-            static = mu_s
-            along2 = 0.0
-            if edge and t_len > 1e-6:
-                along2 = (fx * tx + fy * ty + fz * tz) ** 2 / (t_len * t_len * f2)  # cos^2 to the belt
-                static += (edge_static - mu_s) * along2
-            if stuck and f2 <= (static * normal) ** 2:
-                anchor[3] = zx
-                anchor[4] = zy
-                anchor[5] = zz
-                fx, fy, fz = -fx, -fy, -fz
-            else:
-                # sliding: Coulomb's kinetic friction, mu_k by the force's direction to the belt
-                f = sqrt(f2)
-                mu_k = mu_l
-                if edge:
-                    mu_k += (edge_kinetic - mu_l) * along2
-                elif mu_d != 0.0 and t_len > 1e-6:
-                    ft = (fx * tx + fy * ty + fz * tz) / t_len
-                    mu_k += mu_d * ft * ft / f2
-                kinetic = mu_k * normal
-                if f <= kinetic:  # the slip stopped or reversed: it sticks again
-                    anchor[3], anchor[4], anchor[5], anchor[6] = zx, zy, zz, True
-                    fx, fy, fz = -fx, -fy, -fz
-                else:
-                    scale = kinetic / f
-                    fx, fy, fz = -scale * fx, -scale * fy, -scale * fz
-                    rest = -1.0 / stiffness  # the deflection that carries the kinetic force
-                    anchor[3], anchor[4], anchor[5], anchor[6] = rest * fx, rest * fy, rest * fz, False
-            if direct1 if side else direct0:
-                force(robot, link, (fx, fy, fz), point, frame, cid)
-                continue
-            ft = 0.0
-            if t_len > 1e-6:
-                ft = (fx * tx + fy * ty + fz * tz) / t_len  # signed along-belt force
-                side_abs[side] += ft if ft > 0.0 else -ft
-                ft /= t_len
-            pending.append((link, side, fx, fy, fz, ft * tx, ft * ty, ft * tz, point, anchor, stiffness))
-        if not pending:
-            return
-        cut0 = 0.0 if side_abs[0] <= limit else 1.0 - limit / side_abs[0]
-        cut1 = 0.0 if side_abs[1] <= limit else 1.0 - limit / side_abs[1]
-        for link, side, fx, fy, fz, bx, by, bz, point, anchor, stiffness in pending:
-            cut = cut1 if side else cut0
-            if cut > 0.0:
-                # the motor stalls: the belt's part of the deflection follows the force it can give
-                back = cut / stiffness
-                anchor[3] += back * bx
-                anchor[4] += back * by
-                anchor[5] += back * bz
-                force(robot, link, (fx - cut * bx, fy - cut * by, fz - cut * bz), point, frame, cid)
-            else:
-                force(robot, link, (fx, fy, fz), point, frame, cid)
+        raise RuntimeError(
+            f"the belt model's PyBullet calls failed (kernel status {status}, robot {robot}, client {cid})"
+        )
