@@ -20,6 +20,7 @@ interpreter, as numba's own wrappers are linked, so a cached compile works in th
 In plain Python (``NUMBA_DISABLE_JIT=1``, to step through the pass in a debugger) the same
 functions are called through ``ctypes.pythonapi``, where a failed call raises its exception.
 
+``cached_njit`` compiles with numba's cache, or without it where no cache folder is writable.
 numba's cache is keyed by the source file of the cached function alone: after changing this
 module, delete the callers' caches (``__pycache__/*.nbi``, ``*.nbc`` beside ``kernel.py``).
 """
@@ -27,9 +28,10 @@ module, delete the callers' caches (``__pycache__/*.nbi``, ``*.nbc`` beside ``ke
 from __future__ import annotations
 
 import ctypes
+import warnings
 
 from llvmlite import ir
-from numba import config, types
+from numba import config, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -86,3 +88,25 @@ def _through_ctypes(name: str, result: str, params: tuple[str, ...]):
 
     python.__name__ = name
     return python
+
+
+def cached_njit(function):
+    """``njit(cache=True)``: compiled once, then loaded from numba's cache (``__pycache__`` beside
+    the function's file, or the user's cache folder where that one is read-only); compiled in every
+    process where neither can be written (numba refuses to cache there at all)."""
+    try:
+        return njit(cache=True)(function)
+    except RuntimeError as error:  # numba: "cannot cache function ...: no locator available"
+        if "no locator" not in str(error):
+            raise
+        if not _UNCACHED:
+            warnings.warn(
+                f"{function.__module__} compiles in every process (some seconds): numba has no writable "
+                "cache folder for it; set NUMBA_CACHE_DIR to one",
+                stacklevel=2,
+            )
+        _UNCACHED.append(function.__name__)
+        return njit(function)
+
+
+_UNCACHED: list[str] = []  # the functions compiled without a cache (see cached_njit)

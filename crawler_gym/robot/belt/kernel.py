@@ -27,17 +27,23 @@ Layout: numba charges about 0.1 us for every array argument of a call from Pytho
 arrays are blocks of two: ``ints`` (int64) and ``floats`` (float64). ``ints`` starts with a
 header, (start, length) per block, written by ``workspace.py``; ``_ints`` and ``_floats`` cut a
 block out. The block ids, slots and row widths are the constants below.
+
+Changing the model: the physics is ``_inherit`` (which deflection a contact carries over) and
+``_contact_forces`` (stick / slip, edge grip, motor limit), in the model docstring's order; a new
+per-contact quantity that must survive the substep goes into the anchor rows (ANCHOR_WIDTH), a new
+parameter into F_PARAMS (written by ``BeltModel._write_params``). With ``NUMBA_DISABLE_JIT=1`` the
+same source runs as plain Python, where a debugger can step through it; the compiled pass must
+give the same trajectory bit for bit (``tests/robot/test_belt_kernel.py``).
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 from numba import njit
 
-from crawler_gym.robot.belt.cpython import c_function
+from crawler_gym.robot.belt.cpython import c_function, cached_njit
 
 # The C API the pass uses (declared here, so that numba's cache, keyed by this file, sees them).
 tuple_size = c_function("PyTuple_Size", "ssize", "object")
@@ -52,28 +58,6 @@ new_int = c_function("PyLong_FromLongLong", "object", "longlong")
 incref = c_function("Py_IncRef", "void", "object")
 decref = c_function("Py_DecRef", "void", "object")
 clear_error = c_function("PyErr_Clear", "void")
-
-
-def _compiled(function):
-    """``njit(cache=True)``: compiled once, then loaded from numba's cache (``__pycache__`` here, or
-    the user's cache folder where this one is read-only); compiled in every process where neither
-    can be written (numba cannot cache there at all)."""
-    try:
-        return njit(cache=True)(function)
-    except RuntimeError as error:  # numba: "cannot cache function ...: no locator available"
-        if "no locator" not in str(error):
-            raise
-        if not _UNCACHED:
-            warnings.warn(
-                f"the belt model compiles in every process (some seconds): numba has no writable cache "
-                f"folder for {__file__}; set NUMBA_CACHE_DIR to one",
-                stacklevel=2,
-            )
-        _UNCACHED.append(function.__name__)
-        return njit(function)
-
-
-_UNCACHED: list[str] = []  # the functions compiled without a cache (see _compiled)
 
 
 # Blocks (ids into the header at the start of ``ints``). int64 blocks:
@@ -194,7 +178,7 @@ def _triple(x, y, z):
     return out
 
 
-@_compiled
+@cached_njit
 def _apply_force(scalars, link, fx, fy, fz, px, py, pz):
     """applyExternalForce(robot, link, (fx, fy, fz), (px, py, pz), WORLD_FRAME, client); False if it failed."""
     args = new_tuple(6)
@@ -213,7 +197,7 @@ def _apply_force(scalars, link, fx, fy, fz, px, py, pz):
     return True
 
 
-@_compiled
+@cached_njit
 def _on_edge(edges, b, px, py, pz):
     """Whether a point on box ``b`` lies within the engagement distance of two of its faces (rows
     of ``edges``: ``edges.edge_rows``). Arrays are indexed element by element throughout: a row
@@ -235,7 +219,7 @@ def _on_edge(edges, b, px, py, pz):
     return near >= 2
 
 
-@_compiled
+@cached_njit
 def belt_substep(ints, floats):
     """Compute and apply one substep's belt forces; returns DONE or one of the codes above."""
     scalars = _ints(ints, I_SCALARS)
@@ -248,7 +232,7 @@ def belt_substep(ints, floats):
     return status
 
 
-@_compiled
+@cached_njit
 def _substep(ints, floats, contacts):
     scalars = _ints(ints, I_SCALARS)
     params = _floats(ints, floats, F_PARAMS)
@@ -316,7 +300,7 @@ def _substep(ints, floats, contacts):
     return _contact_forces(ints, floats, count, grip0, grip1, yx, yy, yz)
 
 
-@_compiled
+@cached_njit
 def _link_kinematics(ints, floats, states, mask):
     """Per link in contact: its velocity field v(p) = a + w x p (a = v_com - w x com) and its run
     axis r (the link's x axis) with the run centre's coordinate along it, into F_KINEMATICS.
@@ -365,7 +349,7 @@ def _link_kinematics(ints, floats, states, mask):
     return True, yx, yy, yz
 
 
-@_compiled
+@cached_njit
 def _inherit(keys_prev, anchors_prev, taken, n_prev, body, link, other, px, py, pz, match2):
     """The anchor of last substep (a row of ``anchors_prev``) whose deflection and stuck flag this
     contact takes, or -1 when its link had no contact on that terrain piece (see BeltModel)."""
@@ -400,7 +384,7 @@ def _inherit(keys_prev, anchors_prev, taken, n_prev, body, link, other, px, py, 
     return best
 
 
-@_compiled
+@cached_njit
 def _contact_forces(ints, floats, count, grip0, grip1, yx, yy, yz):
     """Every belt contact's force (stick / slip, edge grip, the motor limit), applied; the anchors
     for the next substep. The arithmetic, and its order, is the model docstring's, step by step."""

@@ -49,6 +49,10 @@ friction skew with the robot's heading (lateral grip between mu and 1.4 mu), and
 Bullet keeps a contact's friction in its cached manifold points after ``changeDynamics``: a brake
 built from Bullet friction kept grip after its release (a slow command never moved the robot).
 
+A substep's work (the two queries, this arithmetic for every contact of both belts, the force
+calls) is one compiled pass, ``kernel.py``, whose comments follow this text step by step; this
+class builds its tables and holds its state (the traction guide, "Cost", gives the measurements).
+
 Limits
 ------
 * Explicit forces: the stick element is a spring and damper integrated explicitly; stable while
