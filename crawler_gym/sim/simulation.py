@@ -27,6 +27,7 @@ import numpy as np
 from crawler_gym.floats import clip
 from crawler_gym.robot import bullet_fields as field
 from crawler_gym.robot.belt import BeltModel, BeltParams, skid_steer
+from crawler_gym.robot.belt.params import STICK_STABILITY_LIMIT
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.robot.urdf import (
     BODY_LINK,
@@ -46,9 +47,9 @@ DEFAULT_SOLVER_ITERATIONS = 15
 # 0.3 about 0.4 deg; 1.0 overshoots the speed limit by 7 % (measured).
 FLIPPER_POSITION_GAIN = 0.3
 GRAVITY_MPS2 = 9.81
-# Semi-implicit Euler keeps the stick element (spring and damper) stable below 2; a margin for
-# contacts that carry more than their share of the weight.
-_MAX_STICK_STABILITY = 1.5
+# Semi-implicit Euler keeps the stick element (spring and damper) stable below 2 (the belt model's
+# limit, which its yaw mode is held to as well).
+_MAX_STICK_STABILITY = STICK_STABILITY_LIMIT
 _GROUND_HALF_EXTENT_M = 200.0
 _TERRAIN_RGBA = (0.62, 0.60, 0.55, 1.0)
 _WALL_RGBA = (0.40, 0.45, 0.60, 1.0)

@@ -62,3 +62,32 @@ def test_belt_params_reject_bad_values(kwargs: dict, match: str) -> None:
 def test_static_friction_below_kinetic_is_refused() -> None:
     with pytest.raises(ValueError, match="static friction 0.5 must be >= the kinetic"):
         BeltParams(static_friction=0.5).resolved(DEFAULT_SPEC)
+
+
+def test_yaw_inertia_from_bullet_is_the_urdf_parts_composed() -> None:
+    """The braked yaw mode's inertia (crawler_gym/robot/belt/inertia.py): the robot as built, flippers
+    level, about the vertical through its centre of mass, equals its URDF parts composed by hand."""
+    import pybullet
+
+    from crawler_gym.robot.belt.inertia import weight_and_yaw_inertia
+    from crawler_gym.robot.urdf import body_inertials, cached_urdf, flipper_inertial
+
+    spec = DEFAULT_SPEC
+    expected = sum(
+        part.inertia[2] + part.mass_kg * ((origin[0] + part.com_m[0]) ** 2 + (origin[1] + part.com_m[1]) ** 2)
+        for part, origin in body_inertials(spec).values()
+    )
+    for (x, y), direction in zip(spec.flipper_joint_xy_m(), spec.flipper_direction()):
+        flipper = flipper_inertial(spec, direction)
+        expected += flipper.inertia[2] + flipper.mass_kg * ((x + flipper.com_m[0]) ** 2 + y**2)
+    cid = pybullet.connect(pybullet.DIRECT)
+    try:
+        robot = pybullet.loadURDF(
+            str(cached_urdf(spec)), flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid
+        )
+        weight, inertia = weight_and_yaw_inertia(pybullet, robot, cid)
+    finally:
+        pybullet.disconnect(cid)
+    assert weight == pytest.approx((spec.body_mass_kg + 4 * spec.flipper_mass_kg) * 9.81)
+    assert inertia == pytest.approx(expected, rel=1e-9)
+    assert inertia == pytest.approx(2.0751, abs=1e-4)

@@ -23,7 +23,8 @@ from tests.paths import REPO_ROOT, with_repo_on_path
 def trajectory_digest(control_steps: int = 40) -> str:
     """A hash of the robot's poses over drives that take the pass down every branch: a 0.30 m step
     climbed while turning (box edges, pulled-in run contacts, sticking and sliding), a weak motor
-    accelerating on flat ground (the motor-limit scaling), then braking (a braked side)."""
+    accelerating on flat ground (the motor-limit scaling), then braking (a braked side), and braked
+    standing on its lowered flippers (the elements scaled for the yaw mode)."""
     digest = hashlib.sha256()
     with Simulation(belt=BeltParams(max_force_n=60.0)) as sim:
         n = round(CONTROL_DT_S / sim.physics_dt_s)
@@ -48,6 +49,10 @@ def trajectory_digest(control_steps: int = 40) -> str:
             for _ in range(control_steps // 2):
                 sim.step(n)
                 record()
+        sim.reset_robot((0.0, 0.0, None), 0.0, (-0.3, -0.3, -0.3, -0.3))
+        for _ in range(control_steps // 2):
+            sim.step(n)
+            record()
     return digest.hexdigest()
 
 

@@ -28,10 +28,11 @@ arrays are blocks of two: ``ints`` (int64) and ``floats`` (float64). ``ints`` st
 header, (start, length) per block, written by ``workspace.py``; ``_ints`` and ``_floats`` cut a
 block out. The block ids, slots and row widths are the constants below.
 
-Changing the model: the physics is ``_inherit`` (which deflection a contact carries over) and
-``_contact_forces`` (stick / slip, edge grip, motor limit), in the model docstring's order; a new
-per-contact quantity that must survive the substep goes into the anchor rows (ANCHOR_WIDTH), a new
-parameter into F_PARAMS (written by ``BeltModel._write_params``). With ``NUMBA_DISABLE_JIT=1`` the
+Changing the model: the physics is ``_inherit`` (which deflection a contact carries over),
+``_contact_forces`` (stick / slip, edge grip, motor limit) and ``_yaw_mode_scale`` (a braked
+robot's elements kept stable in yaw), in the model docstring's order; a new per-contact quantity
+that must survive the substep goes into the anchor rows (ANCHOR_WIDTH), a new parameter into
+F_PARAMS (written by ``BeltModel._write_params``). With ``NUMBA_DISABLE_JIT=1`` the
 same source runs as plain Python, where a debugger can step through it; the compiled pass must
 give the same trajectory bit for bit (``tests/robot/test_belt_kernel.py``).
 """
@@ -120,7 +121,10 @@ P_TILT_END = 15
 P_TILT_SPAN = 16
 P_GRIP_MARGIN = 17
 P_TWO = 18  # 2.0 at run time: see the module docstring on pow
-N_PARAMS = 19
+P_YAW_NUMBER_PER_M2 = 19  # a braked robot's yaw mode: its stability number per m^2 of load spread
+P_STABILITY_LIMIT = 20  # params.STICK_STABILITY_LIMIT
+P_YAW_SCALE = 21  # state, the pass's own: the elements' scale the last substep left (1: unscaled)
+N_PARAMS = 22
 
 FETCHED_WIDTH = 7  # count + up to 6 belt links
 DERIVED_WIDTH = 13  # count + up to 6 (link, ref) pairs
@@ -286,7 +290,8 @@ def _substep(ints, floats, contacts):
             grip0 += (edge_static if edge else mu_s) * rows[count, 6]
         count += 1
     if count == 0:
-        scalars[S_ANCHORS] = 0  # no contact: no deflection carries over
+        scalars[S_ANCHORS] = 0  # no contact: no deflection carries over, no yaw mode
+        params[P_YAW_SCALE] = 1.0
         scalars[S_PREVIOUS] = current
         return DONE
     states = call(scalars[S_STATES_CALL], _ints(ints, I_STATE_ARGS)[mask], 0)
@@ -385,9 +390,23 @@ def _inherit(keys_prev, anchors_prev, taken, n_prev, body, link, other, px, py, 
 
 
 @cached_njit
+def _yaw_mode_scale(p, load, load_x, load_y, load_z, load_2):
+    """The scale of the next substep's elements for a braked robot's yaw mode (the model docstring):
+    from the load's moments at the force points (sum N, sum N p, sum N |p|^2), its squared radius of
+    gyration about its centre gives the mode's stability number; beyond the limit, scaled down to it."""
+    if load > 0.0:  # (a braked robot's contacts with a load)
+        spread2 = (load_2 - (load_x * load_x + load_y * load_y + load_z * load_z) / load) / load
+        yaw_number = p[P_YAW_NUMBER_PER_M2] * spread2
+        if yaw_number > p[P_STABILITY_LIMIT]:
+            return p[P_STABILITY_LIMIT] / yaw_number
+    return 1.0
+
+
+@cached_njit
 def _contact_forces(ints, floats, count, grip0, grip1, yx, yy, yz):
     """Every belt contact's force (stick / slip, edge grip, the motor limit), applied; the anchors
-    for the next substep. The arithmetic, and its order, is the model docstring's, step by step."""
+    and the yaw-mode scale for the next substep. The arithmetic, and its order, is the model
+    docstring's, step by step."""
     scalars = _ints(ints, I_SCALARS)
     p = _floats(ints, floats, F_PARAMS)
     capacity = scalars[S_CAPACITY]
@@ -413,6 +432,14 @@ def _contact_forces(ints, floats, count, grip0, grip1, yx, yy, yz):
     match2, cutoff = p[P_MATCH2], p[P_SIDE_CUTOFF]
     pull_in, limit, two = p[P_RUN_PULL_IN], p[P_MAX_FORCE], p[P_TWO]
     tilt_start, tilt_end, tilt_span = p[P_TILT_START], p[P_TILT_END], p[P_TILT_SPAN]
+    # A braked robot's elements, scaled for their yaw mode by the last substep. A deflection is kept
+    # as the force it carries (k_per_n N z): the slip builds it at the scaled rate, so a new scale
+    # changes the stiffness, not the force.
+    holding = scalars[S_BRAKED0] != 0 and scalars[S_BRAKED1] != 0
+    if holding and p[P_YAW_SCALE] != 1.0:
+        dt *= p[P_YAW_SCALE]
+        c_per_n *= p[P_YAW_SCALE]
+    load = load_x = load_y = load_z = load_2 = 0.0  # a braked robot's load moments, for the next one
     # When the friction available to a running side cannot reach its motor limit, forces go
     # straight out; otherwise they wait for the side's total (the motor-stall scaling). Either
     # way a side's forces are the same while it is below its limit: the test only picks the
@@ -455,6 +482,12 @@ def _contact_forces(ints, floats, count, grip0, grip1, yx, yy, yz):
                 px -= share * rx
                 py -= share * ry
                 pz -= share * rz
+        if holding:
+            load += normal
+            load_x += normal * px
+            load_y += normal * py
+            load_z += normal * pz
+            load_2 += normal * (px * px + py * py + pz * pz)
         vx = ax + wy * pz - wz * py
         vy = ay + wz * px - wx * pz
         vz = az + wx * py - wy * px
@@ -524,6 +557,7 @@ def _contact_forces(ints, floats, count, grip0, grip1, yx, yy, yz):
         held[i, 6], held[i, 7], held[i, 8], held[i, 9] = px, py, pz, stiffness
     scalars[S_ANCHORS] = count
     scalars[S_PREVIOUS] = current
+    p[P_YAW_SCALE] = _yaw_mode_scale(p, load, load_x, load_y, load_z, load_2)
     # the motor limit: a side whose along-belt forces sum beyond it stalls, all its belts alike
     cut0 = 0.0 if side_abs0 <= limit else 1.0 - limit / side_abs0
     cut1 = 0.0 if side_abs1 <= limit else 1.0 - limit / side_abs1

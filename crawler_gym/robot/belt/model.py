@@ -25,6 +25,17 @@ side's main-belt speed s, s = 0 for a braked side) with the terrain:
   is applied (Coulomb's kinetic friction, mu_k blended between ``friction`` along the belt and
   ``lateral_friction`` across it by the force's direction) and the deflection is reset to the
   kinetic level, so that it sticks again when the slip reverses or stops;
+* yaw mode of a braked robot: k_i and c_i are sized for the translation (a contact moves N_i / g of
+  the mass); turning the robot about its load centre they act on their levers against its yaw
+  inertia I_z, a mode whose stability number (see Limits) is the translation's times (r_N / rho)^2,
+  r_N the load's radius of gyration about its centre, rho = sqrt(I_z / m) = 0.27 m. On the flipper
+  tips (braked astride a slope's foot, or standing on lowered flippers) it is 3.7-4.4, beyond the
+  bound 2: the yaw rate flips every substep, every contact slides, and the robot crept 3-10 cm in
+  5 s down 25-30 deg, where a braked rubber track sticks (tan 30 deg = 0.58 < mu_s). So while both
+  sides are braked and the last substep's contacts put that number (at the robot's weight, r_N at
+  the force points) above ``STICK_STABILITY_LIMIT`` (1.5), k and c are scaled by the limit over it;
+  a deflection is kept as the force it carries (k_per_n N z), so a new scale changes the stiffness,
+  not the force (the traction guide, "A braked robot's yaw mode");
 * a contact keeps its deflection from one substep to the next while Bullet reports it at the same
   place on the same link and terrain piece (within ``contact_match_m``; a link moves less than
   8 mm a substep at the belts' top speed, contacts on one link lie 0.1 m or more apart);
@@ -57,7 +68,8 @@ Limits
 ------
 * Explicit forces: the stick element is a spring and damper integrated explicitly; stable while
   c dt / m + (omega dt)^2 / 2 stays below 1.5 (semi-implicit Euler's bound is 2); ``Simulation``
-  refuses parameters beyond it.
+  refuses parameters beyond it. Running belts keep their elements unscaled in yaw, though the same
+  mode chatters there when the load sits far out (the traction guide, "Limits").
 * A new contact (or one that Bullet moved by more than ``contact_match_m``) starts undeflected;
   on edges, where contact points hop, the grip builds again within a few substeps.
 * Load along the run: Bullet puts a capsule's contact points at the ends of its straight run (the
@@ -83,7 +95,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from crawler_gym.robot.belt.edges import edge_rows
-from crawler_gym.robot.belt.params import BeltParams
+from crawler_gym.robot.belt.inertia import weight_and_yaw_inertia
+from crawler_gym.robot.belt.params import STICK_STABILITY_LIMIT, BeltParams
 from crawler_gym.robot.bullet_fields import (
     JOINT_INFO_PARENT_INDEX,
     JOINT_INFO_TYPE,
@@ -171,6 +184,12 @@ class BeltModel:
         # Load along the run (see the module docstring): a contact on a straight run is moved
         # towards the run's centre by this share of its distance from it.
         self._run_pull_in = 1.0 - spec.run_pressure_gyration_ratio
+        # The yaw mode of the stick elements (see the module docstring): its stability number at the
+        # robot's weight per m^2 of the load's squared radius of gyration about its centre.
+        c_per_n, k_per_n = self._params.stick_damping_per_n(), self._params.stick_stiffness_per_n()
+        per_n = c_per_n * self._dt + k_per_n * self._dt * self._dt / 2.0
+        weight, yaw_inertia = weight_and_yaw_inertia(pybullet, robot_id, cid)
+        self._yaw_number_per_m2 = per_n * weight / yaw_inertia
         for link in self._belt_links:
             # All belt friction is computed here (see the module docstring).
             pybullet.changeDynamics(robot_id, link, lateralFriction=0.0, physicsClientId=cid)
@@ -228,6 +247,9 @@ class BeltModel:
         values[k.P_TILT_SPAN] = _RUN_TILT_END - _RUN_TILT_START
         values[k.P_GRIP_MARGIN] = _GRIP_MARGIN
         values[k.P_TWO] = 2.0  # see kernel.py on pow
+        values[k.P_YAW_NUMBER_PER_M2] = self._yaw_number_per_m2
+        values[k.P_STABILITY_LIMIT] = STICK_STABILITY_LIMIT
+        values[k.P_YAW_SCALE] = 1.0
 
     def _rigid_shifts(self, pybullet: object, robot_id: int, cid: int) -> dict[int, float]:
         """The belt links fixed to the base whose centre-of-mass frames are parallel to the first
@@ -295,8 +317,9 @@ class BeltModel:
         self._work.scalars[self._kernel.S_TERRAIN] = -2 if body_id is None else int(body_id)
 
     def forget_contacts(self) -> None:
-        """Drop every contact's deflection (the robot was placed anew)."""
+        """Drop every contact's deflection and the braked yaw mode's scale (the robot was placed anew)."""
         self._work.scalars[self._kernel.S_ANCHORS] = 0
+        self._work.params[self._kernel.P_YAW_SCALE] = 1.0
 
     def apply(self) -> None:
         """Compute and apply this substep's belt forces: one compiled pass (``kernel.py`` says why

@@ -9,6 +9,9 @@ from dataclasses import dataclass
 from crawler_gym.robot.spec import RobotSpec
 
 GRAVITY_MPS2 = 9.81
+# The most c dt / m + (omega dt)^2 / 2 a stick element's mode may have: semi-implicit Euler is
+# stable below 2; a margin for contacts that carry more than their share of the weight.
+STICK_STABILITY_LIMIT = 1.5
 
 
 @dataclass(frozen=True)
