@@ -127,6 +127,41 @@ Where the paper is ambiguous, and what we chose
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
   guaranteed); the joints' speed limit in the simulator bounds the motion.
 
+Walls: the clearance rule (ours; ``wall_clearance_m``, :mod:`crawler_gym.control.walls`)
+----------------------------------------------------------------------------------------
+The paper's rule lifts a flipper only once its skeleton meets h_F, and beside a wall h_F *is* the
+wall out to r from its face: the flipper rises when its capsule already touches the wall, to the
+angle at which it just touches it, while the joint (1 rad/s) lags the target, and from level a
+rising flipper hardly shortens (its reach L_F cos(theta) changes at L_F sin(theta) per radian). So
+the reference touched corridor walls at every turn. The rule folds the flippers before a wall is
+within reach of a turn:
+
+* a **wall** is terrain more than the climbable step 2 r + L_F above the ground within r (no other
+  family has any, so there the plans are the paper's, bit for bit);
+* turning about its body centre the robot sweeps flipper i at angle theta through the circle of
+  radius R(theta) = r + hypot(L_B / 2 + L_F cos(theta), W / 2 - r) (W the full width, the capsule's
+  axis lying r inside the flipper's outer face): 0.639 m level, 0.392 m raised for this robot;
+* with d the body centre's distance to the nearest wall and c = ``wall_clearance_m`` (default
+  0.05 m), each flipper takes at least the angle that keeps its circle c inside the wall,
+  cos(theta) = (sqrt((d - c - r)^2 - (W / 2 - r)^2) - L_B / 2) / L_F: none for d >= R(0) + c
+  (0.689 m), fully raised from d = R(90 deg) + c (0.442 m) inwards;
+* only where the corridor leaves the raised robot room to turn: its half-width across the robot
+  h (the largest wall distance on the body's lateral line, w / 2 on a straight leg) at least
+  R(90 deg) + c, i.e. w >= 2 (R(90 deg) + c) = 0.884 m; in narrower corridors no posture keeps the
+  flippers off the walls and the paper's rule alone reached the goal more often (raised flippers
+  pressed against a wall got the robot pinned or climbed the wall on their running belts);
+* on level floor only: when the target roll or pitch is beyond 5 deg (a step, a slope) the flippers
+  follow the terrain as the paper's rule has them (folded rear flippers tipped the robot over on the
+  steps of 1.2 m corridors).
+
+**Contact-free where the corridor leaves room**: where the robot with its flippers raised keeps c
+clear of the walls at the poses the task's drive takes it through (every flipper's joint disc of
+radius r, at (+-L_B / 2, +-(W / 2 - r)) from the body centre, at least c from every wall:
+:func:`crawler_gym.control.walls.raised_footprint_clearance_m`; at any heading d >= R(90 deg) + c)
+the reference touches no wall (``tests/control/test_wall_clearance.py``). With two 90 deg turns that
+holds from 1.1 m at every speed the task draws and at 1.0 m up to 0.30 m/s, never at 0.8 m, where
+the drive puts even the raised robot against the outer wall.
+
 Cost (``crawler-gym bench --sections control`` measures it): on the level map the layers are
 computed once a level and a predict is look-ups, pose arithmetic and the compiled angle search, a
 small share of an env step; on the patch the layers' filters run on every predict and dominate it.
@@ -157,11 +192,21 @@ from crawler_gym.control.geometry import (  # noqa: F401  (next_pose ... are par
 )
 from crawler_gym.control.level_map import LevelMap
 from crawler_gym.control.skeleton_kernel import largest_touching_angles
+from crawler_gym.control.walls import (
+    NO_WALL_M,
+    corridor_half_width_m,
+    fold_angle_rad,
+    patch_walls_m,
+    swept_radius_m,
+    wall_distance_layer,
+)
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
 from crawler_gym.terrain.elevation import ElevationMap
 from crawler_gym.terrain.gridmap import GridMapParams, expansion_layer, smoothed_layer
 
 MAX_LOOKAHEAD_M = 0.2  # the patch's look-ahead margin in front of the body (see crawler_gym.contract)
+DEFAULT_WALL_CLEARANCE_M = 0.05  # c of the wall clearance rule (module docstring, "Walls")
+WALL_RULE_MAX_TILT_DEG = 5.0  # the wall rule acts on level floor only: target roll and pitch within this
 
 
 def reference_controller(spec: RobotSpec = DEFAULT_SPEC, level_map: Any = None) -> GeometricController:
@@ -230,6 +275,9 @@ class GeometricController(AngleActionPolicy):
         level_map: where the layers come from: a :class:`~crawler_gym.control.LevelMap`
             (``env.unwrapped.level_map()``), a list of them (observation i of a batch is level i's
             current step), or None (each observation's patch).
+        wall_clearance_m: c of the wall clearance rule (module docstring, "Walls"): on level floor
+            each flipper folds so that the circle it sweeps when the robot turns stays c inside the
+            nearest wall; None: the paper's rule alone.
     """
 
     uses_reference = False  # it *is* the env's reference: its residual is zero
@@ -254,8 +302,16 @@ class GeometricController(AngleActionPolicy):
         residual_scale: float = DEFAULT_RESIDUAL_SCALE,
         reference: Callable[[Obs], np.ndarray] | None = None,
         level_map: LevelMap | list[LevelMap] | None = None,
+        wall_clearance_m: float | None = DEFAULT_WALL_CLEARANCE_M,
     ) -> None:
         super().__init__(spec, action_mode, control, control_dt_s, residual_scale, reference)
+        if wall_clearance_m is not None and (
+            isinstance(wall_clearance_m, bool)
+            or not isinstance(wall_clearance_m, (int, float))
+            or not (math.isfinite(wall_clearance_m) and wall_clearance_m >= 0)
+        ):
+            raise ValueError(f"wall_clearance_m={wall_clearance_m!r} must be a finite number >= 0 (m), or None")
+        self.wall_clearance_m = None if wall_clearance_m is None else float(wall_clearance_m)
         self._levels = _level_sources(level_map)
         self.gridmap_params = GridMapParams() if gridmap_params is None else gridmap_params
         if not math.isclose(self.gridmap_params.resolution_m, PATCH_GRID.resolution_m):
@@ -307,6 +363,12 @@ class GeometricController(AngleActionPolicy):
             raise ValueError(f"skeleton_plane={skeleton_plane!r} is not one of {SKELETON_PLANES}")
         self.skeleton_plane = skeleton_plane
         self._joints_xy = skeleton_joints_xy_m(spec, skeleton_plane)
+        # The swept circle is the collision capsule's, whichever plane the skeleton is checked in.
+        self._capsule_joints_xy = skeleton_joints_xy_m(spec, "collision")
+        self._wall_rule_max_tilt_rad = math.radians(WALL_RULE_MAX_TILT_DEG)
+        # Walls farther than R(0) + c from the body centre fold no flipper: the rule's reach.
+        level_radius = max(swept_radius_m(spec, j, 0.0) for j in self._capsule_joints_xy)
+        self._wall_reach_m = level_radius + (self.wall_clearance_m or 0.0)
         self._direction = tuple(float(d) for d in spec.flipper_direction())  # eq. (5)'s (-1)^floor((i-1)/2)
         self._sample = GridSampler(PATCH_GRID)
         self._check_reach_inside_patch()
@@ -336,8 +398,13 @@ class GeometricController(AngleActionPolicy):
         command: np.ndarray,
         roll_rad: np.ndarray | float = 0.0,
         pitch_rad: np.ndarray | float = 0.0,
+        wall_distance_m: np.ndarray | float | None = None,
+        half_width_m: np.ndarray | float | None = None,
     ) -> GeometricPlan:
-        """The geometry alone, on given layers (n, H, W), commands (n, 2) and measured roll, pitch (n,)."""
+        """The geometry alone, on given layers (n, H, W), commands (n, 2) and measured roll, pitch (n,);
+        for the wall clearance rule ``wall_distance_m`` (n,), the body centre's distance to the nearest
+        wall (None: no wall), and ``half_width_m`` (n,), the corridor's half-width across the robot
+        (None: unbounded)."""
         h_f = np.asarray(h_f, dtype=np.float64)
         h_r = np.asarray(h_r, dtype=np.float64)
         if h_f.ndim != 3 or h_f.shape[1:] != PATCH_GRID.shape or h_r.shape != h_f.shape:
@@ -357,6 +424,11 @@ class GeometricController(AngleActionPolicy):
         pose = np.array(poses).reshape(n, 6)
         frames = np.array([self._skeleton_frame(sample, *p) for p in poses]).reshape(n, 3, 4, 3)
         angles, found = self._flipper_angles(h_f, frames)
+        if wall_distance_m is not None:
+            distances = np.broadcast_to(np.asarray(wall_distance_m, dtype=np.float64), (n,)).tolist()
+            widths = np.broadcast_to(np.asarray(np.inf if half_width_m is None else half_width_m, float), (n,))
+            for i, (d, h) in enumerate(zip(distances, widths.tolist())):
+                self._fold_for_walls(angles[i], d, h, poses[i][4], poses[i][5])
         angles = self._on_action_grid(angles)
         plan = GeometricPlan(pose[:, :2], pose[:, 2], pose[:, 3], pose[:, 4], pose[:, 5], angles, found)
         self.last_plan = plan
@@ -390,7 +462,8 @@ class GeometricController(AngleActionPolicy):
         h_r = np.asarray(smoothed_layer(np.asarray(coarse, dtype=np.float64), self.gridmap_params), dtype=np.float64)
         f_grid = PatchGrid(resolution_m=fine, x_min_m=ox - 0.5 * fine, y_min_m=oy - 0.5 * fine, shape=h_f.shape)
         r_grid = PatchGrid(resolution_m=res, x_min_m=xmin - 0.5 * res, y_min_m=ymin - 0.5 * res, shape=h_r.shape)
-        layers = LevelLayers(np.ascontiguousarray(h_f[None]), GridSampler(f_grid), h_r, GridSampler(r_grid))
+        walls = wall_distance_layer(heights, fine, self.spec)  # on h_F's grid: the terrain's own cells
+        layers = LevelLayers(np.ascontiguousarray(h_f[None]), GridSampler(f_grid), h_r, GridSampler(r_grid), walls)
         self._level_cache = (elevation, layers)
         return layers
 
@@ -419,6 +492,11 @@ class GeometricController(AngleActionPolicy):
             level.f_sampler, px + c * x - s * y, py + s * x + c * y, yaw_rad + yaw, z + pz, roll, pitch
         )
         angles, found = self._flipper_angles(level.h_f, np.array(frame).reshape(1, 3, 4, 3), clamp=True)
+        if level.wall_distance_m is not None and self.wall_clearance_m is not None:
+            d = level.f_sampler.value(level.wall_distance_m, px, py)
+            if d < self._wall_reach_m:  # otherwise no flipper folds: skip the line's look-ups
+                h = corridor_half_width_m(level.wall_distance_m, level.f_sampler, px, py, yaw_rad, self._wall_reach_m)
+                self._fold_for_walls(angles[0], d, h, roll, pitch)
         angles = self._on_action_grid(angles)
         plan = GeometricPlan(
             np.array([[x, y]]), np.array([yaw]), np.array([z]), np.array([roll]), np.array([pitch]), angles, found
@@ -439,6 +517,34 @@ class GeometricController(AngleActionPolicy):
         actions = ((angles_rad - centre) / half).astype(np.float32).astype(np.float64)
         return centre + actions * half
 
+    def _fold_for_walls(
+        self,
+        angles_rad: np.ndarray,
+        wall_distance_m: float,
+        half_width_m: float,
+        target_roll_rad: float,
+        target_pitch_rad: float,
+    ) -> None:
+        """Raise each of the (4,) angles to its fold angle for the nearest wall ``wall_distance_m``
+        away in a corridor of half-width ``half_width_m`` (in place), on level floor only (target
+        roll and pitch within WALL_RULE_MAX_TILT_DEG)."""
+        c = self.wall_clearance_m
+        if c is None or not wall_distance_m < NO_WALL_M:
+            return
+        if max(abs(target_roll_rad), abs(target_pitch_rad)) > self._wall_rule_max_tilt_rad:
+            return
+        for f, joint in enumerate(self._capsule_joints_xy):
+            fold = fold_angle_rad(self.spec, joint, wall_distance_m, c, half_width_m)
+            if fold > angles_rad[f]:
+                angles_rad[f] = fold
+
+    def patch_walls_m(self, heightmap: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(d, h) of (n, H, W) patches for the wall rule (:func:`crawler_gym.control.walls.patch_walls_m`):
+        the body centre's distance to the nearest wall and the corridor's half-width; None: rule off."""
+        if self.wall_clearance_m is None:
+            return None
+        return patch_walls_m(heightmap, self._sample, self.spec, self._wall_reach_m)
+
     def _plan(self, proprio: np.ndarray, heightmap: np.ndarray) -> GeometricPlan:
         if self._levels is not None:
             return self._plan_on_levels(proprio)
@@ -449,6 +555,7 @@ class GeometricController(AngleActionPolicy):
             proprio[:, PROPRIO["command"]],
             proprio[:, PROPRIO["roll"]][:, 0],
             proprio[:, PROPRIO["pitch"]][:, 0],
+            *(self.patch_walls_m(heightmap) or (None, None)),
         )
 
     def _plan_on_levels(self, proprio: np.ndarray) -> GeometricPlan:

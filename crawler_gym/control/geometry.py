@@ -21,12 +21,15 @@ SKELETON_PLANES = ("collision", "joint")
 
 @dataclass(frozen=True, eq=False)
 class LevelLayers:
-    """A level's h_F (1, NX, NY) and h_R (MX, MY) on world axes (x, y), each with the sampler of its grid."""
+    """A level's h_F (1, NX, NY) and h_R (MX, MY) on world axes (x, y), each with the sampler of its grid,
+    and the distance to the nearest wall (NX, NY) on h_F's grid (None: the level has no wall;
+    :mod:`crawler_gym.control.walls`)."""
 
     h_f: np.ndarray
     f_sampler: GridSampler
     h_r: np.ndarray
     r_sampler: GridSampler
+    wall_distance_m: np.ndarray | None = None
 
 
 class GridSampler:

@@ -6,6 +6,9 @@ scores the geometric controller with a one-cell expansion margin (see
 validation suite (``--suite validation``, beside ``geometric_margin_half`` and plain ``geometric``),
 reported on the test suite beside the paper's layer.
 
+``geometric_paper_walls`` is the controller without its wall clearance rule: the paper's flipper rule
+alone beside walls (the controller guide, "Corridors", compares the two).
+
 The paper study's diagnoses (the project's reproduction of the paper) score the first version's
 readings of the paper and two flipper mechanisms: :func:`geometric_horizon_0_30`,
 :func:`geometric_joint_plane`, :func:`geometric_level_roll` and :func:`fixed_raised`.
@@ -47,3 +50,8 @@ def fixed_raised(env: Any) -> Any:
 def geometric_level_roll(env: Any) -> Any:
     """The controller with its target roll held at 0 (a mechanism test, not the paper's method)."""
     return make_policy("geometric", env, level_roll=True)
+
+
+def geometric_paper_walls(env: Any) -> Any:
+    """The geometric controller without the wall clearance rule (``wall_clearance_m=None``): the paper's rule alone."""
+    return make_policy("geometric", env, wall_clearance_m=None)
