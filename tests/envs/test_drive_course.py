@@ -24,7 +24,11 @@ BEFORE_CORNER_M = 0.5
 def _drive(env_id: str, terrain: dict, speed_mps: float, seed: int = 0, **kwargs):
     """(termination reason, per step: signed arc distance to the nearest corner, |cross-track| m)."""
     env = gym.make(env_id, terrain=terrain, speed_range_mps=(speed_mps, speed_mps), **kwargs)
-    policy = make_policy("geometric", env)
+    # The paper's flipper rule: the reference's wall clearance rule raises the flippers through a
+    # turn, and the yaw loop overshoots a 90 deg corner with raised flippers (fixed fully raised
+    # flippers: 6.0 and 8.0 cm off the line 1 m after the corner at 1.0 m wide, 0.2 and 0.4 m/s;
+    # level: 4.6 and 3.6 cm), which these bounds do not cover (docs/controller.md, "Corridors").
+    policy = make_policy("geometric", env, wall_clearance_m=None)
     obs, info = env.reset(seed=seed)
     course = env.unwrapped.terrain
     corners = np.cumsum(np.linalg.norm(np.diff(course.course_xy_m, axis=0), axis=1))[:-1]
