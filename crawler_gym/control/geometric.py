@@ -154,13 +154,14 @@ within reach of a turn:
   follow the terrain as the paper's rule has them (folded rear flippers tipped the robot over on the
   steps of 1.2 m corridors).
 
-**Contact-free where the corridor leaves room**: where the robot with its flippers raised keeps c
-clear of the walls at the poses the task's drive takes it through (every flipper's joint disc of
-radius r, at (+-L_B / 2, +-(W / 2 - r)) from the body centre, at least c from every wall:
-:func:`crawler_gym.control.walls.raised_footprint_clearance_m`; at any heading d >= R(90 deg) + c)
-the reference touches no wall (``tests/control/test_wall_clearance.py``). With two 90 deg turns that
-holds from 1.1 m at every speed the task draws and at 1.0 m up to 0.30 m/s, never at 0.8 m, where
-the drive puts even the raised robot against the outer wall.
+**Contact-free where the corridor leaves room**: where the corridor is wide enough for the raised
+robot to turn on its centre line with c to spare (w >= 2 (R(90 deg) + c) = 0.884 m) and the robot
+with its flippers raised keeps c clear of the walls at the poses the task's drive takes it through
+(every flipper's joint disc of radius r, at (+-L_B / 2, +-(W / 2 - r)) from the body centre, at least
+c from every wall: :func:`crawler_gym.control.walls.raised_footprint_clearance_m`; at any heading
+d >= R(90 deg) + c), the reference touches no wall (``tests/control/test_wall_clearance.py``). With
+two 90 deg turns that holds from 1.1 m at every speed the task draws and at 1.0 m up to 0.30 m/s;
+at 0.8 m the drive puts even the raised robot against the outer wall on most levels.
 
 Cost (``crawler-gym bench --sections control`` measures it): on the level map the layers are
 computed once a level and a predict is look-ups, pose arithmetic and the compiled angle search, a
@@ -194,10 +195,9 @@ from crawler_gym.control.level_map import LevelMap
 from crawler_gym.control.skeleton_kernel import largest_touching_angles
 from crawler_gym.control.walls import (
     NO_WALL_M,
-    corridor_half_width_m,
-    fold_angle_rad,
+    WallFold,
+    corridor_leaves_room,
     patch_walls_m,
-    swept_radius_m,
     wall_distance_layer,
 )
 from crawler_gym.robot.spec import DEFAULT_SPEC, RobotSpec
@@ -366,9 +366,7 @@ class GeometricController(AngleActionPolicy):
         # The swept circle is the collision capsule's, whichever plane the skeleton is checked in.
         self._capsule_joints_xy = skeleton_joints_xy_m(spec, "collision")
         self._wall_rule_max_tilt_rad = math.radians(WALL_RULE_MAX_TILT_DEG)
-        # Walls farther than R(0) + c from the body centre fold no flipper: the rule's reach.
-        level_radius = max(swept_radius_m(spec, j, 0.0) for j in self._capsule_joints_xy)
-        self._wall_reach_m = level_radius + (self.wall_clearance_m or 0.0)
+        self._wall_fold = WallFold(spec, self._capsule_joints_xy, self.wall_clearance_m or 0.0)
         self._direction = tuple(float(d) for d in spec.flipper_direction())  # eq. (5)'s (-1)^floor((i-1)/2)
         self._sample = GridSampler(PATCH_GRID)
         self._check_reach_inside_patch()
@@ -428,7 +426,7 @@ class GeometricController(AngleActionPolicy):
             distances = np.broadcast_to(np.asarray(wall_distance_m, dtype=np.float64), (n,)).tolist()
             widths = np.broadcast_to(np.asarray(np.inf if half_width_m is None else half_width_m, float), (n,))
             for i, (d, h) in enumerate(zip(distances, widths.tolist())):
-                self._fold_for_walls(angles[i], d, h, poses[i][4], poses[i][5])
+                self._fold_for_walls(angles[i], d, h >= self._wall_fold.room_m, poses[i][4], poses[i][5])
         angles = self._on_action_grid(angles)
         plan = GeometricPlan(pose[:, :2], pose[:, 2], pose[:, 3], pose[:, 4], pose[:, 5], angles, found)
         self.last_plan = plan
@@ -492,11 +490,8 @@ class GeometricController(AngleActionPolicy):
             level.f_sampler, px + c * x - s * y, py + s * x + c * y, yaw_rad + yaw, z + pz, roll, pitch
         )
         angles, found = self._flipper_angles(level.h_f, np.array(frame).reshape(1, 3, 4, 3), clamp=True)
-        if level.wall_distance_m is not None and self.wall_clearance_m is not None:
-            d = level.f_sampler.value(level.wall_distance_m, px, py)
-            if d < self._wall_reach_m:  # otherwise no flipper folds: skip the line's look-ups
-                h = corridor_half_width_m(level.wall_distance_m, level.f_sampler, px, py, yaw_rad, self._wall_reach_m)
-                self._fold_for_walls(angles[0], d, h, roll, pitch)
+        if level.wall_distance_m is not None and self._on_level_floor(roll, pitch):
+            self._fold_on_level(angles[0], level, px, py, yaw_rad)
         angles = self._on_action_grid(angles)
         plan = GeometricPlan(
             np.array([[x, y]]), np.array([yaw]), np.array([z]), np.array([roll]), np.array([pitch]), angles, found
@@ -517,24 +512,40 @@ class GeometricController(AngleActionPolicy):
         actions = ((angles_rad - centre) / half).astype(np.float32).astype(np.float64)
         return centre + actions * half
 
+    def _on_level_floor(self, target_roll_rad: float, target_pitch_rad: float) -> bool:
+        """Whether the wall rule acts: on, and the target roll and pitch within WALL_RULE_MAX_TILT_DEG."""
+        limit = self._wall_rule_max_tilt_rad
+        return self.wall_clearance_m is not None and abs(target_roll_rad) <= limit and abs(target_pitch_rad) <= limit
+
+    def _fold_on_level(self, angles_rad: np.ndarray, level: LevelLayers, x: float, y: float, yaw: float) -> None:
+        """Raise the (4,) angles (in place) to the fold angles for the level's walls at this pose."""
+        fold = self._wall_fold
+        d = level.f_sampler.value(level.wall_distance_m, x, y)
+        if not d < fold.reach_m:
+            return
+        folds = fold.angles_rad(d, room=True)
+        raise_ = [f for f in range(4) if folds[f] > angles_rad[f]]
+        # The corridor's width matters only where a fold would change an angle: look it up then only.
+        if raise_ and corridor_leaves_room(
+            level.wall_distance_m, level.f_sampler, x, y, yaw, fold.room_m, fold.reach_m
+        ):
+            for f in raise_:
+                angles_rad[f] = folds[f]
+
     def _fold_for_walls(
         self,
         angles_rad: np.ndarray,
         wall_distance_m: float,
-        half_width_m: float,
+        room: bool,
         target_roll_rad: float,
         target_pitch_rad: float,
     ) -> None:
         """Raise each of the (4,) angles to its fold angle for the nearest wall ``wall_distance_m``
-        away in a corridor of half-width ``half_width_m`` (in place), on level floor only (target
-        roll and pitch within WALL_RULE_MAX_TILT_DEG)."""
-        c = self.wall_clearance_m
-        if c is None or not wall_distance_m < NO_WALL_M:
+        away, in a corridor that leaves the raised robot room to turn or not (in place); on level
+        floor only."""
+        if not (room and wall_distance_m < NO_WALL_M and self._on_level_floor(target_roll_rad, target_pitch_rad)):
             return
-        if max(abs(target_roll_rad), abs(target_pitch_rad)) > self._wall_rule_max_tilt_rad:
-            return
-        for f, joint in enumerate(self._capsule_joints_xy):
-            fold = fold_angle_rad(self.spec, joint, wall_distance_m, c, half_width_m)
+        for f, fold in enumerate(self._wall_fold.angles_rad(wall_distance_m, room)):
             if fold > angles_rad[f]:
                 angles_rad[f] = fold
 
@@ -543,7 +554,7 @@ class GeometricController(AngleActionPolicy):
         the body centre's distance to the nearest wall and the corridor's half-width; None: rule off."""
         if self.wall_clearance_m is None:
             return None
-        return patch_walls_m(heightmap, self._sample, self.spec, self._wall_reach_m)
+        return patch_walls_m(heightmap, self._sample, self.spec, self._wall_fold.reach_m)
 
     def _plan(self, proprio: np.ndarray, heightmap: np.ndarray) -> GeometricPlan:
         if self._levels is not None:

@@ -128,6 +128,82 @@ def corridor_half_width_m(
     return float((near + fu * (far - near)).max())
 
 
+def corridor_leaves_room(
+    distance_layer: np.ndarray,
+    sampler: GridSampler,
+    x_m: float,
+    y_m: float,
+    yaw_rad: float,
+    need_m: float,
+    reach_m: float,
+) -> bool:
+    """Whether the corridor's half-width across the robot (:func:`corridor_half_width_m`) is at
+    least ``need_m``: the same lateral line searched from the body centre outwards, each side in
+    steps of at least :data:`LATERAL_STEP_M` and otherwise of (need - distance) / sqrt(2), a span
+    on which the distance cannot reach ``need_m`` (a distance field changes by at most 1 m a metre,
+    its bilinear look-up by at most sqrt(2)). A handful of scalar look-ups (the sampler's
+    arithmetic, inlined) instead of one array of them: the controller asks this every step in a corridor."""
+    layer, k = distance_layer, sampler.inv_res
+    u0, v0 = x_m * k - sampler.u_offset, y_m * k - sampler.v_offset
+    du, dv = -math.sin(yaw_rad) * k, math.cos(yaw_rad) * k
+    u_max, v_max = layer.shape[0] - 1.0 - 1e-9, layer.shape[1] - 1.0 - 1e-9
+
+    def distance(s_m: float) -> float:
+        u = min(max(u0 + s_m * du, 0.0), u_max)
+        v = min(max(v0 + s_m * dv, 0.0), v_max)
+        i, j = int(u), int(v)
+        fu, fv = u - i, v - j
+        top = layer[i, j] + fv * (layer[i, j + 1] - layer[i, j])
+        bottom = layer[i + 1, j] + fv * (layer[i + 1, j + 1] - layer[i + 1, j])
+        return float(top + fu * (bottom - top))
+
+    centre = distance(0.0)
+    if centre >= need_m:
+        return True
+    root2 = math.sqrt(2.0)
+    for side in (1.0, -1.0):
+        s = max(LATERAL_STEP_M, (need_m - centre) / root2)
+        while s <= reach_m + 1e-9:
+            d = distance(side * s)
+            if d >= need_m:
+                return True
+            s += max(LATERAL_STEP_M, (need_m - d) / root2)
+    return False
+
+
+class WallFold:
+    """:func:`fold_angle_rad` for the four flippers of ``spec`` at once, with the rule's constants
+    (each flipper's level and raised swept radius) worked out once: the controller's per-step part."""
+
+    def __init__(self, spec: RobotSpec, joints_xy_m: tuple[tuple[float, float], ...], clearance_m: float) -> None:
+        self.spec, self.clearance_m = spec, float(clearance_m)
+        self._geometry = [(abs(x), abs(y)) for x, y in joints_xy_m]
+        level = [swept_radius_m(spec, j, 0.0) for j in joints_xy_m]
+        raised = [swept_radius_m(spec, j, spec.flipper_max_rad) for j in joints_xy_m]
+        self._radii = list(zip(level, raised))
+        self.reach_m = max(level) + self.clearance_m  # walls farther away fold no flipper
+        self.room_m = max(raised) + self.clearance_m  # the corridor half-width the rule needs
+
+    def angles_rad(self, wall_distance_m: float, room: bool) -> list[float]:
+        """Each flipper's fold angle (-inf: none) for the nearest wall ``wall_distance_m`` away, in a
+        corridor that leaves the raised robot room to turn (``room``) or not."""
+        d, c, spec = float(wall_distance_m), self.clearance_m, self.spec
+        out, done = [], {}
+        for (x, y), (level, raised) in zip(self._geometry, self._radii):
+            key = (x, y)
+            if key not in done:
+                if not (room and math.isfinite(d)) or d - c >= level:
+                    done[key] = -math.inf
+                elif d < raised + c:
+                    done[key] = spec.flipper_max_rad
+                else:
+                    reach = math.sqrt((d - c - spec.pulley_radius_m) ** 2 - y * y) - x
+                    fold = math.acos(min(max(reach / spec.flipper_length_m, 0.0), 1.0))
+                    done[key] = min(fold, spec.flipper_max_rad)
+            out.append(done[key])
+        return out
+
+
 def raised_footprint_clearance_m(spec: RobotSpec, terrain, x_m: float, y_m: float, yaw_rad: float) -> float:
     """The room criterion at one body pose: how far the raised robot stays from the level's walls.
 
@@ -135,7 +211,8 @@ def raised_footprint_clearance_m(spec: RobotSpec, terrain, x_m: float, y_m: floa
     joints (the main tracks lie inside them); the result is the smallest distance from those discs
     to a wall box of ``terrain`` (a :class:`~crawler_gym.terrain.terrain.Terrain`), negative where
     one overlaps a wall, ``inf`` on a level without walls. The corridor leaves room for the rule
-    where this stays >= ``wall_clearance_m`` at the poses the drive takes.
+    where it is at least 2 (R(raised) + c) wide and this stays >= c (``wall_clearance_m``) at the
+    poses the drive takes.
     """
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     joints = [(x_m + c * jx - s * jy, y_m + s * jx + c * jy) for jx, jy in skeleton_joints_xy_m(spec, "collision")]

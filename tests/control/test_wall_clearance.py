@@ -6,8 +6,10 @@
 * Walls are only what no flipper climbs: the other families' levels hold none, so the rule leaves
   the controller's plans there as they were.
 * By simulation, corridors 0.8-1.2 m wide with two 90 deg turns: the reference reaches the goal on
-  every one, and where the corridor leaves room (the raised robot's footprint at the poses the drive
-  takes stays c clear of the walls) no flipper touches a wall; the paper's rule alone touches them there.
+  every one, and where the corridor leaves room (wide enough for the raised robot to turn on its
+  centre line with c to spare, w >= 2 (R(raised) + c) = 0.884 m, and the raised robot's footprint at
+  the poses the drive takes c clear of the walls) no flipper touches a wall; the paper's rule alone
+  touches them there.
 """
 
 from __future__ import annotations
@@ -25,7 +27,9 @@ from crawler_gym.control import GeometricController, make_policy
 from crawler_gym.control.geometric import DEFAULT_WALL_CLEARANCE_M
 from crawler_gym.control.geometry import GridSampler, skeleton_joints_xy_m
 from crawler_gym.control.walls import (
+    WallFold,
     corridor_half_width_m,
+    corridor_leaves_room,
     fold_angle_rad,
     raised_footprint_clearance_m,
     swept_radius_m,
@@ -85,6 +89,36 @@ def test_the_half_width_is_the_corridors_wherever_the_robot_is_across_it() -> No
         assert h == pytest.approx(width / 2, abs=res), (offset, yaw)
         d = sampler.value(layer, 2.0, y_centre + offset)
         assert d == pytest.approx(width / 2 - abs(offset), abs=res), (offset, yaw)  # a cell at the ridge
+
+
+def test_the_controllers_fold_is_the_formulas() -> None:
+    joints = skeleton_joints_xy_m(SPEC, "collision")
+    fold = WallFold(SPEC, joints, C)
+    assert fold.reach_m == pytest.approx(R_LEVEL + C) and fold.room_m == pytest.approx(R_RAISED + C)
+    for d in (0.0, 0.3, R_RAISED + C, 0.5, 0.6, R_LEVEL + C, math.inf):
+        for room in (True, False):
+            expected = [fold_angle_rad(SPEC, j, d, C, math.inf if room else 0.0) for j in joints]
+            assert fold.angles_rad(d, room) == expected, (d, room)
+
+
+@pytest.mark.parametrize("width_m", [0.8, 1.0])
+def test_the_room_check_answers_what_the_half_width_says(width_m: float) -> None:
+    overrides = {"width_m": width_m, "num_turns": 2, "turn_deg": 90.0}
+    terrain = generate_terrain("corridor", overrides=overrides, level_seed=7)
+    layers = GeometricController().level_layers(terrain.elevation)
+    rng = np.random.default_rng(0)
+    need, reach, checked = R_RAISED + C, R_LEVEL + C, 0
+    along = [terrain.point_at(s) for s in np.linspace(0.0, terrain.course_length_m, 30)]
+    for x, y in np.array(along) + rng.normal(0.0, 0.1, (30, 2)):
+        for yaw in rng.uniform(-math.pi, math.pi, 10):
+            h = corridor_half_width_m(layers.wall_distance_m, layers.f_sampler, x, y, yaw, reach)
+            # The two look at different points of the line (every 2 cm against a search that steps
+            # on): near the threshold either may see it first.
+            if abs(h - need) > 0.03:
+                room = corridor_leaves_room(layers.wall_distance_m, layers.f_sampler, x, y, yaw, need, reach)
+                assert room == (h >= need), (x, y, yaw, h)
+                checked += 1
+    assert checked > 150
 
 
 def test_walls_are_terrain_no_flipper_climbs() -> None:
@@ -161,7 +195,8 @@ def _corridor_episode(width_m: float, seed: int, **policy_kwargs) -> tuple[str, 
 
 
 WIDTHS_M = (0.8, 0.9, 1.0, 1.1, 1.2)
-SEEDS = (0, 2, 5)  # the drive's speed is drawn per level: 0.21, 0.36 and 0.30 m/s
+SEEDS = (0, 2, 3, 5)  # the drive's speed is drawn per level: 0.21, 0.36, 0.36 and 0.30 m/s
+MIN_WIDTH_M = 2 * (R_RAISED + C)  # 0.884 m: narrower, the rule stands aside
 
 
 @pytest.mark.slow
@@ -171,12 +206,13 @@ def test_the_reference_turns_without_wall_contact_where_the_corridor_leaves_room
         f"  {w} m seed {s}: {r}, {n} contacts, room {100 * m:+.1f} cm" for (w, s), (r, n, m) in rows.items()
     )
     assert all(reason == "goal" for reason, _, _ in rows.values()), table
-    with_room = [key for key, (_, _, room) in rows.items() if room >= C]
+    with_room = [(w, s) for (w, s), (_, _, room) in rows.items() if w >= MIN_WIDTH_M and room >= C]
     assert all(rows[key][1] == 0 for key in with_room), table
-    # Measured: the drive leaves room at 1.1 and 1.2 m on every level, at 1.0 m at the slower
-    # speeds, never at 0.8 m (there it puts even the raised robot against the outer wall).
-    assert {(w, s) for w in (1.1, 1.2) for s in SEEDS} <= set(with_room), table
-    assert not any(w == 0.8 for w, _ in with_room), table
+    # Measured: the drive leaves room at 1.1 and 1.2 m on every level and at 1.0 m at the slower
+    # speeds; at 0.8 m it puts even the raised robot against the outer wall on most levels.
+    assert {(w, s) for w in (1.0, 1.1, 1.2) for s in (0, 5)} | {(w, s) for w in (1.1, 1.2) for s in SEEDS} <= set(
+        with_room
+    ), table
     # Without the rule (the paper's flipper rule alone) the flippers touch the walls there.
     for w in (1.0, 1.2):
         reason, contacts, _ = _corridor_episode(w, 0, wall_clearance_m=None)
