@@ -127,41 +127,10 @@ Where the paper is ambiguous, and what we chose
 * No rate limit or smoothing of the angles between steps (the paper notes continuity is not
   guaranteed); the joints' speed limit in the simulator bounds the motion.
 
-Walls: the clearance rule (ours; ``wall_clearance_m``, :mod:`crawler_gym.control.walls`)
-----------------------------------------------------------------------------------------
-The paper's rule lifts a flipper only once its skeleton meets h_F, and beside a wall h_F *is* the
-wall out to r from its face: the flipper rises when its capsule already touches the wall, to the
-angle at which it just touches it, while the joint (1 rad/s) lags the target, and from level a
-rising flipper hardly shortens (its reach L_F cos(theta) changes at L_F sin(theta) per radian). So
-the reference touched corridor walls at every turn. The rule folds the flippers before a wall is
-within reach of a turn:
-
-* a **wall** is terrain more than the climbable step 2 r + L_F above the ground within r (no other
-  family has any, so there the plans are the paper's, bit for bit);
-* turning about its body centre the robot sweeps flipper i at angle theta through the circle of
-  radius R(theta) = r + hypot(L_B / 2 + L_F cos(theta), W / 2 - r) (W the full width, the capsule's
-  axis lying r inside the flipper's outer face): 0.639 m level, 0.392 m raised for this robot;
-* with d the body centre's distance to the nearest wall and c = ``wall_clearance_m`` (default
-  0.05 m), each flipper takes at least the angle that keeps its circle c inside the wall,
-  cos(theta) = (sqrt((d - c - r)^2 - (W / 2 - r)^2) - L_B / 2) / L_F: none for d >= R(0) + c
-  (0.689 m), fully raised from d = R(90 deg) + c (0.442 m) inwards;
-* only where the corridor leaves the raised robot room to turn: its half-width across the robot
-  h (the largest wall distance on the body's lateral line, w / 2 on a straight leg) at least
-  R(90 deg) + c, i.e. w >= 2 (R(90 deg) + c) = 0.884 m; in narrower corridors no posture keeps the
-  flippers off the walls and the paper's rule alone reached the goal more often (raised flippers
-  pressed against a wall got the robot pinned or climbed the wall on their running belts);
-* on level floor only: when the target roll or pitch is beyond 5 deg (a step, a slope) the flippers
-  follow the terrain as the paper's rule has them (folded rear flippers tipped the robot over on the
-  steps of 1.2 m corridors).
-
-**Contact-free where the corridor leaves room**: where the corridor is wide enough for the raised
-robot to turn on its centre line with c to spare (w >= 2 (R(90 deg) + c) = 0.884 m) and the robot
-with its flippers raised keeps c clear of the walls at the poses the task's drive takes it through
-(every flipper's joint disc of radius r, at (+-L_B / 2, +-(W / 2 - r)) from the body centre, at least
-c from every wall: :func:`crawler_gym.control.walls.raised_footprint_clearance_m`; at any heading
-d >= R(90 deg) + c), the reference touches no wall (``tests/control/test_wall_clearance.py``). With
-two 90 deg turns that holds from 1.1 m at every speed the task draws and at 1.0 m up to 0.30 m/s;
-at 0.8 m the drive puts even the raised robot against the outer wall on most levels.
+Walls: the clearance rule (ours; ``wall_clearance_m``)
+-------------------------------------------------------
+The paper's flippers rise at a wall only on contact; ours fold before a turn, on level floor, to keep
+their swept circle c inside the nearest wall where the corridor leaves room (:mod:`~crawler_gym.control.walls`).
 
 Cost (``crawler-gym bench --sections control`` measures it): on the level map the layers are
 computed once a level and a predict is look-ups, pose arithmetic and the compiled angle search, a
@@ -194,9 +163,8 @@ from crawler_gym.control.geometry import (  # noqa: F401  (next_pose ... are par
 from crawler_gym.control.level_map import LevelMap
 from crawler_gym.control.skeleton_kernel import largest_touching_angles
 from crawler_gym.control.walls import (
-    NO_WALL_M,
     WallFold,
-    corridor_leaves_room,
+    checked_clearance_m,
     patch_walls_m,
     wall_distance_layer,
 )
@@ -305,13 +273,7 @@ class GeometricController(AngleActionPolicy):
         wall_clearance_m: float | None = DEFAULT_WALL_CLEARANCE_M,
     ) -> None:
         super().__init__(spec, action_mode, control, control_dt_s, residual_scale, reference)
-        if wall_clearance_m is not None and (
-            isinstance(wall_clearance_m, bool)
-            or not isinstance(wall_clearance_m, (int, float))
-            or not (math.isfinite(wall_clearance_m) and wall_clearance_m >= 0)
-        ):
-            raise ValueError(f"wall_clearance_m={wall_clearance_m!r} must be a finite number >= 0 (m), or None")
-        self.wall_clearance_m = None if wall_clearance_m is None else float(wall_clearance_m)
+        self.wall_clearance_m = checked_clearance_m(wall_clearance_m)
         self._levels = _level_sources(level_map)
         self.gridmap_params = GridMapParams() if gridmap_params is None else gridmap_params
         if not math.isclose(self.gridmap_params.resolution_m, PATCH_GRID.resolution_m):
@@ -426,7 +388,8 @@ class GeometricController(AngleActionPolicy):
             distances = np.broadcast_to(np.asarray(wall_distance_m, dtype=np.float64), (n,)).tolist()
             widths = np.broadcast_to(np.asarray(np.inf if half_width_m is None else half_width_m, float), (n,))
             for i, (d, h) in enumerate(zip(distances, widths.tolist())):
-                self._fold_for_walls(angles[i], d, h >= self._wall_fold.room_m, poses[i][4], poses[i][5])
+                if self._on_level_floor(poses[i][4], poses[i][5]):
+                    self._wall_fold.raise_for_wall(angles[i], d, h >= self._wall_fold.room_m)
         angles = self._on_action_grid(angles)
         plan = GeometricPlan(pose[:, :2], pose[:, 2], pose[:, 3], pose[:, 4], pose[:, 5], angles, found)
         self.last_plan = plan
@@ -491,7 +454,7 @@ class GeometricController(AngleActionPolicy):
         )
         angles, found = self._flipper_angles(level.h_f, np.array(frame).reshape(1, 3, 4, 3), clamp=True)
         if level.wall_distance_m is not None and self._on_level_floor(roll, pitch):
-            self._fold_on_level(angles[0], level, px, py, yaw_rad)
+            self._wall_fold.raise_on_level(angles[0], level, px, py, yaw_rad)
         angles = self._on_action_grid(angles)
         plan = GeometricPlan(
             np.array([[x, y]]), np.array([yaw]), np.array([z]), np.array([roll]), np.array([pitch]), angles, found
@@ -516,38 +479,6 @@ class GeometricController(AngleActionPolicy):
         """Whether the wall rule acts: on, and the target roll and pitch within WALL_RULE_MAX_TILT_DEG."""
         limit = self._wall_rule_max_tilt_rad
         return self.wall_clearance_m is not None and abs(target_roll_rad) <= limit and abs(target_pitch_rad) <= limit
-
-    def _fold_on_level(self, angles_rad: np.ndarray, level: LevelLayers, x: float, y: float, yaw: float) -> None:
-        """Raise the (4,) angles (in place) to the fold angles for the level's walls at this pose."""
-        fold = self._wall_fold
-        d = level.f_sampler.value(level.wall_distance_m, x, y)
-        if not d < fold.reach_m:
-            return
-        folds = fold.angles_rad(d, room=True)
-        raise_ = [f for f in range(4) if folds[f] > angles_rad[f]]
-        # The corridor's width matters only where a fold would change an angle: look it up then only.
-        if raise_ and corridor_leaves_room(
-            level.wall_distance_m, level.f_sampler, x, y, yaw, fold.room_m, fold.reach_m
-        ):
-            for f in raise_:
-                angles_rad[f] = folds[f]
-
-    def _fold_for_walls(
-        self,
-        angles_rad: np.ndarray,
-        wall_distance_m: float,
-        room: bool,
-        target_roll_rad: float,
-        target_pitch_rad: float,
-    ) -> None:
-        """Raise each of the (4,) angles to its fold angle for the nearest wall ``wall_distance_m``
-        away, in a corridor that leaves the raised robot room to turn or not (in place); on level
-        floor only."""
-        if not (room and wall_distance_m < NO_WALL_M and self._on_level_floor(target_roll_rad, target_pitch_rad)):
-            return
-        for f, fold in enumerate(self._wall_fold.angles_rad(wall_distance_m, room)):
-            if fold > angles_rad[f]:
-                angles_rad[f] = fold
 
     def patch_walls_m(self, heightmap: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """(d, h) of (n, H, W) patches for the wall rule (:func:`crawler_gym.control.walls.patch_walls_m`):

@@ -33,6 +33,7 @@ them where the corridor leaves room. :class:`~crawler_gym.control.GeometricContr
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt, minimum_filter
@@ -171,6 +172,15 @@ def corridor_leaves_room(
     return False
 
 
+def checked_clearance_m(value: Any) -> float | None:
+    """``wall_clearance_m`` as a float (None: the rule off), or a ValueError naming the bad value."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"wall_clearance_m={value!r} must be a finite number >= 0 (m), or None")
+    return float(value)
+
+
 class WallFold:
     """:func:`fold_angle_rad` for the four flippers of ``spec`` at once, with the rule's constants
     (each flipper's level and raised swept radius) worked out once: the controller's per-step part."""
@@ -202,6 +212,30 @@ class WallFold:
                     done[key] = min(fold, spec.flipper_max_rad)
             out.append(done[key])
         return out
+
+    def raise_on_level(self, angles_rad: np.ndarray, level: Any, x: float, y: float, yaw: float) -> None:
+        """Raise the (4,) angles (in place) to the fold angles for the walls of ``level`` (the
+        controller's LevelLayers) at the body pose (x, y, yaw)."""
+        d = level.f_sampler.value(level.wall_distance_m, x, y)
+        if not d < self.reach_m:
+            return
+        folds = self.angles_rad(d, room=True)
+        raise_ = [f for f in range(4) if folds[f] > angles_rad[f]]
+        # The corridor's width matters only where a fold would change an angle: look it up then only.
+        if raise_ and corridor_leaves_room(
+            level.wall_distance_m, level.f_sampler, x, y, yaw, self.room_m, self.reach_m
+        ):
+            for f in raise_:
+                angles_rad[f] = folds[f]
+
+    def raise_for_wall(self, angles_rad: np.ndarray, wall_distance_m: float, room: bool) -> None:
+        """Raise each of the (4,) angles (in place) to its fold angle for the nearest wall
+        ``wall_distance_m`` away, in a corridor that leaves the raised robot room to turn or not."""
+        if not (room and wall_distance_m < NO_WALL_M):
+            return
+        for f, fold in enumerate(self.angles_rad(wall_distance_m, room)):
+            if fold > angles_rad[f]:
+                angles_rad[f] = fold
 
 
 def raised_footprint_clearance_m(spec: RobotSpec, terrain, x_m: float, y_m: float, yaw_rad: float) -> float:

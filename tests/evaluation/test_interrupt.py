@@ -13,9 +13,11 @@ from pathlib import Path
 
 import pytest
 
-SEEDS = [2**31 + 700_000 + k for k in range(6)]
-SUITE = "name: six\nsplit: test\nentries:\n" + "".join(
-    f"  - {{id: e{k}, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: {seed}, max_episode_steps: 200}}\n"
+# Enough work that the interrupt lands while episodes run: a step costs ~0.4 ms, so 12 episodes of up to
+# 400 steps keep two workers busy for seconds after the first one is cached.
+SEEDS = [2**31 + 700_000 + k for k in range(12)]
+SUITE = "name: twelve\nsplit: test\nentries:\n" + "".join(
+    f"  - {{id: e{k}, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: {seed}, max_episode_steps: 400}}\n"
     for k, seed in enumerate(SEEDS)
 )
 
@@ -41,7 +43,7 @@ def _alive(pids) -> list[int]:
 @pytest.mark.slow  # spawns two workers and runs an episode or two (~10 s)
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_ctrl_c_ends_with_one_line_status_130_and_no_worker_left(tmp_path: Path) -> None:
-    (tmp_path / "six.yaml").write_text(SUITE)
+    (tmp_path / "twelve.yaml").write_text(SUITE)
     cache = tmp_path / "cache"
     argv = [
         sys.executable,
@@ -49,7 +51,7 @@ def test_ctrl_c_ends_with_one_line_status_130_and_no_worker_left(tmp_path: Path)
         "crawler_gym.cli",
         "eval",
         "--suite",
-        "six.yaml",
+        "twelve.yaml",
         "--workers",
         "2",
         "--no-plots",
@@ -82,10 +84,10 @@ def test_ctrl_c_ends_with_one_line_status_130_and_no_worker_left(tmp_path: Path)
     lines = [line for line in stderr.splitlines() if not line.startswith("pybullet build time")]
     assert len(lines) == 1, stderr
     match = re.fullmatch(
-        r"crawler-gym eval: interrupted; (\d) of 6 episodes finished are cached, rerun to resume", lines[0]
+        rf"crawler-gym eval: interrupted; (\d+) of {len(SEEDS)} episodes finished are cached, rerun to resume", lines[0]
     )
     assert match, lines[0]
-    assert 1 <= int(match.group(1)) < 6 and int(match.group(1)) == len(list(cache.rglob("*.json")))
+    assert 1 <= int(match.group(1)) < len(SEEDS) and int(match.group(1)) == len(list(cache.rglob("*.json")))
     assert not (tmp_path / "out").exists()
     # multiprocessing's resource tracker (not a worker) ends once it sees the command gone.
     deadline = time.monotonic() + 10
