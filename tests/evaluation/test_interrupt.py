@@ -13,10 +13,11 @@ from pathlib import Path
 
 import pytest
 
-# Enough work that the interrupt lands while episodes run: a step costs ~0.4 ms, so 12 episodes of up to
-# 400 steps keep two workers busy for seconds after the first one is cached.
-SEEDS = [2**31 + 700_000 + k for k in range(12)]
-SUITE = "name: twelve\nsplit: test\nentries:\n" + "".join(
+# Far more work than runs before the interrupt lands: a step costs ~0.4 ms and a level's episode ends at
+# its goal within a few hundred steps, so 100 episodes keep two workers busy for tens of seconds after the
+# first one is cached, even on a loaded machine; the interrupt ends the command within seconds.
+SEEDS = [2**31 + 700_000 + k for k in range(100)]
+SUITE = "name: hundred\nsplit: test\nentries:\n" + "".join(
     f"  - {{id: e{k}, env_id: CrawlerStep-v0, difficulty: 0.5, level_seed: {seed}, max_episode_steps: 400}}\n"
     for k, seed in enumerate(SEEDS)
 )
@@ -43,7 +44,7 @@ def _alive(pids) -> list[int]:
 @pytest.mark.slow  # spawns two workers and runs an episode or two (~10 s)
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_ctrl_c_ends_with_one_line_status_130_and_no_worker_left(tmp_path: Path) -> None:
-    (tmp_path / "twelve.yaml").write_text(SUITE)
+    (tmp_path / "hundred.yaml").write_text(SUITE)
     cache = tmp_path / "cache"
     argv = [
         sys.executable,
@@ -51,7 +52,7 @@ def test_ctrl_c_ends_with_one_line_status_130_and_no_worker_left(tmp_path: Path)
         "crawler_gym.cli",
         "eval",
         "--suite",
-        "twelve.yaml",
+        "hundred.yaml",
         "--workers",
         "2",
         "--no-plots",
