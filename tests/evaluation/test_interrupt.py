@@ -63,8 +63,16 @@ def test_ctrl_c_ends_with_one_line_status_130_and_no_worker_left(tmp_path: Path)
         str(cache),
     ]
     # Its own process group, which receives the SIGINT as a terminal's Ctrl-C sends it: to the command and its workers.
+    # SIGINT's default disposition restored in the child: a shell's background job inherits it ignored,
+    # and Python then installs no KeyboardInterrupt handler (the command would not see the Ctrl-C).
     command = subprocess.Popen(
-        argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+        argv,
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 240
