@@ -415,8 +415,10 @@ def _train_command(a: dict[str, Any]) -> str:
     )
     if a.get("curriculum"):
         command += " --curriculum"
-    if a.get("update_threads", 1) > 1:  # speed only, but the card's wall times depend on it
+    if (a.get("update_threads") or 1) > 1:  # speed only, but the card's wall times depend on it
         command += f" --update-threads {a['update_threads']}"
+    if a.get("workers"):  # the same
+        command += f" --workers {a['workers']}"
     for flag, key in (("--config", "config_path"), ("--run-dir", "run_dir"), ("--resume", "resume")):
         if a.get(key):
             command += f" {flag} {shown_path(a[key])}"

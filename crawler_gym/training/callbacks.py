@@ -55,7 +55,9 @@ class UpdateThreadsCallback(BaseCallback):
     ``train_freq`` steps), so the update may use their cores; while they step, a second torch thread
     only competes with them (``configure_torch``). Measured on 2 cores with 2 workers, trainings
     paused, alternating in one process (docs/training.md): PPO 1,152 against 1,069-1,107 env steps/s,
-    SAC 254-282 against 210-216. Opt-in (``crawler-gym train --update-threads``): two SAC trainings
+    SAC 254-282 against 210-216. With ``ppo.yml``'s 16 envs over 2 workers an update sample took
+    146-201 us against 198-230 in quiet windows, and about 1,500 beside one other busy process.
+    Opt-in (``crawler-gym train --update-threads``, or a config's ``callback``): two SAC trainings
     side by side on 2 cores with 2 update threads each ran at about 20 env steps/s each.
     """
 

@@ -42,12 +42,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="each training env's difficulty rises on success and falls on an early failure (legged_gym style)",
     )
     parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="worker processes stepping the training envs, several envs each (default: the cores this "
+        "process may use, at most --n-envs)",
+    )
+    parser.add_argument(
         "--update-threads",
         type=int,
-        default=1,
-        help="torch threads for the gradient updates, while the env workers wait (default 1). The "
-        "machine's core count speeds up one training alone (2 cores: PPO +5 %%, SAC +20-30 %%); "
-        "trainings side by side then oversubscribe the cores and slow down several-fold",
+        default=None,
+        help="torch threads for the gradient updates, while the env workers wait (default: the config's "
+        "UpdateThreadsCallback, else 1). Trainings side by side: pass 1, or they oversubscribe the cores",
     )
     parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false", help="no progress bar")
 
@@ -58,7 +64,16 @@ def run(args: argparse.Namespace) -> int:
 
     if args.env_id not in crawler_gym.ENV_IDS:
         raise UsageError(f"--env {args.env_id!r} is not one of {list(crawler_gym.ENV_IDS)}")
-    for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes", "eval_envs", "checkpoint_freq", "update_threads"):
+    for name in (
+        "timesteps",
+        "n_envs",
+        "workers",
+        "eval_freq",
+        "eval_episodes",
+        "eval_envs",
+        "checkpoint_freq",
+        "update_threads",
+    ):
         value = getattr(args, name)
         if value is not None and value < 1:
             raise UsageError(f"--{name.replace('_', '-')} must be at least 1, got {value}")

@@ -3,8 +3,9 @@
 The built-in ones are package data (``crawler_gym/data/train/ppo.yml``, ``sac.yml``); the same file
 is read by ``python -m rl_zoo3.train --conf-file crawler_gym/data/train/ppo.yml``. Keys are the zoo's
 own (``n_timesteps``, ``policy``, ``n_envs``, ``normalize``, ``policy_kwargs``, ``env_kwargs``,
-``env_wrapper``: training-only wrappers of :mod:`crawler_gym.training.wrappers`) and the algorithm's
-constructor arguments; anything else is an error naming the key and what is allowed.
+``env_wrapper``: training-only wrappers of :mod:`crawler_gym.training.wrappers`; ``callback``: training
+callbacks of :data:`TRAINING_CALLBACKS`) and the algorithm's constructor arguments; anything else is an
+error naming the key and what is allowed.
 """
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ from crawler_gym.training.wrappers import TRAINING_WRAPPERS
 from crawler_gym.usage import import_extra
 
 ALGORITHMS = ("ppo", "sac")
-ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "policy_kwargs", "env_kwargs", "env_wrapper")
+ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "policy_kwargs", "env_kwargs", "env_wrapper", "callback")
+# The callbacks a config's ``callback`` may name (rl-zoo's key: rl_zoo3.train builds them too).
+TRAINING_CALLBACKS = ("crawler_gym.training.callbacks.UpdateThreadsCallback",)
 # Package data, so that an installed wheel finds them as well as a checkout.
 DEFAULT_CONFIG_DIR = Path(__file__).resolve().parent.parent / "data" / "train"
 
@@ -39,6 +42,7 @@ class TrainConfig:
     env_wrapper: list[tuple[str, dict[str, Any]]] = field(
         default_factory=list
     )  # (import path, kwargs), innermost first
+    callback: list[tuple[str, dict[str, Any]]] = field(default_factory=list)  # (import path, kwargs)
     hyperparams: dict[str, Any] = field(default_factory=dict)
     source: str = ""
 
@@ -90,6 +94,7 @@ def parse_entry(cls, algo: str, env_id: str, entry: dict[str, Any], source: str 
         policy_kwargs=_parse_policy_kwargs(entry.pop("policy_kwargs", {}), source),
         env_kwargs=dict(entry.pop("env_kwargs", {}) or {}),
         env_wrapper=parse_env_wrapper(entry.pop("env_wrapper", None), source),
+        callback=parse_callback(entry.pop("callback", None), source),
         hyperparams=entry,
         source=source,
     )
@@ -165,6 +170,22 @@ def _unknown_arguments(cls: type, kwargs: dict[str, Any], first: str) -> tuple[l
 def parse_env_wrapper(value: Any, source: str) -> list[tuple[str, dict[str, Any]]]:
     """rl-zoo's ``env_wrapper``: a path, or a list of paths and ``{path: kwargs}`` maps, each one of
     :data:`TRAINING_WRAPPERS` with keyword arguments of its constructor. Returns ``[(path, kwargs)]``."""
+    return _parse_classes(value, "env_wrapper", TRAINING_WRAPPERS, "env", source)
+
+
+def parse_callback(value: Any, source: str) -> list[tuple[str, dict[str, Any]]]:
+    """rl-zoo's ``callback``, in ``env_wrapper``'s form, each one of :data:`TRAINING_CALLBACKS`."""
+    if value is None:
+        return []
+    from crawler_gym.training import callbacks
+
+    classes = {path: getattr(callbacks, path.rsplit(".", 1)[1]) for path in TRAINING_CALLBACKS}
+    return _parse_classes(value, "callback", classes, "self", source)
+
+
+def _parse_classes(
+    value: Any, key: str, classes: dict[str, type], first: str, source: str
+) -> list[tuple[str, dict[str, Any]]]:
     if value is None:
         return []
     entries = value if isinstance(value, list) else [value]
@@ -176,16 +197,14 @@ def parse_env_wrapper(value: Any, source: str) -> list[tuple[str, dict[str, Any]
             ((path, kwargs),) = entry.items()
             kwargs = {} if kwargs is None else kwargs
         else:
-            raise ValueError(
-                f"{source}: env_wrapper entry {entry!r} must be a wrapper path or a one-key map {{path: kwargs}}"
-            )
-        if path not in TRAINING_WRAPPERS:
-            raise ValueError(f"{source}: env_wrapper {path!r} is not one of {sorted(TRAINING_WRAPPERS)}")
+            raise ValueError(f"{source}: {key} entry {entry!r} must be a class path or a one-key map {{path: kwargs}}")
+        if path not in classes:
+            raise ValueError(f"{source}: {key} {path!r} is not one of {sorted(classes)}")
         if not isinstance(kwargs, dict):
-            raise ValueError(f"{source}: env_wrapper {path} arguments {kwargs!r} must be a map")
-        unknown, allowed = _unknown_arguments(TRAINING_WRAPPERS[path], kwargs, first="env")
+            raise ValueError(f"{source}: {key} {path} arguments {kwargs!r} must be a map")
+        unknown, allowed = _unknown_arguments(classes[path], kwargs, first=first)
         if unknown:
-            raise ValueError(f"{source}: env_wrapper {path} has no argument(s) {unknown}; allowed: {allowed}")
+            raise ValueError(f"{source}: {key} {path} has no argument(s) {unknown}; allowed: {allowed}")
         parsed.append((path, dict(kwargs)))
     return parsed
 

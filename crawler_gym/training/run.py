@@ -26,7 +26,7 @@ import yaml
 from crawler_gym.training.config import TrainConfig, algorithm_class, load_config, resolve_policy_kwargs
 from crawler_gym.usage import import_extra, output_dir
 
-VEC_ENV_KINDS = ("subproc", "dummy")
+VEC_ENV_KINDS = ("shared", "subproc", "dummy")  # shared: SharedMemoryVecEnv (training/vec_env.py)
 
 
 @dataclass
@@ -45,13 +45,16 @@ class TrainArgs:
     eval_envs: int = 1  # validation episodes on this many envs at once (worker processes when > 1)
     checkpoint_freq: int = 50_000
     progress_bar: bool = True
-    vec_env: str = "subproc"  # one of VEC_ENV_KINDS
+    vec_env: str = "shared"  # one of VEC_ENV_KINDS
+    workers: int | None = None  # worker processes of the "shared" vec env (default: the usable cores, at most n_envs)
     curriculum: bool = False  # training envs follow a difficulty curriculum (training/curriculum.py)
-    update_threads: int = 1  # torch threads for the gradient updates (UpdateThreadsCallback); collection keeps one
+    # torch threads for the gradient updates (UpdateThreadsCallback; None: the config's ``callback``, else 1);
+    # collection keeps one
+    update_threads: int | None = None
 
 
 def worker_env(env_id: str, **env_kwargs: Any):
-    """An env for one vec-env slot, made where it runs (a SubprocVecEnv worker, or this process).
+    """An env for one vec-env slot, made where it runs (a worker process, or this process).
 
     One torch thread there too: a worker imports torch with SB3's worker module, and torch's default
     of a thread per core would contend with the other processes if anything in it ran torch.
@@ -79,26 +82,37 @@ def make_vec_env(
     n_envs: int,
     seed: int,
     env_kwargs: dict[str, Any],
-    kind: str = "subproc",
+    kind: str = "shared",
     curriculum: bool = False,
     env_wrapper: list[tuple[str, dict[str, Any]]] | None = None,
+    workers: int | None = None,
 ):
-    """``n_envs`` envs, one worker process each (``kind="subproc"``, spawned) or all in this one ("dummy");
-    each in the config's ``env_wrapper`` wrappers and, with ``curriculum``, a
-    :class:`~crawler_gym.training.curriculum.DifficultyCurriculum`."""
+    """``n_envs`` envs: ``kind="shared"``, split over ``workers`` spawned processes (default: the
+    usable cores, at most ``n_envs``) that step several envs each (:class:`SharedMemoryVecEnv`);
+    ``"subproc"``, SB3's one spawned process an env; ``"dummy"``, all in this process (a single env
+    always steps here: no worker to wait for). Each env in the config's ``env_wrapper`` wrappers
+    and, with ``curriculum``, a :class:`~crawler_gym.training.curriculum.DifficultyCurriculum`."""
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    from crawler_gym.training.vec_env import SharedMemoryVecEnv
+
     if kind not in VEC_ENV_KINDS:
         raise ValueError(f"vec_env={kind!r} is not one of {VEC_ENV_KINDS}")
-    use_subproc = kind == "subproc" and n_envs > 1
+    if workers is not None and not 1 <= workers <= n_envs:
+        raise ValueError(f"workers={workers} must be between 1 and n_envs={n_envs}")
+    vec_env_cls, vec_env_kwargs = DummyVecEnv, None
+    if kind == "shared" and n_envs > 1:
+        vec_env_cls, vec_env_kwargs = SharedMemoryVecEnv, {"n_workers": workers}
+    elif kind == "subproc" and n_envs > 1:
+        vec_env_cls, vec_env_kwargs = SubprocVecEnv, {"start_method": "spawn"}
     return sb3_make_vec_env(
         functools.partial(worker_env, env_id),
         n_envs=n_envs,
         seed=seed,
         env_kwargs=env_kwargs,
-        vec_env_cls=SubprocVecEnv if use_subproc else DummyVecEnv,
-        vec_env_kwargs={"start_method": "spawn"} if use_subproc else None,
+        vec_env_cls=vec_env_cls,
+        vec_env_kwargs=vec_env_kwargs,
         wrapper_class=functools.partial(wrap_env, env_wrapper=tuple(env_wrapper or ()), curriculum=curriculum)
         if env_wrapper or curriculum
         else None,
@@ -119,6 +133,23 @@ def configure_torch() -> None:
 
     torch.set_num_threads(1)
     torch.distributions.Distribution.set_default_validate_args(False)
+
+
+def config_callbacks(cfg: TrainConfig, update_threads: int | None = None) -> list[Any]:
+    """The callbacks the config's ``callback`` names; ``update_threads``, when given, replaces the
+    config's :class:`~crawler_gym.training.callbacks.UpdateThreadsCallback` (1: none, collection's one thread)."""
+    import importlib
+
+    from crawler_gym.training.callbacks import UpdateThreadsCallback
+
+    made = []
+    for path, kwargs in cfg.callback:
+        module, name = path.rsplit(".", 1)
+        made.append(getattr(importlib.import_module(module), name)(**kwargs))
+    if update_threads is not None:
+        made = [c for c in made if not isinstance(c, UpdateThreadsCallback)]
+        made += [UpdateThreadsCallback(update_threads)] if update_threads > 1 else []
+    return made
 
 
 def new_model(cfg: TrainConfig, env: Any, seed: int, tensorboard_log: str | None = None):
@@ -144,7 +175,7 @@ def train(args: TrainArgs) -> Path:
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from crawler_gym.training.callbacks import CrawlerMetricsCallback, UpdateThreadsCallback
+    from crawler_gym.training.callbacks import CrawlerMetricsCallback
     from crawler_gym.training.ledger import ContinuingEvalCallback, SegmentLedgerCallback, run_totals
 
     cfg: TrainConfig = load_config(args.algo, args.env_id, args.config_path)
@@ -173,6 +204,7 @@ def train(args: TrainArgs) -> Path:
         args.vec_env,
         curriculum=args.curriculum,
         env_wrapper=cfg.env_wrapper,
+        workers=args.workers,
     )
     # One validation env steps in this process while the workers wait; more run in workers of their own
     # (the episodes then come from several seeded envs, so other validation levels than with one).
@@ -204,7 +236,7 @@ def train(args: TrainArgs) -> Path:
     callbacks = CallbackList(
         [
             CrawlerMetricsCallback(),
-            *([UpdateThreadsCallback(args.update_threads)] if args.update_threads > 1 else []),
+            *config_callbacks(cfg, args.update_threads),
             CheckpointCallback(
                 save_freq=max(args.checkpoint_freq // n_envs, 1),
                 save_path=str(run_dir / "checkpoints"),

@@ -148,11 +148,12 @@ def test_resume_in_the_same_folder_continues_its_evaluations_and_wall_time(tmp_p
 @pytest.mark.slow
 def test_validation_runs_on_several_envs_at_once(tmp_path):
     # --eval-envs 2: the validation episodes of each run come from two worker envs, as many as asked
-    args = short_run_args(tmp_path, "ppo", "absolute", eval_envs=2)
-    args.vec_env, args.eval_episodes = "subproc", 2
+    # and the training's 2 envs in 2 worker processes of train's default layout (SharedMemoryVecEnv)
+    args = short_run_args(tmp_path, "ppo", "absolute", eval_envs=2, n_envs=2)
+    args.vec_env, args.eval_episodes = "shared", 2
     run_dir = train(args)
     evaluations = np.load(run_dir / "evaluations.npz")
-    assert evaluations["results"].shape == (3, 2)  # at 64, 128, 192 steps: PPO's rollouts of 64 pass 160
+    assert evaluations["results"].shape == (4, 2)  # every 64 steps to 256: PPO's 2 rollouts of 2 x 64 pass 160
     assert yaml.safe_load((run_dir / "args.yml").read_text())["eval_envs"] == 2
 
 
@@ -171,6 +172,29 @@ def test_bad_config_key_and_value_are_clear_errors(tmp_path):
         load_config("a2c", "CrawlerStep-v0")
 
 
+def test_a_config_names_callbacks_in_rl_zoos_form_and_the_command_line_overrides_threads(tmp_path):
+    from crawler_gym.training.callbacks import UpdateThreadsCallback
+    from crawler_gym.training.run import config_callbacks
+
+    path = tmp_path / "ppo.yml"
+    threads = "crawler_gym.training.callbacks.UpdateThreadsCallback"
+    path.write_text(yaml.safe_dump({"default": {"callback": [{threads: {"update_threads": 2}}]}}))
+    cfg = load_config("ppo", "CrawlerStep-v0", path)
+    assert cfg.callback == [(threads, {"update_threads": 2})]
+    (made,) = config_callbacks(cfg)
+    assert isinstance(made, UpdateThreadsCallback) and made.update_threads == 2
+    assert [c.update_threads for c in config_callbacks(cfg, update_threads=3)] == [3]  # --update-threads wins
+    assert config_callbacks(cfg, update_threads=1) == []  # one thread: nothing to switch
+    for entry, message in (
+        ("rl_zoo3.callbacks.ParallelTrainCallback", r"callback 'rl_zoo3.callbacks.ParallelTrainCallback' is not one"),
+        ({threads: {"threads": 2}}, r"has no argument\(s\) \['threads'\]; allowed: \['update_threads', 'verbose'\]"),
+        ([{threads: {}, "x": {}}], r"callback entry .* must be a class path or a one-key map"),
+    ):
+        path.write_text(yaml.safe_dump({"default": {"callback": entry}}))
+        with pytest.raises(ValueError, match=message):
+            load_config("ppo", "CrawlerStep-v0", path)
+
+
 def test_committed_configs_parse():
     for algo in ("ppo", "sac"):
         cfg = load_config(algo, "CrawlerMixed-v0")
@@ -181,6 +205,11 @@ def test_committed_configs_parse():
 
     cnn = load_config("ppo", "CrawlerMixed-v0", str(EXPERIMENTS / "ppo-heightmap-cnn.yml"))
     default = load_config("ppo", "CrawlerMixed-v0")
+    # The experiments were trained with ppo.yml's former layout, 2 envs of 1,024 steps; today's ppo.yml
+    # steps 16 envs of 128 (docs/training.md, "Throughput"): the same 2,048 steps an update, in the same
+    # 8 minibatches of 256 over the same 5 epochs. Against that layout they differ only where they say.
+    assert default.n_envs * default.hyperparams["n_steps"] == 2 * 1024 == 2048
+    default.hyperparams["n_steps"], default.n_envs, default.callback = 1024, 2, []  # the former layout
     assert (
         cnn.hyperparams == default.hyperparams and cnn.n_envs == default.n_envs and cnn.normalize == default.normalize
     )
