@@ -9,9 +9,10 @@ Sections (each case measured for ``--seconds``):
 * ``scaling``: two processes stepping an env at once against one;
 * ``control``: the geometric controller's geometry and ``predict`` (one observation, a batch of 8)
   as a share of an env step;
-* ``training`` (needs the training extra; about two minutes, so only when named): CrawlerMixed-v0's
-  own step rate with the training config's worker processes, PPO's and residual PPO's training rate
-  with the same workers, their ratios, and the reference ``predict`` as a share of an env step.
+* ``training`` (needs the training extra; about four minutes, so only when named): CrawlerMixed-v0's
+  envs in one process, in ``crawler-gym train``'s worker processes (and with 1 to 4 of them), PPO's
+  and residual PPO's training rate with the same workers, their ratios and the hours for 10M steps,
+  SAC's rate, and the reference ``predict`` as a share of an env step.
 
 A line on stderr as each case starts and ends; the table on stdout; the rows and the machine in JSON.
 A section is a function ``(seconds) -> list[Row]`` in :data:`SECTIONS`; :func:`register_section`

@@ -146,31 +146,40 @@ def test_training_section_reports_rates_and_consistent_ratios() -> None:
     from crawler_gym.bench import training
 
     sac = {"steps": 64, "learning_starts": 32, "batch_size": 32, "buffer_size": 1000}
-    rows = training.section(0.3, env_id="CrawlerStep-v0", sac=sac, n_steps=32, batch_size=32, n_epochs=1)
+    rows = training.section(
+        0.3, env_id="CrawlerStep-v0", n_envs=4, sac=sac, scaling=(1, 3), n_steps=32, batch_size=32, n_epochs=1
+    )
     by_case = {r.case: r for r in rows}
-    assert len(by_case) == len(rows)  # an env-alone row is measured once for the layouts that share its worker count
+    assert len(by_case) == len(rows)  # an env-alone row is measured once for every case that shares its layout
     for row in rows:
         assert row.section == "training" and row.rate > 0
-    # each layout against the env alone with its own number of workers: ppo.yml's 2, the pooled layout's 4
-    for (label, _), workers in zip(training.LAYOUTS, (2, 4)):
-        env_abs = by_case[f"CrawlerStep-v0 x{workers} workers, absolute: env alone"]
-        env_res = by_case[f"CrawlerStep-v0 x{workers} workers, residual: env alone"]
-        ppo_abs = by_case[f"CrawlerStep-v0 x{workers} workers, absolute: PPO learn ({label})"]
-        ppo_res = by_case[f"CrawlerStep-v0 x{workers} workers, residual: PPO learn ({label})"]
-        assert ppo_abs.details["timed_steps"] == training.ROLLOUTS * 32 * workers
-        assert ppo_abs.details["over_env"] == pytest.approx(ppo_abs.rate / env_abs.rate)
-        assert ppo_res.details["over_env"] == pytest.approx(ppo_res.rate / env_res.rate)
-        assert ppo_res.details["over_absolute_env"] == pytest.approx(ppo_res.rate / env_abs.rate)
-        assert ppo_abs.details["cpu_ms_per_step"] > 0 and ppo_res.details["cpu_ms_per_step"] > 0
-    env_abs, env_res = (
-        by_case["CrawlerStep-v0 x2 workers, absolute: env alone"],
-        by_case["CrawlerStep-v0 x2 workers, residual: env alone"],
-    )
-    sac_abs = by_case["CrawlerStep-v0 x2 workers, absolute: SAC learn"]
-    assert sac_abs.details["timed_steps"] == 64 and sac_abs.details["over_env"] == pytest.approx(
-        sac_abs.rate / env_abs.rate
-    )
-    for row in (env_abs, env_res, sac_abs):
+    alone = {mode: by_case[f"CrawlerStep-v0 one process, {mode}: env alone"] for mode in training.MODES}
+    assert all(row.details["workers"] == 0 and row.details["n_envs"] == 4 for row in alone.values())  # the same envs
+    workers = training._default_workers(4)  # train's layout: one worker a usable core, at most one an env
+    layout = training._layout(4, workers)
+    env = {mode: by_case[f"CrawlerStep-v0 {layout}, {mode}: env alone"] for mode in training.MODES}
+    for row in env.values():
+        assert row.details["workers"] == workers and row.details["n_envs"] == 4
+        # against one process in the windows that alternated with the layout's, a part of all its windows
+        assert row.details["over_one_process"] == pytest.approx(row.rate / row.details["one_process"])
         assert row.details["cpu_ms_per_step"] > 0  # this process and the workers (Linux /proc)
+    for label, _ in training.LAYOUTS:
+        ppo_abs = by_case[f"CrawlerStep-v0 {layout}, absolute: PPO learn ({label})"]
+        ppo_res = by_case[f"CrawlerStep-v0 {layout}, residual: PPO learn ({label})"]
+        for ppo in (ppo_abs, ppo_res):
+            assert ppo.details["timed_steps"] == training.ROLLOUTS * 32 * 4 and ppo.details["workers"] == workers
+            # against the workers alone in windows just before and after it
+            assert ppo.details["over_env"] == pytest.approx(ppo.rate / ppo.details["env_alone"])
+            assert ppo.details["hours_per_10M_steps"] == pytest.approx(1e7 / ppo.rate / 3600)
+            assert 0 < ppo.details["update_share"] < 1 and ppo.details["cpu_ms_per_step"] > 0
+        assert ppo_res.details["over_absolute_env"] > 0
+    # scaling: the same 4 envs over 1 and 3 workers, beside the layout's own row
+    for n, name in ((1, "1 worker x 4 envs"), (3, "3 workers, 4 envs")):
+        row = by_case[f"CrawlerStep-v0 {name}, absolute: env alone"]
+        assert row.details["workers"] == n
+        assert row.details["over_one_process"] == pytest.approx(row.rate / row.details["one_process"])
+    sac_abs = by_case[f"CrawlerStep-v0 {layout}, absolute: SAC learn"]
+    assert sac_abs.details["timed_steps"] == 64
+    assert sac_abs.details["over_env"] == pytest.approx(sac_abs.rate / sac_abs.details["env_alone"])
     share = by_case["CrawlerStep-v0: reference predict, share of an env step"].details
     assert share["fraction_of_env_step"] == pytest.approx(share["us_per_predict"] / share["us_per_env_step"])
