@@ -12,9 +12,10 @@ Sections (each case measured for ``--seconds``):
 * ``panda`` (needs the bench extra, panda-gym; skipped with a line on stderr without it):
   CrawlerStep-v0 and panda-gym's PandaPush-v3 stepped in one process in alternating windows, each
   rate and their ratio (:mod:`crawler_gym.bench.panda`);
-* ``training`` (needs the training extra; about two minutes, so only when named): CrawlerMixed-v0's
-  own step rate with the training config's worker processes, PPO's and residual PPO's training rate
-  with the same workers, their ratios, and the reference ``predict`` as a share of an env step.
+* ``training`` (needs the training extra; about four minutes, so only when named): CrawlerMixed-v0's
+  envs in one process, in ``crawler-gym train``'s worker processes (and with 1 to 4 of them), PPO's
+  and residual PPO's training rate with the same workers, their ratios and the hours for 10M steps,
+  SAC's rate, and the reference ``predict`` as a share of an env step.
 
 A line on stderr as each case starts and ends; the table on stdout; the rows and the machine in JSON.
 A section is a function ``(seconds) -> list[Row]`` in :data:`SECTIONS`; :func:`register_section`
